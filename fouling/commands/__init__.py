@@ -1,0 +1,1 @@
+"""Sub-commands of the ``fouling`` CLI, one module each."""

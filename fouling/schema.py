@@ -1,0 +1,258 @@
+"""The parameter schema: every parameter of a deposit, declared once.
+
+Standard library only: the YADE scripts (Debian's python3), the study table checker and the CLI
+all import this module. Each parameter has a name, an SI unit, a default, a valid range and a help
+text; ``resolve`` turns a partial mapping of values into the complete, checked set a run uses.
+
+Coordinates used by every scene: x is the tube axis (horizontal), z points up, gravity acts along
+-z, and the flue gas (and the particles) come from above, by default straight down (the back pass).
+"""
+
+import ast
+import math
+from dataclasses import dataclass
+
+DEFAULT_RESTITUTION = 0.5
+
+
+class ParamError(ValueError):
+    """A parameter value or combination outside what the schema allows (one-line message)."""
+
+
+@dataclass(frozen=True)
+class Param:
+    name: str
+    kind: type
+    unit: str
+    default: object
+    help: str
+    group: str
+    lo: float = None
+    hi: float = None
+    lo_open: bool = False
+    hi_open: bool = False
+    choices: tuple = None
+
+    def allowed(self):
+        """Human-readable statement of the allowed values."""
+        if self.choices:
+            return "one of " + "|".join(str(c) for c in self.choices)
+        if self.kind is bool:
+            return "true or false"
+        if self.lo is None and self.hi is None:
+            return "any %s" % self.kind.__name__
+        left = "(" if self.lo_open else "["
+        right = ")" if self.hi_open else "]"
+        lo = "-inf" if self.lo is None else "%g" % self.lo
+        hi = "inf" if self.hi is None else "%g" % self.hi
+        return "%s in %s%s, %s%s" % (self.kind.__name__, left, lo, hi, right)
+
+
+def _p(name, kind, unit, default, help, group, **limits):
+    return Param(name, kind, unit, default, help, group, **limits)
+
+
+_PARAMS = [
+    # --- scene and run control ---
+    _p("scene", str, "-", "tube", "target the particles are fed onto: a horizontal facet tube "
+       "(axis along x) or a horizontal plate facing the flow", "scene", choices=("tube", "plate")),
+    _p("n_particles", int, "-", 1000, "particles to deposit (the feed runs until this many rest "
+       "on the target)", "scene", lo=1, hi=10_000_000),
+    _p("seed", int, "-", 1, "seed of the particle feed (sizes, positions); the same seed gives a "
+       "byte-identical packing", "scene", lo=0, hi=2**31 - 1),
+    _p("lean", bool, "-", True, "skip work the physics does not need: particles enter just before "
+       "their first possible contact, rebounding/missing particles are removed as they leave; "
+       "false = particles fed from the far inlet plane, every step of the flight integrated",
+       "scene"),
+    # --- particles ---
+    _p("size_dist", str, "-", "uniform", "diameter distribution between d_min and d_max: uniform, "
+       "or log-normal (median sqrt(d_min*d_max), spread d_log_sigma) truncated to [d_min, d_max]",
+       "particles", choices=("uniform", "lognormal")),
+    _p("d_min", float, "m", 30e-6, "smallest particle diameter", "particles",
+       lo=1e-6, hi=1e-3),
+    _p("d_max", float, "m", 60e-6, "largest particle diameter", "particles", lo=1e-6, hi=1e-3),
+    _p("d_log_sigma", float, "-", 0.3, "standard deviation of ln(d) for size_dist=lognormal",
+       "particles", lo=0.0, hi=2.0),
+    _p("density", float, "kg/m^3", 2300.0, "particle density (fly ash 2000-2600)", "particles",
+       lo=100.0, hi=20000.0),
+    _p("young", float, "Pa", 7.0e10, "particle Young's modulus (real value; see stiffness_scale)",
+       "particles", lo=1e5, hi=1e12),
+    _p("poisson", float, "-", 0.25, "particle Poisson's ratio", "particles",
+       lo=0.0, hi=0.5, hi_open=True),
+    _p("friction", float, "-", 0.4, "Coulomb friction coefficient mu between particles",
+       "particles", lo=0.0, hi=2.0),
+    _p("restitution", float, "-", None, "normal coefficient of restitution e_n; default %g unless "
+       "beta is given (give one of the two)" % DEFAULT_RESTITUTION, "particles",
+       lo=0.0, hi=1.0, lo_open=True),
+    _p("beta", float, "-", None, "model damping ratio beta of eta_n = 2 beta sqrt(m* k_n sqrt(delta)) "
+       "(secant Hertz stiffness); instead of restitution", "particles", lo=0.0, hi=10.0),
+    _p("surface_energy", float, "J/m^2", 0.0, "DMT adhesion surface energy gamma (0 = no adhesion, "
+       "the model); pull-off force 4 pi gamma R*", "particles", lo=0.0, hi=10.0),
+    _p("rolling_resistance", float, "-", 0.0, "rolling-resistance coefficient: the rolling moment is "
+       "capped at this times R*|Fn| (0 = off, the model)", "particles", lo=0.0, hi=1.0),
+    _p("stiffness_scale", float, "-", 1.0, "E_simulated / E_real applied to particles and target: "
+       "<1 softens contacts for a larger time step (error measured by the benchmarks)",
+       "particles", lo=1e-4, hi=1.0, lo_open=False),
+    # --- target ---
+    _p("target_young", float, "Pa", 2.0e11, "Young's modulus of the tube/plate (steel)", "target",
+       lo=1e5, hi=1e13),
+    _p("target_poisson", float, "-", 0.3, "Poisson's ratio of the tube/plate (steel)", "target",
+       lo=0.0, hi=0.5, hi_open=True),
+    _p("target_friction", float, "-", 0.4, "friction coefficient particle-target", "target",
+       lo=0.0, hi=2.0),
+    _p("tube_diameter", float, "m", 4e-3, "outer diameter of the tube (scaled down from boiler "
+       "tubes so a deposit forms from thousands, not millions, of particles)", "target",
+       lo=1e-4, hi=0.2),
+    _p("section_length", float, "m", 0.5e-3, "length of the tube section / plate along x (the tube "
+       "axis); particles are fed over this length", "target", lo=1e-5, hi=0.1),
+    _p("plate_width", float, "m", 4e-3, "width of the plate across the flow (along y)", "target",
+       lo=1e-5, hi=0.2),
+    # --- flow ---
+    _p("inlet_speed", float, "m/s", 10.0, "particle speed at the inlet (flue gas 5-15 m/s)",
+       "flow", lo=0.0, hi=200.0, lo_open=True),
+    _p("inlet_angle_deg", float, "deg", 0.0, "angle of the flow from straight down, tilted towards "
+       "+y (0 = flow along gravity, 90 = horizontal cross-flow)", "flow", lo=0.0, hi=90.0),
+    _p("gravity", float, "m/s^2", 9.81, "gravitational acceleration, along -z", "flow",
+       lo=0.0, hi=1000.0),
+    _p("feed_rate", float, "1/s", 2.0e5, "particles entering per second of simulated time "
+       "(spread uniformly over the inlet)", "flow", lo=1.0, hi=1e9),
+    # --- numerics and stop ---
+    _p("dt_fraction", float, "-", 0.2, "time step as a fraction of the P-wave step "
+       "r_min / sqrt(E_sim / rho) of the smallest particle", "numerics",
+       lo=0.0, hi=1.0, lo_open=True, hi_open=True),
+    _p("rest_ke_fraction", float, "-", 1e-4, "rest criterion: the deposit is at rest when the total "
+       "kinetic energy is below this fraction of one mean particle's inlet kinetic energy",
+       "numerics", lo=0.0, hi=1.0, lo_open=True),
+    _p("max_sim_time", float, "s", 1.0, "simulated time limit (the run stops and says so)",
+       "numerics", lo=0.0, lo_open=True),
+    _p("max_wall_time", float, "s", 3600.0, "wall-clock limit (the run stops and says so)",
+       "numerics", lo=0.0, lo_open=True),
+    _p("vtk", bool, "-", True, "write deposit.vtk (spheres) and target.vtk for ParaView", "output"),
+]
+
+PARAMS = {p.name: p for p in _PARAMS}
+
+
+def defaults():
+    """Mapping of every parameter name to its declared default (None = unset)."""
+    return {p.name: p.default for p in _PARAMS}
+
+
+def _coerce(param, value):
+    if param.kind is bool:
+        if isinstance(value, bool):
+            return value
+        if isinstance(value, str) and value.lower() in ("true", "false", "1", "0", "yes", "no"):
+            return value.lower() in ("true", "1", "yes")
+        if isinstance(value, int) and value in (0, 1):
+            return bool(value)
+        raise ParamError("%s=%r: allowed %s" % (param.name, value, param.allowed()))
+    if param.kind is int:
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or value != int(value):
+            raise ParamError("%s=%r: allowed %s" % (param.name, value, param.allowed()))
+        return int(value)
+    if param.kind is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ParamError("%s=%r: allowed %s" % (param.name, value, param.allowed()))
+        return float(value)
+    if not isinstance(value, str):
+        raise ParamError("%s=%r: allowed %s" % (param.name, value, param.allowed()))
+    return value
+
+
+def check_value(name, value):
+    """Return ``value`` coerced to the parameter's type, or raise ParamError naming the range."""
+    if name not in PARAMS:
+        raise ParamError("unknown parameter %r (fouling params lists them all)" % name)
+    param = PARAMS[name]
+    if value is None:
+        if param.default is None:
+            return None
+        raise ParamError("%s: a value is required, allowed %s" % (name, param.allowed()))
+    value = _coerce(param, value)
+    if param.choices and value not in param.choices:
+        raise ParamError("%s=%r: allowed %s" % (name, value, param.allowed()))
+    if param.kind in (int, float):
+        if not math.isfinite(value):
+            raise ParamError("%s=%r: allowed %s" % (name, value, param.allowed()))
+        below = param.lo is not None and (value < param.lo or (param.lo_open and value == param.lo))
+        above = param.hi is not None and (value > param.hi or (param.hi_open and value == param.hi))
+        if below or above:
+            raise ParamError("%s=%g %s: allowed %s" % (name, value, param.unit, param.allowed()))
+    return value
+
+
+def parse_value(name, text):
+    """Parse a command-line or table value (text) for parameter ``name``.
+
+    Numbers and quoted strings are read as Python literals (as yade-batch tables do); a bare word
+    is taken as a string, so ``scene=tube`` and ``scene='tube'`` both work.
+    """
+    if name not in PARAMS:
+        raise ParamError("unknown parameter %r (fouling params lists them all)" % name)
+    text = text.strip()
+    try:
+        value = ast.literal_eval(text)
+    except (ValueError, SyntaxError):
+        value = text
+    return check_value(name, value)
+
+
+def parse_assignment(text):
+    """Split ``NAME=VALUE`` and parse the value; return (name, value)."""
+    if "=" not in text:
+        raise ParamError("%r: expected NAME=VALUE" % text)
+    name, raw = text.split("=", 1)
+    name = name.strip()
+    return name, parse_value(name, raw)
+
+
+def resolve(values=None):
+    """Complete and check a parameter set.
+
+    Parameters
+    ----------
+    values : mapping of str to object, optional
+        Parameters that differ from the defaults. Unknown names are refused.
+
+    Returns
+    -------
+    dict
+        Every parameter, checked, with cross-parameter rules applied: ``restitution`` gets its
+        default only when ``beta`` is not given.
+
+    Raises
+    ------
+    ParamError
+        With a one-line message naming the parameter and what is allowed.
+    """
+    given = dict(values or {})
+    out = defaults()
+    for name, value in given.items():
+        out[name] = check_value(name, value)
+    if out["d_min"] > out["d_max"]:
+        raise ParamError("d_min=%g m > d_max=%g m: d_min must not exceed d_max"
+                         % (out["d_min"], out["d_max"]))
+    if out["restitution"] is not None and out["beta"] is not None:
+        raise ParamError("restitution and beta are both given: give one of the two damping forms")
+    if out["restitution"] is None and out["beta"] is None:
+        out["restitution"] = DEFAULT_RESTITUTION
+    return out
+
+
+def describe():
+    """Text table of every parameter: name, unit, default, allowed values, help."""
+    lines = []
+    group = None
+    for p in _PARAMS:
+        if p.group != group:
+            group = p.group
+            lines.append("")
+            lines.append("[%s]" % group)
+        if p.default is None and p.name == "restitution":
+            default = "%g if beta unset" % DEFAULT_RESTITUTION
+        else:
+            default = "unset" if p.default is None else str(p.default)
+        lines.append("  %-19s %-7s default %-16s %s" % (p.name, p.unit, default, p.allowed()))
+        lines.append("      %s" % p.help)
+    return "\n".join(lines).lstrip("\n")

@@ -1,0 +1,160 @@
+"""The contact physics, made once: materials, Hertz-Mindlin functors, time step.
+
+Every YADE scene of the project (deposits and impact benchmarks) takes its contact model from
+here, so what the validation measures is what the deposits run. Runs inside YADE (Debian's
+python3); imports only the standard library and YADE.
+
+Choices made against YADE's defaults (each measured in the validation report):
+- Walls and facets are infinite bodies: ``hertzian=True`` on their Ig2 functors gives R* = R of
+  the sphere, as the model states (YADE's default is R*=R/2 for walls, 2R/3 for facets).
+- Damping is given to YADE as ``betan``/``betas``, never as ``en``/``es``: the model's normal
+  damping ``eta_n = 2 beta sqrt(m* k)`` is read with the secant Hertz stiffness
+  ``k = kn sqrt(delta)`` (Fn = kn delta^1.5 = k delta), while YADE's betan multiplies
+  ``2 sqrt(m* k_t)`` with the tangent stiffness ``k_t = 1.5 kn sqrt(delta)``; so
+  ``betan = beta / sqrt(1.5)``. A restitution coefficient is turned into beta by solving the
+  model's own dimensionless impact equation (``beta_for_restitution``), not by a fitted formula.
+- The model has no tangential dashpot: ``betas = 0``.
+- The tangential stiffness is YADE's Mindlin form ks = 8 G* sqrt(R* delta) with its averaged G*
+  and nu (see docs/physics.md).
+"""
+
+import math
+
+from yade import (FrictMat, Ig2_Facet_Sphere_ScGeom, Ig2_Sphere_Sphere_ScGeom,
+                  Ig2_Wall_Sphere_ScGeom, Ip2_FrictMat_FrictMat_MindlinPhys,
+                  Law2_ScGeom_MindlinPhys_Mindlin, MatchMaker)
+
+# Tangent-to-secant stiffness ratio of the Hertz force kn*delta^1.5.
+TANGENT_OVER_SECANT = 1.5
+
+
+def _dimensionless_restitution(beta_tangent, step=1e-3):
+    """Restitution of a Hertz impact with YADE's normal dashpot, in dimensionless form.
+
+    Solves X'' = -max(0, X^1.5 + 2 b sqrt(1.5) X^0.25 X'), X(0)=0, X'(0)=1 (overlap scaled
+    by (m v0^2/kn)^0.4, time by that over v0), with ``b`` YADE's betan; the force is clipped at
+    zero as YADE clips it (no attraction). Returns -X' when the overlap closes. RK4 with a step
+    1e-3 of a contact time ~3.2 (the independent integrator in validation/ checks it).
+    """
+    c = 2.0 * beta_tangent * math.sqrt(TANGENT_OVER_SECANT)
+
+    def acc(x, v):
+        if x <= 0.0:
+            return 0.0
+        return -max(0.0, x ** 1.5 + c * x ** 0.25 * v)
+
+    x, v = 0.0, 1.0
+    while True:
+        k1x, k1v = v, acc(x, v)
+        k2x, k2v = v + 0.5 * step * k1v, acc(x + 0.5 * step * k1x, v + 0.5 * step * k1v)
+        k3x, k3v = v + 0.5 * step * k2v, acc(x + 0.5 * step * k2x, v + 0.5 * step * k2v)
+        k4x, k4v = v + step * k3v, acc(x + step * k3x, v + step * k3v)
+        x_new = x + step / 6.0 * (k1x + 2 * k2x + 2 * k3x + k4x)
+        v_new = v + step / 6.0 * (k1v + 2 * k2v + 2 * k3v + k4v)
+        if x_new < 0.0 and v_new < 0.0:
+            return -v_new
+        x, v = x_new, v_new
+        if v >= 0.0 and x <= 0.0:  # over-damped: the overlap never closes with a rebound
+            return 0.0
+
+
+def beta_for_restitution(restitution):
+    """Model damping ratio beta (secant form) giving the normal restitution ``restitution``.
+
+    Bisection on the dimensionless impact; e(beta) is monotonic and velocity-independent for this
+    dashpot. Returns 0 for e = 1.
+    """
+    if restitution >= 1.0:
+        return 0.0
+    lo, hi = 0.0, 0.1
+    while _dimensionless_restitution(hi / math.sqrt(TANGENT_OVER_SECANT)) > restitution:
+        lo, hi = hi, 2.0 * hi
+        if hi > 100.0:
+            raise ValueError("restitution %g is below what a finite damping ratio gives"
+                             % restitution)
+    for _ in range(32):  # bracket width 2^-32 of beta: far below any measurable change of e
+        mid = 0.5 * (lo + hi)
+        if _dimensionless_restitution(mid / math.sqrt(TANGENT_OVER_SECANT)) > restitution:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+def model_beta(params):
+    """The model's damping ratio beta from params (``beta`` given, or from ``restitution``)."""
+    if params["beta"] is not None:
+        return params["beta"]
+    return beta_for_restitution(params["restitution"])
+
+
+def make_materials(params):
+    """Particle and target materials (FrictMat), stiffness scaled by ``stiffness_scale``.
+
+    Returns
+    -------
+    (FrictMat, FrictMat)
+        particle material, target (tube/plate) material.
+    """
+    scale = params["stiffness_scale"]
+    particle = FrictMat(young=params["young"] * scale, poisson=params["poisson"],
+                        density=params["density"], frictionAngle=math.atan(params["friction"]),
+                        label="particle")
+    target = FrictMat(young=params["target_young"] * scale, poisson=params["target_poisson"],
+                      density=7850.0, frictionAngle=math.atan(params["target_friction"]),
+                      label="target")
+    return particle, target
+
+
+def contact_functors(params, particle_mat, target_mat):
+    """Ig2 list, Ip2 list and Law2 list for an InteractionLoop, from params.
+
+    Only the geometry functors a scene needs are worth listing, but the three here are cheap to
+    hold: the dispatcher picks by shape pair.
+    """
+    beta_yade = model_beta(params) / math.sqrt(TANGENT_OVER_SECANT)
+    pid, tid = particle_mat.id, target_mat.id
+    friction_angles = MatchMaker(matches=((pid, pid, math.atan(params["friction"])),
+                                          (pid, tid, math.atan(params["target_friction"]))))
+    ip2 = Ip2_FrictMat_FrictMat_MindlinPhys(
+        betan=MatchMaker(algo="val", val=beta_yade),
+        betas=MatchMaker(algo="val", val=0.0),
+        frictAngle=friction_angles,
+        gamma=params["surface_energy"],
+        eta=params["rolling_resistance"],
+        krot=rolling_stiffness(params) if params["rolling_resistance"] > 0 else 0.0,
+        label="ip2")
+    law2 = Law2_ScGeom_MindlinPhys_Mindlin(
+        includeAdhesion=params["surface_energy"] > 0,
+        includeMoment=params["rolling_resistance"] > 0,
+        label="law2")
+    ig2 = [Ig2_Sphere_Sphere_ScGeom(), Ig2_Facet_Sphere_ScGeom(hertzian=True),
+           Ig2_Wall_Sphere_ScGeom(hertzian=True)]
+    return ig2, [ip2], [law2]
+
+
+def rolling_stiffness(params):
+    """Rolling stiffness krot (N m/rad) for the elastic part of rolling resistance.
+
+    YADE's Mindlin law takes one constant krot for all contacts; it is set to k_t * r_mean^2 with
+    k_t the tangent Hertz stiffness of two mean particles at the overlap of a head-on impact at
+    the inlet speed, so the rolling moment reaches its cap after a rotation of order mu_r.
+    """
+    r = 0.25 * (params["d_min"] + params["d_max"])
+    e_star = params["young"] * params["stiffness_scale"] / (2.0 * (1.0 - params["poisson"] ** 2))
+    r_star = 0.5 * r
+    kno = 4.0 / 3.0 * e_star * math.sqrt(r_star)
+    m_star = 0.5 * params["density"] * 4.0 / 3.0 * math.pi * r ** 3
+    overlap = (1.25 * m_star * params["inlet_speed"] ** 2 / kno) ** 0.4
+    return TANGENT_OVER_SECANT * kno * math.sqrt(overlap) * r ** 2
+
+
+def p_wave_time_step(radius_m, young_pa, density):
+    """P-wave time step r / sqrt(E / rho) in seconds."""
+    return radius_m / math.sqrt(young_pa / density)
+
+
+def time_step(params, r_min):
+    """The run's fixed time step: dt_fraction of the P-wave step of the smallest particle."""
+    return params["dt_fraction"] * p_wave_time_step(
+        r_min, params["young"] * params["stiffness_scale"], params["density"])
