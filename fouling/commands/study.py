@@ -1,0 +1,54 @@
+"""``fouling study TABLE``: run a parameter table, resume where it stopped, summarise, report."""
+
+import os
+
+from fouling.errors import UserError
+
+
+def register(sub):
+    p = sub.add_parser(
+        "study", help="run every row of a yade-batch table, analyse each, write summary and report",
+        description="Runs every row of TABLE (yade-batch format) as one YADE deposit, analyses it, "
+                    "and writes DIR/rows/<description>/, DIR/summary.csv and DIR/report.html. "
+                    "Started again, it skips the rows already finished. Exit code 0 when every "
+                    "row succeeded, 1 otherwise.")
+    p.add_argument("table", metavar="TABLE", help="parameter table, e.g. studies/demo.table")
+    p.add_argument("--jobs", "-j", type=int, default=None,
+                   help="local backend: rows run at once, one YADE process of one thread each "
+                        "(default: the number of cores)")
+    p.add_argument("--out", metavar="DIR", default=None,
+                   help="study directory (default runs/<table name without extension>)")
+    p.add_argument("--backend", choices=("local", "dask"), default="local",
+                   help="local process pool (default) or a Dask distributed cluster")
+    p.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                   help="Dask scheduler address for --backend dask, e.g. tcp://127.0.0.1:8786")
+    p.set_defaults(func=run)
+
+
+def run(args):
+    from studies import runner
+
+    if args.backend == "local":
+        if args.scheduler is not None:
+            raise UserError("--scheduler applies to --backend dask only")
+        jobs = (os.cpu_count() or 1) if args.jobs is None else args.jobs
+        if jobs < 1:
+            raise UserError("--jobs %d: allowed an integer >= 1" % jobs)
+    else:
+        if args.jobs is not None:
+            raise UserError("--jobs applies to --backend local: a Dask cluster runs as many rows "
+                            "at once as its workers have threads")
+        if not args.scheduler:
+            raise UserError("--backend dask needs --scheduler ADDRESS (e.g. tcp://127.0.0.1:8786)")
+        jobs = None
+    stem = os.path.splitext(os.path.basename(args.table))[0]
+    out_dir = args.out or os.path.join("runs", stem)
+    records = runner.run_study(args.table, out_dir, jobs=jobs, backend=args.backend,
+                               scheduler=args.scheduler, log=lambda line: print(line, flush=True))
+    failed = sum(r["status"] != runner.STATUS_OK for r in records)
+    print("%d of %d rows ok%s; summary: %s" % (
+        len(records) - failed, len(records),
+        " (the others' status and message are in the summary)" if failed else "",
+        os.path.join(out_dir, "summary.csv")))
+    print("report: %s" % os.path.join(out_dir, "report.html"))
+    return 1 if failed else 0

@@ -1,0 +1,1 @@
+"""Parameter studies: yade-batch tables, the study runner, its backends and its report."""

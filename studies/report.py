@@ -1,0 +1,476 @@
+"""The study report: DIR/report.html and its figures (every one also a PNG in DIR/figures/).
+
+Built from the summary records (studies.runner.row_record) and the finished rows' own files
+(packing.csv, analysis.json, the analysis figures). Matplotlib with the Agg backend; no state
+kept between calls.
+"""
+
+import html
+import math
+import os
+import shutil
+from collections import Counter
+
+import numpy as np
+
+from fouling import schema
+from studies.runner import STATUS_OK, STATUS_TIME_LIMIT, format_duration, read_json, write_atomic
+
+# The claim the study tests (the model authors'), as the sign of d(dimension)/d(porosity).
+CLAIM = ("as porosity decreases, the pore-contour dimension increases and the surface-profile "
+         "dimension decreases")
+CLAIMED_SIGN = {"fd_pore_contour": -1, "fd_surface_profile": +1}
+DIMENSION_LABEL = {"fd_pore_contour": "pore-contour dimension",
+                   "fd_surface_profile": "surface-profile dimension"}
+# Parameters that are not factors of a sweep: the target is a grouping, the seed a replicate,
+# the diameter bounds are shown as their mean and relative spread.
+NOT_FACTORS = ("scene", "seed", "d_min", "d_max")
+DERIVED_FACTORS = {
+    "d_mean_um": ("mean diameter (d_min+d_max)/2", "um",
+                  lambda r: 0.5e6 * (r["d_min"] + r["d_max"])),
+    "d_spread": ("relative diameter spread (d_max-d_min)/(d_max+d_min)", "-",
+                 lambda r: (r["d_max"] - r["d_min"]) / (r["d_max"] + r["d_min"])),
+}
+SCENE_STYLE = {"tube": ("tab:blue", "o"), "plate": ("tab:orange", "s")}
+
+
+def _plt():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def _save(fig, path):
+    """Save a figure as PNG through a temporary name, then close it."""
+    tmp = path + ".tmp.png"
+    fig.savefig(tmp, dpi=110, bbox_inches="tight")
+    _plt().close(fig)
+    os.replace(tmp, path)
+    return path
+
+
+def analysed(records):
+    """Records with an analysed deposit (status ok or time_limit) and a porosity."""
+    return [r for r in records if r["status"] in (STATUS_OK, STATUS_TIME_LIMIT)
+            and r.get("porosity") is not None]
+
+
+def factor_value(record, name):
+    """Value of a sweep factor (a parameter, or a derived diameter factor) in a record."""
+    if name in DERIVED_FACTORS:
+        return DERIVED_FACTORS[name][2](record)
+    return record[name]
+
+
+def factor_label(name):
+    """Axis label of a factor, with its unit."""
+    if name in DERIVED_FACTORS:
+        text, unit = DERIVED_FACTORS[name][:2]
+    else:
+        text, unit = name, schema.PARAMS[name].unit
+    return text if unit == "-" else "%s (%s)" % (text, unit)
+
+
+def swept_factors(records):
+    """Factors that take more than one value over ``records``, in schema order."""
+    names = list(DERIVED_FACTORS) + [n for n in schema.PARAMS if n not in NOT_FACTORS]
+    return [n for n in names if len({factor_value(r, n) for r in records}) > 1]
+
+
+def sweep_of(records, factor, factors):
+    """The rows of a one-at-a-time sweep of ``factor``: all other factors at their most common
+    value (the base setting). Falls back to every row when that leaves fewer than 2 values."""
+    base = {f: Counter(factor_value(r, f) for r in records).most_common(1)[0][0]
+            for f in factors if f != factor}
+    rows = [r for r in records if all(factor_value(r, f) == v for f, v in base.items())]
+    if len({factor_value(r, factor) for r in rows}) < 2:
+        return records
+    return rows
+
+
+def by_scene(records):
+    """{scene: records}, in first-appearance order."""
+    out = {}
+    for r in records:
+        out.setdefault(r["scene"], []).append(r)
+    return out
+
+
+def ci_sigma(record, key):
+    """Standard error of a fitted dimension from its 95% interval (None if there is none).
+
+    The interval is t-based with the fit's own degrees of freedom, which the summary does not
+    carry; dividing its width by 2*1.96 treats it as normal, which overstates the weight of a
+    fit with few points by at most the ratio t/1.96 (1.2 for 6 sizes).
+    """
+    lo, hi = record.get(key + "_ci95_lo"), record.get(key + "_ci95_hi")
+    if lo is None or hi is None or not hi > lo:
+        return None
+    return (hi - lo) / (2 * 1.96)
+
+
+def weighted_slope(x, y, sigma):
+    """Weighted least-squares line y = a + b x and the 95% interval of its slope b.
+
+    Parameters
+    ----------
+    x, y, sigma : array_like, shape (n,)
+        Abscissae, ordinates and the ordinates' standard errors (> 0); n >= 3.
+
+    Returns
+    -------
+    dict
+        ``slope``, ``intercept``, ``ci95`` [lo, hi], ``n``. The covariance is scaled by the
+        reduced chi-square, so scatter between seeds beyond the per-row errors widens the
+        interval (t-distribution, n - 2 degrees of freedom).
+    """
+    from scipy import stats
+
+    x, y, sigma = (np.asarray(v, dtype=float) for v in (x, y, sigma))
+    n = x.size
+    if n < 3:
+        raise ValueError("a slope with an interval needs at least 3 rows, got %d" % n)
+    if np.ptp(x) == 0:
+        raise ValueError("all rows have the same porosity: no slope")
+    w = 1.0 / sigma ** 2
+    xm, ym = np.sum(w * x) / np.sum(w), np.sum(w * y) / np.sum(w)
+    sxx = np.sum(w * (x - xm) ** 2)
+    slope = np.sum(w * (x - xm) * (y - ym)) / sxx
+    intercept = ym - slope * xm
+    chi2_red = np.sum(w * (y - intercept - slope * x) ** 2) / (n - 2)
+    se = math.sqrt(chi2_red / sxx)
+    half = stats.t.ppf(0.975, n - 2) * se
+    return {"slope": float(slope), "intercept": float(intercept),
+            "ci95": [float(slope - half), float(slope + half)], "n": int(n)}
+
+
+def verdict(fit, claimed_sign):
+    """'confirmed', 'contradicted' or 'not resolved': where the slope's 95% interval lies."""
+    lo, hi = fit["ci95"]
+    if claimed_sign * lo > 0 and claimed_sign * hi > 0:
+        return "confirmed"
+    if claimed_sign * lo < 0 and claimed_sign * hi < 0:
+        return "contradicted"
+    return "not resolved"
+
+
+def trends(records):
+    """For each scene (and all rows together) and each dimension: the slope against porosity.
+
+    Returns
+    -------
+    list of dict
+        ``group``, ``dimension`` (key), and either ``fit`` and ``verdict`` or ``reason``.
+    """
+    groups = list(by_scene(records).items())
+    if len(groups) > 1:
+        groups.append(("all rows", records))
+    out = []
+    for group, rows in groups:
+        for key, sign in CLAIMED_SIGN.items():
+            use = [r for r in rows if r.get(key) is not None and ci_sigma(r, key)]
+            entry = {"group": group, "dimension": key}
+            try:
+                entry["fit"] = weighted_slope([r["porosity"] for r in use],
+                                              [r[key] for r in use],
+                                              [ci_sigma(r, key) for r in use])
+                entry["verdict"] = verdict(entry["fit"], sign)
+            except ValueError as exc:
+                entry["reason"] = str(exc)
+                entry["verdict"] = "not resolved"
+            out.append(entry)
+    return out
+
+
+# --- figures -----------------------------------------------------------------------------
+
+def read_spheres(path):
+    """Centres (n, 3) and radii (n,) in metres from a packing.csv (header id,x,y,z,r)."""
+    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    return data[:, 1:4], data[:, 4]
+
+
+def figure_deposit_3d(run_dir, title, path):
+    """3-D scatter of a deposit's spheres, marker area from the radius, colour the height."""
+    plt = _plt()
+    centres, radii = read_spheres(os.path.join(run_dir, "packing.csv"))
+    fig = plt.figure(figsize=(6.4, 5.2))
+    ax = fig.add_subplot(projection="3d")
+    span = float(np.ptp(centres, axis=0).max() + 2 * radii.max())
+    # marker diameter in points ~ sphere diameter as a fraction of the ~300-point wide axes
+    size_pt = (2 * radii / span * 300.0) ** 2
+    mm = centres * 1e3
+    sc = ax.scatter(mm[:, 0], mm[:, 1], mm[:, 2], s=size_pt, c=mm[:, 2], cmap="viridis",
+                    edgecolors="none", alpha=0.9, depthshade=True)
+    mid = 0.5 * (mm.max(axis=0) + mm.min(axis=0))
+    half = 0.5 * span * 1e3
+    ax.set(xlim=(mid[0] - half, mid[0] + half), ylim=(mid[1] - half, mid[1] + half),
+           zlim=(mid[2] - half, mid[2] + half), xlabel="x (mm)", ylabel="y (mm)",
+           zlabel="z (mm)")
+    ax.set_box_aspect((1, 1, 1))
+    ax.view_init(elev=25, azim=-60)
+    fig.colorbar(sc, ax=ax, shrink=0.6, pad=0.12, label="height z (mm)")
+    ax.set_title("%s: %d spheres" % (title, len(radii)), fontsize=10)
+    return _save(fig, path)
+
+
+def _scatter_mean(ax, xs, ys, color, marker, label):
+    """Every row as a point, and the mean +- sd over rows sharing an abscissa (the seeds)."""
+    ax.plot(xs, ys, marker, color=color, alpha=0.35, ms=4, ls="none")
+    levels = sorted(set(xs))
+    means = [np.mean([y for x, y in zip(xs, ys) if x == v]) for v in levels]
+    sds = [np.std([y for x, y in zip(xs, ys) if x == v], ddof=1)
+           if xs.count(v) > 1 else 0.0 for v in levels]
+    ax.errorbar(levels, means, yerr=sds, color=color, marker=marker, capsize=3, label=label)
+
+
+def figure_against_factors(records, key, ylabel, path, factors=None):
+    """One panel per swept factor: ``key`` against the factor, one colour per scene."""
+    plt = _plt()
+    groups = by_scene(records)
+    factors = factors or sorted({f for rows in groups.values() for f in swept_factors(rows)},
+                                key=lambda f: (list(DERIVED_FACTORS) + list(schema.PARAMS))
+                                .index(f))
+    if not factors:
+        return None
+    ncol = min(3, len(factors))
+    nrow = math.ceil(len(factors) / ncol)
+    fig, axes = plt.subplots(nrow, ncol, figsize=(4.3 * ncol, 3.4 * nrow), squeeze=False)
+    for ax, factor in zip(axes.flat, factors):
+        for scene, rows in groups.items():
+            local = [f for f in swept_factors(rows)]
+            if factor not in local:
+                continue
+            rows = [r for r in sweep_of(rows, factor, local) if r.get(key) is not None]
+            color, marker = SCENE_STYLE.get(scene, ("tab:gray", "^"))
+            _scatter_mean(ax, [factor_value(r, factor) for r in rows], [r[key] for r in rows],
+                          color, marker, scene)
+        ax.set_xlabel(factor_label(factor))
+        ax.set_ylabel(ylabel)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    for ax in list(axes.flat)[len(factors):]:
+        ax.set_visible(False)
+    fig.suptitle("%s against each swept factor (other factors at their base value; "
+                 "points: rows, bars: mean +- sd over seeds)" % ylabel, fontsize=10)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def figure_dimensions_vs_porosity(records, fits, path):
+    """Both dimensions against porosity, 95% error bars, the weighted fit line per scene."""
+    plt = _plt()
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    for ax, key in zip(axes, CLAIMED_SIGN):
+        for scene, rows in by_scene(records).items():
+            rows = [r for r in rows if r.get(key) is not None]
+            if not rows:
+                continue
+            color, marker = SCENE_STYLE.get(scene, ("tab:gray", "^"))
+            x = np.array([r["porosity"] for r in rows])
+            y = np.array([r[key] for r in rows])
+            lo = np.array([r[key + "_ci95_lo"] if r[key + "_ci95_lo"] is not None else r[key]
+                           for r in rows])
+            hi = np.array([r[key + "_ci95_hi"] if r[key + "_ci95_hi"] is not None else r[key]
+                           for r in rows])
+            ax.errorbar(x, y, yerr=[y - lo, hi - y], fmt=marker, color=color, capsize=2,
+                        ms=4, alpha=0.8, label=scene)
+            fit = next((f["fit"] for f in fits if f["group"] == scene and f["dimension"] == key
+                        and "fit" in f), None)
+            if fit:
+                xs = np.linspace(x.min(), x.max(), 2)
+                ax.plot(xs, fit["intercept"] + fit["slope"] * xs, "-", color=color,
+                        label="%s fit: slope %.3g [%.3g, %.3g]" % (scene, fit["slope"],
+                                                                 *fit["ci95"]))
+        ax.set_xlabel("porosity (-)")
+        ax.set_ylabel(DIMENSION_LABEL[key] + " (-)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.suptitle("Fractal dimensions against porosity (bars: 95% interval of each row's "
+                 "box-count fit; lines: weighted least squares)", fontsize=10)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def figure_boxcount_fits(examples, path):
+    """log N(s) against log s of each example row's two box counts, fitted range marked."""
+    plt = _plt()
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    for ax, key in zip(axes, CLAIMED_SIGN):
+        for scene, record in examples.items():
+            fit = read_json(os.path.join(record["run_dir"], "analysis.json")).get(key)
+            if not isinstance(fit, dict) or not fit.get("sizes"):
+                continue
+            color, marker = SCENE_STYLE.get(scene, ("tab:gray", "^"))
+            sizes, counts = np.asarray(fit["sizes"], float), np.asarray(fit["counts"], float)
+            s_lo, s_hi = fit.get("fit_range", (sizes.min(), sizes.max()))
+            inside = (sizes >= s_lo) & (sizes <= s_hi)
+            ax.loglog(sizes[~inside], counts[~inside], marker, mfc="none", color=color)
+            ax.loglog(sizes[inside], counts[inside], marker, color=color,
+                      label="%s (%s): D = %.3f" % (scene, record["description"],
+                                                   fit["dimension"]))
+            c = np.polyfit(np.log(sizes[inside]), np.log(counts[inside]), 1)
+            ss = np.array([s_lo, s_hi], float)
+            ax.loglog(ss, np.exp(np.polyval(c, np.log(ss))), "-", color=color, lw=1)
+        ax.set_xlabel("box size s (px, profile units for the surface)")
+        ax.set_ylabel("boxes N(s)")
+        ax.set_title(DIMENSION_LABEL[key] + ": filled = fitted range", fontsize=10)
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+# --- the page ----------------------------------------------------------------------------
+
+def _fmt(value, digits=3):
+    if value is None:
+        return ""
+    if isinstance(value, float):
+        return "%.*g" % (digits + 1, value) if value else "0"
+    return html.escape(str(value))
+
+
+def _img(fig_dir, path, caption):
+    rel = os.path.relpath(path, os.path.dirname(fig_dir))
+    return ('<figure><img src="%s" alt="%s"><figcaption>%s</figcaption></figure>'
+            % (html.escape(rel), html.escape(caption), caption))
+
+
+def _trend_table(fits):
+    lines = ["<table><tr><th>rows</th><th>dimension</th><th>slope d(D)/d(porosity)</th>"
+             "<th>95% interval</th><th>n</th><th>claimed sign</th><th>verdict</th></tr>"]
+    for f in fits:
+        sign = "negative" if CLAIMED_SIGN[f["dimension"]] < 0 else "positive"
+        if "fit" in f:
+            cells = (_fmt(f["fit"]["slope"]), "[%s, %s]" % tuple(_fmt(v) for v in f["fit"]["ci95"]),
+                     str(f["fit"]["n"]))
+        else:
+            cells = ("", html.escape(f["reason"]), "")
+        lines.append('<tr><td>%s</td><td>%s</td><td>%s</td><td>%s</td><td>%s</td><td>%s</td>'
+                     '<td class="%s">%s</td></tr>'
+                     % ((html.escape(f["group"]), DIMENSION_LABEL[f["dimension"]]) + cells
+                        + (sign, f["verdict"].replace(" ", "-"), f["verdict"])))
+    lines.append("</table>")
+    return "\n".join(lines)
+
+
+def _rows_table(records, factors):
+    cols = [("description", "row"), ("status", "status"), ("scene", "scene")]
+    cols += [(f, factor_label(f)) for f in factors]
+    cols += [("porosity", "porosity"), ("fd_pore_contour", "D pore contour"),
+             ("fd_surface_profile", "D surface profile"), ("coordination_number", "coord."),
+             ("run_time_s", "run time"), ("message", "message")]
+    out = ["<table class='rows'><tr>%s</tr>" % "".join("<th>%s</th>" % html.escape(c[1])
+                                                      for c in cols)]
+    for r in records:
+        cells = []
+        for key, _ in cols:
+            if key == "run_time_s":
+                v = format_duration(r[key]) if r.get(key) is not None else ""
+            elif key in DERIVED_FACTORS or key in schema.PARAMS:
+                v = _fmt(factor_value(r, key))
+            else:
+                v = _fmt(r.get(key))
+            cells.append("<td>%s</td>" % v)
+        out.append('<tr class="%s">%s</tr>' % (r["status"], "".join(cells)))
+    out.append("</table>")
+    return "\n".join(out)
+
+
+CSS = """body{font-family:sans-serif;max-width:1180px;margin:1.5em auto;color:#222;line-height:1.4}
+h1{font-size:1.6em}h2{border-bottom:1px solid #ccc;padding-bottom:.2em;margin-top:1.6em}
+table{border-collapse:collapse;margin:.6em 0;font-size:.88em}td,th{border:1px solid #ccc;
+padding:.2em .5em;text-align:left}th{background:#f3f3f3}figure{margin:1em 0}
+img{max-width:100%;border:1px solid #eee}figcaption{font-size:.9em;color:#555}
+.confirmed{color:#070;font-weight:bold}.contradicted{color:#b00;font-weight:bold}
+.not-resolved{color:#a60;font-weight:bold}tr.failed,tr.analysis_failed,tr.not_run{background:#fee}
+tr.time_limit{background:#ffd}.gallery{display:flex;flex-wrap:wrap;gap:1em}
+.gallery figure{flex:1 1 45%}"""
+
+
+def write_report(out_dir, records, title="study"):
+    """Write DIR/report.html and DIR/figures/*.png from the summary records.
+
+    Parameters
+    ----------
+    out_dir : str
+        The study directory.
+    records : list of dict
+        studies.runner.row_record of every row, in table order.
+    title : str
+        Shown as the page's heading (the table's file name).
+
+    Returns
+    -------
+    str
+        Path of report.html.
+    """
+    fig_dir = os.path.join(out_dir, "figures")
+    os.makedirs(fig_dir, exist_ok=True)
+    good = analysed(records)
+    statuses = Counter(r["status"] for r in records)
+    parts = ["<h1>Fouling deposit study: %s</h1>" % html.escape(title),
+             "<p>%d rows: %s. Each row is one YADE deposit (rows/&lt;row&gt;/), analysed on its "
+             "planar sections; numbers are in summary.csv.</p>"
+             % (len(records), ", ".join("%d %s" % (n, s) for s, n in statuses.most_common()))]
+    if not good:
+        parts.append("<p><b>No row has an analysed deposit yet: nothing to plot.</b></p>")
+    else:
+        examples = {}
+        for r in good:
+            examples.setdefault(r["scene"], r)
+        fits = trends(good)
+        parts.append("<h2>Porosity and the fractal dimensions</h2>"
+                     "<p>The model authors' claim: <i>%s</i>. It says d(D)/d(porosity) &lt; 0 "
+                     "for the pore contour and &gt; 0 for the surface profile. The claim is "
+                     "<b>confirmed</b> when the slope's 95%% interval lies on its side of zero, "
+                     "<b>contradicted</b> when it lies on the other side, <b>not resolved</b> "
+                     "when it contains zero.</p>" % CLAIM)
+        parts.append(_trend_table(fits))
+        parts.append(_img(fig_dir, figure_dimensions_vs_porosity(
+            good, fits, os.path.join(fig_dir, "dimensions_vs_porosity.png")),
+            "Pore-contour and surface-profile box-count dimensions against porosity."))
+        factors = sorted({f for rows in by_scene(good).values() for f in swept_factors(rows)},
+                         key=lambda f: (list(DERIVED_FACTORS) + list(schema.PARAMS)).index(f))
+        if factors:
+            parts.append("<h2>What moves porosity</h2>")
+            parts.append(_img(fig_dir, figure_against_factors(
+                good, "porosity", "porosity (-)", os.path.join(fig_dir, "porosity_vs_factors.png"),
+                factors), "Porosity against each swept factor."))
+        if "d_mean_um" in factors or "d_spread" in factors:
+            diam = [f for f in ("d_mean_um", "d_spread") if f in factors]
+            parts.append("<h2>The particle diameter</h2>")
+            for key in ("porosity",) + tuple(CLAIMED_SIGN):
+                label = "porosity" if key == "porosity" else DIMENSION_LABEL[key]
+                parts.append(_img(fig_dir, figure_against_factors(
+                    good, key, label, os.path.join(fig_dir, "diameter_%s.png" % key), diam),
+                    "%s against the mean diameter and the spread of diameters." %
+                    label.capitalize()))
+        parts.append("<h2>Deposits, sections and box counts</h2><div class='gallery'>")
+        for scene, r in examples.items():
+            parts.append(_img(fig_dir, figure_deposit_3d(
+                r["run_dir"], "%s (%s)" % (scene, r["description"]),
+                os.path.join(fig_dir, "deposit_3d_%s.png" % r["description"])),
+                "3-D view of row %s (%s): spheres to scale, coloured by height."
+                % (r["description"], scene)))
+            for name in sorted(os.listdir(r["run_dir"])):
+                if name.endswith(".png"):
+                    copy = os.path.join(fig_dir, "%s__%s" % (r["description"], name))
+                    shutil.copyfile(os.path.join(r["run_dir"], name), copy)
+                    parts.append(_img(fig_dir, copy, "Row %s: %s (from the row's analysis)."
+                                      % (r["description"], name[:-4].replace("_", " "))))
+        parts.append("</div>")
+        parts.append(_img(fig_dir, figure_boxcount_fits(
+            examples, os.path.join(fig_dir, "boxcount_fits.png")),
+            "Box counts of the example rows: log N(s) against log s; the dimension is minus the "
+            "slope over the filled points."))
+    parts.append("<h2>Rows</h2>")
+    parts.append(_rows_table(records, swept_factors(records) if records else []))
+    page = ("<!DOCTYPE html>\n<html><head><meta charset='utf-8'><title>%s</title><style>%s"
+            "</style></head><body>\n%s\n</body></html>\n"
+            % (html.escape(title), CSS, "\n".join(parts)))
+    path = os.path.join(out_dir, "report.html")
+    write_atomic(path, page)
+    return path

@@ -1,0 +1,542 @@
+"""The study runner: read and check a yade-batch table, run its rows, resume, summarise.
+
+A study directory ``DIR`` holds::
+
+    DIR/rows/<description>/   one finished row: packing.csv, scene.json, VTK, yade.log,
+                              analysis.json, the analysis figures, row.json
+    DIR/failed/<description>/ the last failed attempt at a row (its log and status.json)
+    DIR/.staging/             rows in progress; a row directory appears in rows/ only by one
+                              rename of a complete staging directory
+    DIR/summary.csv, DIR/report.html, DIR/figures/*.png
+
+A row is finished exactly when ``DIR/rows/<description>/analysis.json`` exists, so a study stopped
+at any moment (even by SIGKILL) and started again reruns only the rows that had not finished.
+
+The table format is yade-batch's (``yade-batch TABLE yade_scripts/deposit.py`` runs the same table):
+``#`` starts a comment, the first non-empty line names the columns, ``=`` repeats the value of the
+row above, ``*`` leaves the parameter at its default, values are Python literals (strings quoted).
+The ``description`` column names each row; the special columns ``!THREADS`` and
+``!OMP_NUM_THREADS`` give a row's YADE threads. Every other column must be a parameter of
+``fouling.schema``.
+"""
+
+import ast
+import csv
+import fcntl
+import io
+import json
+import os
+import re
+import secrets
+import shutil
+import socket
+import time
+import traceback
+from dataclasses import dataclass
+
+from fouling import schema
+from fouling.errors import UserError
+
+THREAD_COLUMNS = ("!THREADS", "!OMP_NUM_THREADS")
+# A description names a directory and yade-batch's log file: no separators, no leading dot.
+DESCRIPTION_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.=+-]*$")
+
+STATUS_OK = "ok"
+STATUS_TIME_LIMIT = "time_limit"   # the deposit stopped at a time limit; analysed, not at rest
+STATUS_FAILED = "failed"           # the simulation failed: no deposit
+STATUS_ANALYSIS_FAILED = "analysis_failed"
+
+
+@dataclass(frozen=True)
+class Row:
+    """One row of a study table.
+
+    Attributes
+    ----------
+    line : int
+        Line number in the table file (1-based, as an editor and yade-batch show it).
+    description : str
+        The row's name: its directory under ``DIR/rows`` and its yade-batch log name.
+    values : dict
+        The parameters the row sets (checked and typed); columns holding ``*`` are absent.
+    params : dict
+        Every parameter of the run (``schema.resolve(values)``).
+    threads : int
+        YADE threads for this row (``!THREADS`` column, default 1).
+    """
+
+    line: int
+    description: str
+    values: dict
+    params: dict
+    threads: int = 1
+
+
+def _table_error(path, line, message, row=None, column=None):
+    where = "%s line %d" % (path, line)
+    if row is not None:
+        where += ", row %r" % row
+    if column is not None:
+        where += ", column %s" % column
+    return UserError("%s: %s" % (where, message))
+
+
+def _raw_lines(path):
+    """(line number, cell list) of every non-empty line, comments removed as yade-batch does."""
+    try:
+        with open(path) as f:
+            text = f.read()
+    except OSError as exc:
+        raise UserError("cannot read table %s: %s" % (path, exc.strerror or exc)) from None
+    out = []
+    for number, line in enumerate(text.splitlines(), start=1):
+        cells = re.sub(r"\s*#.*", "", line).split()
+        if cells:
+            out.append((number, cells))
+    return out
+
+
+def _check_columns(path, line, headings):
+    if "description" not in headings:
+        raise _table_error(path, line, "no description column: add one naming each row (the "
+                           "row's folder DIR/rows/<description> and its yade-batch log)")
+    seen = set()
+    for name in headings:
+        if name in seen:
+            raise _table_error(path, line, "column %s appears twice" % name)
+        seen.add(name)
+        if name == "description" or name in THREAD_COLUMNS:
+            continue
+        if name.startswith("!") or name.endswith("!"):
+            raise _table_error(path, line, "special column %s is not supported: allowed "
+                               "description, %s and parameters (fouling params lists them)"
+                               % (name, ", ".join(THREAD_COLUMNS)))
+        if name not in schema.PARAMS:
+            raise _table_error(path, line, "unknown column %s: allowed description, %s and "
+                               "parameters (fouling params lists them)"
+                               % (name, ", ".join(THREAD_COLUMNS)))
+
+
+def _literal(path, line, description, column, text):
+    try:
+        return ast.literal_eval(text)
+    except (ValueError, SyntaxError):
+        raise _table_error(path, line, "%s is not a Python literal (numbers as 3e-05, strings "
+                           "quoted: 'tube', booleans True/False)" % text,
+                           description, column) from None
+
+
+def _parse_row(path, line, headings, cells):
+    raw = dict(zip(headings, cells))
+    description = raw["description"]
+    if not DESCRIPTION_RE.match(description):
+        raise _table_error(path, line, "description %r: allowed letters, digits and _ . = + - "
+                           "(not starting with . or -), no quotes" % description)
+    values, threads = {}, 1
+    for column, text in raw.items():
+        if column == "description" or text == "*":
+            continue
+        value = _literal(path, line, description, column, text)
+        if column in THREAD_COLUMNS:
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise _table_error(path, line, "%s: allowed an integer >= 1" % text,
+                                   description, column)
+            threads = value
+            continue
+        try:
+            values[column] = schema.check_value(column, value)
+        except schema.ParamError as exc:
+            raise _table_error(path, line, str(exc), description, column) from None
+    try:
+        params = schema.resolve(values)
+    except schema.ParamError as exc:
+        raise _table_error(path, line, str(exc), description) from None
+    return Row(line, description, values, params, threads)
+
+
+def read_table(path):
+    """Read and check a whole study table before anything runs.
+
+    Parameters
+    ----------
+    path : str
+        A yade-batch table (see the module docstring).
+
+    Returns
+    -------
+    list of Row
+        In table order.
+
+    Raises
+    ------
+    UserError
+        One line naming the file, line, row and column of the first problem: an unknown column,
+        a bad value, a wrong number of cells, a repeated or unsafe description, an ``=`` with no
+        row above.
+    """
+    lines = _raw_lines(path)
+    if not lines:
+        raise UserError("%s: empty table: the first non-comment line names the columns" % path)
+    head_line, headings = lines[0]
+    _check_columns(path, head_line, headings)
+    if len(lines) == 1:
+        raise UserError("%s: the table has columns but no rows" % path)
+    rows, previous, lines_of = [], None, {}
+    for line, cells in lines[1:]:
+        if len(cells) != len(headings):
+            raise _table_error(path, line, "%d cells for %d columns (%s)"
+                               % (len(cells), len(headings), " ".join(headings)))
+        for i, text in enumerate(cells):
+            if text == "=":
+                if previous is None:
+                    raise _table_error(path, line, "'=' repeats the row above, but this is the "
+                                       "first row", column=headings[i])
+                cells[i] = previous[i]
+        previous = cells
+        row = _parse_row(path, line, headings, cells)
+        if row.description in lines_of:
+            raise _table_error(path, line, "description %r repeats line %d: each row needs its "
+                               "own" % (row.description, lines_of[row.description]))
+        lines_of[row.description] = line
+        rows.append(row)
+    return rows
+
+
+# --- the study directory -------------------------------------------------------------------
+
+def rows_dir(out_dir):
+    return os.path.join(out_dir, "rows")
+
+
+def failed_dir(out_dir):
+    return os.path.join(out_dir, "failed")
+
+
+def staging_dir(out_dir):
+    return os.path.join(out_dir, ".staging")
+
+
+def is_finished(out_dir, description):
+    """True when the row's analysis.json exists: the row's results are complete."""
+    return os.path.isfile(os.path.join(rows_dir(out_dir), description, "analysis.json"))
+
+
+def write_atomic(path, text):
+    """Write ``text`` to ``path`` through a temporary name and one rename."""
+    tmp = "%s.tmp-%d-%s" % (path, os.getpid(), secrets.token_hex(4))
+    with open(tmp, "w") as f:
+        f.write(text)
+    os.replace(tmp, path)
+
+
+def read_json(path):
+    with open(path) as f:
+        return json.load(f)
+
+
+def _same_params(stored, params):
+    """The first parameter whose stored value differs from ``params`` (None if all agree)."""
+    for name, value in params.items():
+        if stored.get(name) != value:
+            return name
+    return None
+
+
+def check_resumable(out_dir, rows):
+    """Refuse to resume when a finished row was run with other parameters than the table's.
+
+    Raises
+    ------
+    UserError
+        Naming the row, the parameter, both values, and what to do.
+    """
+    for row in rows:
+        path = os.path.join(rows_dir(out_dir), row.description, "row.json")
+        if not is_finished(out_dir, row.description) or not os.path.isfile(path):
+            continue
+        stored = read_json(path).get("params", {})
+        name = _same_params(stored, row.params)
+        if name is not None:
+            raise UserError("%s was run with %s=%r but the table now says %r: remove that folder "
+                            "to rerun the row, or use another --out"
+                            % (os.path.join(rows_dir(out_dir), row.description), name,
+                               stored.get(name), row.params[name]))
+
+
+class StudyLock:
+    """An exclusive lock on a study directory, so two studies never write one row twice.
+
+    The lock is an ``flock`` on ``DIR/.lock``: the kernel releases it when the process dies,
+    however it dies, so a killed study never leaves a stale lock.
+    """
+
+    def __init__(self, out_dir):
+        self.path = os.path.join(out_dir, ".lock")
+        self.fd = None
+
+    def __enter__(self):
+        self.fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(self.fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(self.fd)
+            raise UserError("another study is running in %s (it holds %s); wait for it or use "
+                            "another --out" % (os.path.dirname(self.path), self.path)) from None
+        return self
+
+    def __exit__(self, *exc):
+        os.close(self.fd)
+
+
+# --- one row, in a worker ------------------------------------------------------------------
+
+def simulate_deposit(params, run_dir, threads):
+    """Run the YADE deposit of ``params`` into ``run_dir`` (fouling.rundeposit.run_deposit)."""
+    from fouling.rundeposit import run_deposit
+    return run_deposit(params, run_dir, threads=threads)
+
+
+def analyze_deposit(run_dir):
+    """Analyse the deposit in ``run_dir``; writes analysis.json and figures there."""
+    from analysis.analyze import analyze_run
+    return analyze_run(run_dir)
+
+
+@dataclass(frozen=True)
+class RowTask:
+    """What a worker needs to run one row (picklable: plain data and module-level functions).
+
+    ``simulate(params, run_dir, threads)`` writes the deposit into run_dir and returns its
+    scene dict, raising UserError (exit_code 3: stopped at a time limit, files written);
+    ``analyze(run_dir)`` writes run_dir/analysis.json and returns its dict.
+    """
+
+    out_dir: str
+    description: str
+    line: int
+    params: dict
+    threads: int
+    simulate: object = simulate_deposit
+    analyze: object = analyze_deposit
+
+
+def _one_line(exc):
+    text = str(exc).strip().splitlines()
+    return text[0] if text else type(exc).__name__
+
+
+def _publish(staging, final):
+    """Move a complete staging directory to ``final``; False if another process got there first.
+
+    ``os.rename`` of a directory is atomic and refuses a non-empty target, so a row appears
+    complete or not at all, even with two writers racing.
+    """
+    if os.path.isdir(final):
+        shutil.rmtree(staging)
+        return os.path.isfile(os.path.join(final, "analysis.json"))
+    try:
+        os.rename(staging, final)
+    except OSError:
+        shutil.rmtree(staging, ignore_errors=True)
+        return os.path.isfile(os.path.join(final, "analysis.json"))
+    return True
+
+
+def execute_row(task):
+    """Run one row end to end: simulate, analyse, publish. Never raises for a row's failure.
+
+    Returns
+    -------
+    dict
+        ``description``, ``status`` (ok | time_limit | failed | analysis_failed), ``message``,
+        ``run_time_s`` (simulation and analysis, wall clock) and ``host`` (host:pid).
+    """
+    start = time.monotonic()
+    staging = os.path.join(staging_dir(task.out_dir), "%s.%d-%s" % (
+        task.description, os.getpid(), secrets.token_hex(4)))
+    os.makedirs(staging)
+    record = {"description": task.description, "line": task.line, "params": task.params,
+              "threads": task.threads, "status": STATUS_OK, "message": "",
+              "host": "%s:%d" % (socket.gethostname(), os.getpid())}
+    try:
+        try:
+            task.simulate(task.params, staging, task.threads)
+        except UserError as exc:
+            if getattr(exc, "exit_code", None) != 3:
+                raise
+            record.update(status=STATUS_TIME_LIMIT, message=_one_line(exc))
+        try:
+            task.analyze(staging)
+        except Exception as exc:  # noqa: BLE001 - a row's failure is recorded, the study goes on
+            record.update(status=STATUS_ANALYSIS_FAILED, message=_one_line(exc))
+    except Exception as exc:  # noqa: BLE001 - idem: YADE failures and internal errors alike
+        record.update(status=STATUS_FAILED, message=_one_line(exc))
+        if not isinstance(exc, (UserError, ValueError)):
+            record["traceback"] = traceback.format_exc()
+    record["run_time_s"] = time.monotonic() - start
+    finished = record["status"] in (STATUS_OK, STATUS_TIME_LIMIT)
+    name = "row.json" if finished else "status.json"
+    write_atomic(os.path.join(staging, name), json.dumps(record, indent=1, sort_keys=True))
+    if finished:
+        if _publish(staging, os.path.join(rows_dir(task.out_dir), task.description)):
+            shutil.rmtree(os.path.join(failed_dir(task.out_dir), task.description),
+                          ignore_errors=True)
+    else:
+        target = os.path.join(failed_dir(task.out_dir), task.description)
+        shutil.rmtree(target, ignore_errors=True)
+        os.rename(staging, target)
+    return {k: record[k] for k in ("description", "status", "message", "run_time_s", "host")}
+
+
+# --- the study -----------------------------------------------------------------------------
+
+def format_duration(seconds):
+    """``h:mm:ss`` of a duration in seconds."""
+    seconds = int(round(seconds))
+    return "%d:%02d:%02d" % (seconds // 3600, seconds % 3600 // 60, seconds % 60)
+
+
+def progress_line(done, total, result, elapsed_s, ran_now):
+    """The line printed when a row finishes.
+
+    Parameters
+    ----------
+    done, total : int
+        Rows finished (including those found finished at start) and rows in the table.
+    result : dict
+        The row's result from execute_row.
+    elapsed_s : float
+        Wall time since this invocation started running rows, s.
+    ran_now : int
+        Rows finished by this invocation (the ETA extrapolates their mean pace, which already
+        includes the parallelism).
+    """
+    remaining = total - done
+    eta = format_duration(elapsed_s / ran_now * remaining) if ran_now else "?"
+    text = "[%d/%d] %s: %s in %s; ETA %s" % (done, total, result["description"],
+                                            result["status"], format_duration(
+                                                result["run_time_s"]), eta)
+    if result["message"]:
+        text += " (%s)" % result["message"]
+    return text
+
+
+def _metric(analysis, key):
+    value = analysis.get(key)
+    return value.get("dimension") if isinstance(value, dict) else value
+
+
+def row_record(out_dir, row):
+    """The summary record of one row: status, results, run time and every parameter.
+
+    Rows never attempted get status ``not_run``; a failed row's record carries its message.
+    """
+    record = {"description": row.description, "line": row.line, "status": "not_run",
+              "message": ""}
+    base = os.path.join(rows_dir(out_dir), row.description)
+    if is_finished(out_dir, row.description):
+        info = read_json(os.path.join(base, "row.json"))
+        analysis = read_json(os.path.join(base, "analysis.json"))
+        scene_path = os.path.join(base, "scene.json")
+        scene = read_json(scene_path) if os.path.isfile(scene_path) else {}
+        record.update(status=info["status"], message=info.get("message", ""),
+                      run_time_s=info.get("run_time_s"), run_dir=base)
+        for key in SUMMARY_FITS:
+            fit = analysis.get(key)
+            record[key] = _metric(analysis, key)
+            ci = fit.get("ci95") if isinstance(fit, dict) else None
+            record[key + "_ci95_lo"], record[key + "_ci95_hi"] = ci if ci else (None, None)
+        for key in SUMMARY_VALUES:
+            record[key] = _metric(analysis, key)
+        record["deposited"] = scene.get("counts", {}).get("deposited")
+        for key in SUMMARY_SCENE:
+            record[key] = scene.get(key)
+    elif os.path.isfile(os.path.join(failed_dir(out_dir), row.description, "status.json")):
+        info = read_json(os.path.join(failed_dir(out_dir), row.description, "status.json"))
+        record.update(status=info["status"], message=info.get("message", ""),
+                      run_time_s=info.get("run_time_s"))
+    record.update(row.params)
+    return record
+
+
+SUMMARY_FITS = ("fd_pore_contour", "fd_surface_profile")
+SUMMARY_VALUES = ("porosity", "fd_surface_profile_higuchi", "specific_surface_per_m",
+                  "mean_solid_chord_m", "mean_pore_chord_m", "contiguity",
+                  "coordination_number")
+SUMMARY_SCENE = ("capture_efficiency", "stop_reason", "wall_time_s", "sim_time_s")
+
+
+def summary_columns():
+    """Column order of summary.csv: name, status, results, run time, then every parameter."""
+    fits = [c for key in SUMMARY_FITS for c in (key, key + "_ci95_lo", key + "_ci95_hi")]
+    return (["description", "line", "status"] + ["porosity"] + fits
+            + list(SUMMARY_VALUES[1:]) + ["deposited"] + list(SUMMARY_SCENE)
+            + ["run_time_s", "message"] + list(schema.PARAMS))
+
+
+def summary_csv(records):
+    """summary.csv text: a header and one line per record (empty cell = no value)."""
+    out = io.StringIO()
+    writer = csv.DictWriter(out, fieldnames=summary_columns(), extrasaction="ignore",
+                            lineterminator="\n")
+    writer.writeheader()
+    for record in records:
+        writer.writerow({k: ("" if v is None else repr(v) if isinstance(v, float) else v)
+                         for k, v in record.items()})
+    return out.getvalue()
+
+
+def run_study(table, out_dir, jobs=1, backend="local", scheduler=None, simulate=simulate_deposit,
+              analyze=analyze_deposit, report=True, log=print):
+    """Run every unfinished row of a study table, then write summary.csv and report.html.
+
+    Parameters
+    ----------
+    table : str
+        Path of the yade-batch table; checked whole before anything runs.
+    out_dir : str
+        The study directory (created if missing).
+    jobs : int
+        Local backend: rows run at once (each one YADE process).
+    backend : {"local", "dask"}
+    scheduler : str, optional
+        Dask scheduler address (``tcp://host:8786``); required for the dask backend.
+    simulate, analyze : callable
+        The row's simulation and analysis (see RowTask); the defaults run YADE and the analysis.
+    report : bool
+        Write report.html and figures (summary.csv is always written).
+    log : callable
+        Receives each progress line.
+
+    Returns
+    -------
+    list of dict
+        The summary records, one per row in table order.
+    """
+    from studies import backends
+
+    rows = read_table(table)
+    if backend not in backends.BACKENDS:
+        raise UserError("backend %r: allowed %s" % (backend, "|".join(backends.BACKENDS)))
+    os.makedirs(out_dir, exist_ok=True)
+    with StudyLock(out_dir):
+        check_resumable(out_dir, rows)
+        shutil.rmtree(staging_dir(out_dir), ignore_errors=True)  # leftovers of a killed study
+        for path in (rows_dir(out_dir), failed_dir(out_dir), staging_dir(out_dir)):
+            os.makedirs(path, exist_ok=True)
+        todo = [r for r in rows if not is_finished(out_dir, r.description)]
+        done = len(rows) - len(todo)
+        if done:
+            log("%d of %d rows already finished in %s: skipped" % (done, len(rows), out_dir))
+        tasks = [RowTask(os.path.abspath(out_dir), r.description, r.line, r.params, r.threads,
+                         simulate, analyze) for r in todo]
+        start, ran = time.monotonic(), 0
+        for result in backends.BACKENDS[backend](tasks, jobs=jobs, scheduler=scheduler):
+            done, ran = done + 1, ran + 1
+            log(progress_line(done, len(rows), result, time.monotonic() - start, ran))
+        records = [row_record(out_dir, r) for r in rows]
+        write_atomic(os.path.join(out_dir, "summary.csv"), summary_csv(records))
+        if report:
+            from studies.report import write_report
+            write_report(out_dir, records, title=os.path.basename(table))
+    return records

@@ -1,0 +1,92 @@
+"""Stand-ins for the YADE deposit and the analysis, for the study runner's tests.
+
+They write the same files as the real functions (packing.csv, scene.json, analysis.json, a PNG)
+with made-up numbers, in a few milliseconds, so the tests pin the runner's bookkeeping (resume,
+atomicity, summary, backends), not the physics. Their behaviour is steered by the row's
+parameters and by environment variables (inherited by pool and Dask worker processes):
+
+- ``STUDY_TEST_LOG``: a file each simulate() call appends ``<STUDY_TEST_RUN> <description>`` to,
+  so a test counts executions;
+- ``STUDY_TEST_SLEEP``: seconds each simulate() sleeps (a row long enough to be killed mid-run);
+- friction == FAIL_FRICTION: the simulation fails (UserError, exit code 1, no deposit);
+- friction == TIME_LIMIT_FRICTION: the simulation stops at a time limit (files written,
+  UserError with exit code 3), as run_deposit does.
+"""
+
+import json
+import os
+import time
+
+import numpy as np
+
+from fouling.errors import UserError
+
+FAIL_FRICTION = 1.5
+TIME_LIMIT_FRICTION = 1.25
+
+
+def _log_execution(run_dir):
+    path = os.environ.get("STUDY_TEST_LOG")
+    if path:
+        description = os.path.basename(run_dir).rsplit(".", 1)[0]
+        with open(path, "a") as f:  # one short append per line: atomic under O_APPEND
+            f.write("%s %s %d\n" % (os.environ.get("STUDY_TEST_RUN", "-"), description,
+                                    os.getpid()))
+
+
+def simulate(params, run_dir, threads):
+    """Write a small random packing and its scene.json into run_dir; return the scene dict."""
+    _log_execution(run_dir)
+    time.sleep(float(os.environ.get("STUDY_TEST_SLEEP", "0")))
+    if params["friction"] == FAIL_FRICTION:
+        with open(os.path.join(run_dir, "yade.log"), "w") as f:
+            f.write("stand-in failure\n")
+        raise UserError("YADE exited with code 1 (stand-in failure)", exit_code=1)
+    rng = np.random.default_rng(params["seed"])
+    n = 60
+    r = rng.uniform(params["d_min"], params["d_max"], n) / 2
+    xyz = rng.uniform(0, params["section_length"], (n, 3))
+    data = np.column_stack([np.arange(n), xyz, r])
+    np.savetxt(os.path.join(run_dir, "packing.csv"), data, delimiter=",", fmt="%.17g",
+               header="id,x,y,z,r", comments="")
+    stopped = params["friction"] == TIME_LIMIT_FRICTION
+    scene = {"params": params, "counts": {"fed": n + 5, "deposited": n},
+             "capture_efficiency": n / (n + 5.0), "stop_reason": "wall_time" if stopped else "rest",
+             "complete": not stopped, "wall_time_s": 1.0, "sim_time_s": 1e-3, "seed": params["seed"]}
+    with open(os.path.join(run_dir, "scene.json"), "w") as f:
+        json.dump(scene, f)
+    if stopped:
+        raise UserError("stopped at max_wall_time before rest", exit_code=3)
+    return scene
+
+
+def fake_fit(dimension, half_width):
+    """A box-count fit dict as FractalFit.to_dict gives it, on counts of exact slope -D."""
+    sizes = [2.0, 4.0, 8.0, 16.0, 32.0, 64.0]
+    return {"dimension": dimension, "ci95": [dimension - half_width, dimension + half_width],
+            "r2": 0.999, "sizes": sizes, "counts": [1e6 * s ** -dimension for s in sizes],
+            "fit_range": [2.0, 32.0], "offset_sd": 0.01, "method": "stand-in"}
+
+
+def analyze(run_dir):
+    """Write analysis.json with porosity and dimensions made from the parameters, and a PNG."""
+    with open(os.path.join(run_dir, "scene.json")) as f:
+        params = json.load(f)["params"]
+    noise = np.random.default_rng(params["seed"] + 1000).normal(0.0, 0.01, 3)
+    porosity = 0.35 + 0.4 * params["restitution"] + 2e3 * params["d_min"] + noise[0]
+    result = {"porosity": porosity,
+              "fd_pore_contour": fake_fit(1.6 - 0.5 * porosity + noise[1], 0.02),
+              "fd_surface_profile": fake_fit(1.1 + 0.4 * porosity + noise[2], 0.03),
+              "fd_surface_profile_higuchi": {"dimension": 1.3, "ci95": [1.25, 1.35]},
+              "specific_surface_per_m": 1e5, "mean_solid_chord_m": 3e-5,
+              "mean_pore_chord_m": 2e-5, "contiguity": 0.2, "coordination_number": 4.0}
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(3, 2))
+    ax.set_title("stand-in section")
+    fig.savefig(os.path.join(run_dir, "section.png"))
+    plt.close(fig)
+    with open(os.path.join(run_dir, "analysis.json"), "w") as f:
+        json.dump(result, f)
+    return result
