@@ -17,6 +17,7 @@ from fouling.errors import UserError
 # and returns the exit code.
 COMMAND_MODULES = [
     "fouling.commands.params",
+    "fouling.commands.study",
 ]
 
 
