@@ -13,6 +13,9 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from fouling.errors import UserError
 from studies.runner import STATUS_FAILED, execute_row
 
+# How long the Dask client waits for the scheduler to answer before giving up.
+CONNECT_TIMEOUT = "20s"
+
 
 def _lost(task, exc):
     """The result of a row whose worker died or could not run it at all."""
@@ -83,7 +86,7 @@ def run_dask(tasks, jobs=None, scheduler=None):
         raise UserError("--backend dask needs the distributed package: rerun ./install.sh") \
             from None
     try:
-        client = Client(scheduler, timeout="20s")
+        client = Client(scheduler, timeout=CONNECT_TIMEOUT)
     except (OSError, TimeoutError) as exc:
         raise UserError("cannot reach the Dask scheduler at %s: %s"
                         % (scheduler, str(exc).splitlines()[0] if str(exc) else
