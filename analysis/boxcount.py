@@ -1,0 +1,302 @@
+"""Box-counting dimension of a 2-D set, averaged over every grid placement.
+
+N(s) is the number of s x s boxes of a square grid that hold at least one pixel of the set.
+It depends on where the grid is laid; we count every one of the s**2 integer placements at
+once. Let B_s be the set dilated by an s x s box (pixel q is in B_s when the box whose corner
+is q holds a set pixel): the boxes of the grid with origin o are the pixels of B_s on the
+lattice o + s Z^2, so the s**2 placements partition B_s and their mean count is |B_s| / s**2
+(the Minkowski-Bouligand form of box counting). B_s comes from B_c, c = ceil(s / 2), by two
+shifted ORs (a box of side s is the union of two overlapping boxes of side c, in x then in
+y): every size costs a few passes over the image, powers of two and the sizes between alike.
+
+Boxes wholly inside the set are counted the same way on the background's dilation, and the
+default count weighs partly covered boxes by one half (see ``box_count_dimension``).
+
+The fit is ordinary least squares of ln N against ln(1/s) over a range chosen by rule, not by
+image: from ``s_min`` (above the finest drawn detail, 1-px lines) to ``extent / fit_stop``
+(well below the set's bounding-box extent, where N stops scaling because the whole set fits
+in a few boxes).
+"""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import stats
+
+# The sizes counted by default: powers of two and three times powers of two, a ladder with
+# steps of 1.5 and 4/3 (close to geometric, about 2.4 sizes per octave) whose every size s has
+# ceil(s / 2) on the ladder too, so each dilation is built from one already made.
+_LADDER = sorted({b << k for b in (1, 3) for k in range(31)})
+
+
+@dataclass(frozen=True)
+class FractalFit:
+    """A fitted fractal dimension and everything a log-log plot of it needs.
+
+    Attributes
+    ----------
+    dimension : float
+        Fitted D: minus the slope of ln N against ln s over the fitted sizes.
+    ci95 : tuple of float
+        (lo, hi) 95 % confidence interval of D from the t-distribution of the fitted slope.
+    r2 : float
+        Coefficient of determination of the fit.
+    sizes : ndarray, shape (k,)
+        Box sizes counted (px for images, profile units for profiles).
+    counts : ndarray, shape (k,)
+        N(s) for each size (a mean over grid placements: not always an integer).
+    fit_mask : ndarray of bool, shape (k,)
+        Which sizes entered the fit.
+    offset_sd : float
+        Standard deviation of D over individual grid placements (same fit, one placement at a
+        time): how much a single-grid count would move with the grid. 0 where not measured.
+    method : str
+        How N(s) was obtained.
+    """
+
+    dimension: float
+    ci95: tuple
+    r2: float
+    sizes: np.ndarray
+    counts: np.ndarray
+    fit_mask: np.ndarray
+    offset_sd: float
+    method: str
+
+    def to_dict(self):
+        """JSON-safe dict: dimension, ci95, r2, sizes, counts, fit_range, offset_sd, method."""
+        fitted = self.sizes[self.fit_mask]
+        return {"dimension": float(self.dimension),
+                "ci95": [float(self.ci95[0]), float(self.ci95[1])],
+                "r2": float(self.r2),
+                "sizes": [float(s) for s in self.sizes],
+                "counts": [float(n) for n in self.counts],
+                "fit_range": [float(fitted.min()), float(fitted.max())],
+                "offset_sd": float(self.offset_sd),
+                "method": self.method}
+
+
+def fit_power_law(sizes, counts, fit_mask):
+    """Least-squares slope of ln N against ln(1/s) over ``fit_mask``.
+
+    Returns
+    -------
+    dimension, (lo, hi), r2 : float, tuple, float
+        The slope, its 95 % t-interval, and R^2.
+    """
+    x = -np.log(np.asarray(sizes, dtype=float)[fit_mask])
+    y = np.log(np.asarray(counts, dtype=float)[fit_mask])
+    n = len(x)
+    if n < 3:
+        raise ValueError("too few box sizes in the fit range (%d, need at least 3): the image "
+                         "is too small for the fit range" % n)
+    if not np.all(np.isfinite(y)):
+        raise ValueError("a box count in the fit range is zero: the set is empty at that scale")
+    res = stats.linregress(x, y)
+    slope, se = float(res.slope), float(res.stderr)
+    half = float(stats.t.ppf(0.975, n - 2)) * se
+    r2 = float(res.rvalue ** 2) if np.ptp(y) > 0 else 1.0
+    if not math.isfinite(slope):
+        raise ValueError("the box counts do not define a slope")
+    return slope, (slope - half, slope + half), r2
+
+
+def _check_mask(mask):
+    mask = np.asarray(mask)
+    if mask.ndim != 2:
+        raise ValueError("the set must be a 2-D image, got an array of shape %s" % (mask.shape,))
+    if mask.dtype != bool:
+        if not np.issubdtype(mask.dtype, np.number) or not np.all(np.isfinite(mask)):
+            raise ValueError("the set must be a bool (or finite numeric) 2-D array")
+        mask = mask != 0
+    n_set = int(np.count_nonzero(mask))
+    if n_set == 0 or n_set == mask.size:
+        raise ValueError("the image holds a single phase (%s): a set needs both set and "
+                         "background pixels" % ("all background" if n_set == 0 else "all set"))
+    return mask
+
+
+def _bounding_box(mask):
+    """Rows and columns spanned by the True pixels: (r0, r1, c0, c1), half-open."""
+    rows = np.flatnonzero(mask.any(axis=1))
+    cols = np.flatnonzero(mask.any(axis=0))
+    return rows[0], rows[-1] + 1, cols[0], cols[-1] + 1
+
+
+def _widen(d, step, axis, in_place):
+    """OR of ``d`` and ``d`` shifted by ``step`` towards lower indices along ``axis``."""
+    out = d if in_place else d.copy()
+    if step < d.shape[axis]:
+        if axis == 0:
+            out[:-step] |= d[step:]
+        else:
+            out[:, :-step] |= d[:, step:]
+    return out
+
+
+def _dilations(image, sizes):
+    """Yield (s, B_s) for each size of ``sizes`` in ascending order, where B_s[q] is True when
+    the s x s box with its first pixel at q holds a True pixel of ``image`` (pixels beyond the
+    image are False). Each B_s is made from B_c, c = ceil(s / 2), kept only while needed."""
+    needed = set()
+    for s in sizes:
+        while s not in needed:
+            needed.add(s)
+            s = (s + 1) // 2
+    order = sorted(needed)
+    last_use = {(s + 1) // 2: s for s in order if s > 1}  # ascending: the last user wins
+    made = {1: image}
+    wanted = set(sizes)
+    for s in order:
+        if s > 1:
+            c = (s + 1) // 2
+            reuse = last_use[c] == s and c > 1  # the chain's last user may overwrite it
+            d = _widen(made.pop(c) if reuse else made[c], s - c, 1, reuse)
+            made[s] = _widen(d, s - c, 0, True)
+        if s in wanted:
+            yield s, made[s]
+        if s not in last_use:
+            made.pop(s, None)
+
+
+def _lattice_counts(d, s, offsets, first):
+    """Count True pixels of ``d`` on the lattices first + round(f s) + s Z^2, one per
+    fractional offset f = (fy, fx); ``first`` (row, col) maps image pixel 0 into ``d``."""
+    return [np.count_nonzero(d[(first[0] + int(round(fy * s))) % s::s,
+                               (first[1] + int(round(fx * s))) % s::s])
+            for fy, fx in offsets]
+
+
+def dilation_counts(mask, sizes, offsets=()):
+    """Box counts of ``mask`` at each size, for every grid placement at once.
+
+    Parameters
+    ----------
+    mask : ndarray of bool, shape (h, w)
+        The set.
+    sizes : sequence of int
+        Box sizes, px, each >= 1.
+    offsets : sequence of (float, float)
+        Fractional grid origins (fy, fx) in [0, 1): the grid with origin (round(fy s),
+        round(fx s)) px is also counted on its own, at every size the same fractions.
+
+    Returns
+    -------
+    touching, full : ndarray of float, shape (k,)
+        Mean over all s**2 integer grid placements of the number of boxes that hold a set
+        pixel, and of the number lying wholly in the set.
+    touching_at, full_at : ndarray of int, shape (m, k)
+        The same two counts for each grid of ``offsets`` (m rows).
+    """
+    sizes = sorted(int(s) for s in sizes)
+    offsets = list(offsets)
+    h, w = mask.shape
+    pad = sizes[-1] - 1
+    # boxes that touch the image may start up to s - 1 px before its first row/column
+    work = np.zeros((h + pad, w + pad), dtype=bool)
+    work[pad:, pad:] = mask
+    touching = np.zeros(len(sizes))
+    touching_at = np.zeros((len(offsets), len(sizes)), dtype=np.int64)
+    for i, (s, d) in enumerate(_dilations(work, sizes)):
+        touching[i] = np.count_nonzero(d) / float(s * s)
+        touching_at[:, i] = _lattice_counts(d, s, offsets, (pad, pad))
+    full = np.zeros(len(sizes))
+    full_at = np.zeros_like(touching_at)
+    # a box lies wholly in the set when it lies in the image and holds no background pixel
+    for i, (s, d) in enumerate(_dilations(~mask, sizes)):
+        inside = ~d[:h - s + 1, :w - s + 1]
+        full[i] = np.count_nonzero(inside) / float(s * s)
+        full_at[:, i] = _lattice_counts(inside, s, offsets, (0, 0))
+        if full[i] == 0:  # no larger box fits either
+            break
+    return touching, full, touching_at, full_at
+
+
+def default_sizes(extent_px, s_max_factor=2):
+    """Ladder sizes from 1 px to ``extent_px / s_max_factor`` (int ndarray)."""
+    return np.array([s for s in _LADDER if s <= extent_px / s_max_factor], dtype=np.int64)
+
+
+def fit_range_mask(sizes, extent_px, s_min=4, fit_stop=8):
+    """Sizes that enter the fit: s_min <= s <= extent_px / fit_stop (bool ndarray)."""
+    sizes = np.asarray(sizes, dtype=float)
+    return (sizes >= s_min) & (sizes <= extent_px / fit_stop)
+
+
+def _placement_fractions(n_per_axis):
+    """An n x n lattice of fractional grid origins (fy, fx) in [0, 1)."""
+    f = np.arange(n_per_axis) / n_per_axis
+    return [(a, b) for a in f for b in f]
+
+
+def box_count_dimension(mask, sizes=None, s_min=4, fit_stop=16, placement="mean",
+                        n_offsets=4):
+    """Box-counting dimension of the True pixels of a 2-D image.
+
+    Parameters
+    ----------
+    mask : ndarray, shape (h, w)
+        The set (bool, or numeric: nonzero is the set). Must hold set and background pixels.
+    sizes : sequence of int, optional
+        Box sizes, px. Default: 1, 2, 3, 4, 6, 8, 12, ... up to a quarter of the set's extent,
+        fitted from ``s_min`` to extent / ``fit_stop``. Given sizes are all fitted.
+    s_min : float
+        Smallest fitted size, px (default 4: twice the 1-2 px of drawn lines and pixel steps,
+        where a digital curve's counts depend on its rasterisation rather than its shape).
+    fit_stop : float
+        Largest fitted size is extent / fit_stop, extent = the larger side of the set's bounding
+        box (default 16: boxes beyond that see the set's outline more than its texture).
+    placement : {"mean", "grid"}
+        "mean" (default): N(s) averaged over all s**2 grid placements, with boxes that lie
+        wholly inside the set counting as well as touching it and boxes only partly in it
+        counting half, N = (N_touching + N_full) / 2. For sets without interior (curves, dusts)
+        N_full is 0 beyond the finest scales and this is the plain count (halved, which leaves
+        D unchanged); for regions it cancels the rim of partly covered boxes along the outline
+        to first order (Steiner: touching = A/s^2 + c P/s, full = A/s^2 - c P/s).
+        "grid": the classical count of one grid with its origin at the image's first pixel
+        (exact for grid-aligned test sets).
+    n_offsets : int
+        ``offset_sd`` is measured over an n x n lattice of fractional grid origins, the same
+        fractions at every size; 0 skips it ("mean" only).
+
+    Returns
+    -------
+    FractalFit
+    """
+    mask = _check_mask(mask)
+    if placement not in ("mean", "grid"):
+        raise ValueError("placement must be 'mean' or 'grid', got %r" % (placement,))
+    r0, r1, c0, c1 = _bounding_box(mask)
+    extent = max(r1 - r0, c1 - c0)
+    if sizes is None:
+        sizes = default_sizes(extent, 4)
+        fit_mask = fit_range_mask(sizes, extent, s_min, fit_stop)
+    else:
+        sizes = np.unique(np.asarray(sizes, dtype=np.int64))
+        if sizes.size == 0 or sizes.min() < 1:
+            raise ValueError("box sizes must be integers >= 1 px")
+        fit_mask = np.ones(len(sizes), dtype=bool)
+    if fit_mask.sum() < 3:
+        raise ValueError("the set is too small for box counting: its extent is %d px, and the "
+                         "fit needs at least 3 box sizes from %g px to extent/%g"
+                         % (extent, s_min, fit_stop))
+    if placement == "grid":
+        touching, _, touching_at, _ = dilation_counts(mask, sizes, [(0.0, 0.0)])
+        counts, spread = touching_at[0].astype(float), 0.0
+        method = "box counting, one grid at the image origin"
+    else:
+        offsets = _placement_fractions(n_offsets) if n_offsets else []
+        # the mean over all placements does not depend on where the set sits: count its box
+        touching, full, touching_at, full_at = dilation_counts(mask[r0:r1, c0:c1], sizes,
+                                                               offsets)
+        counts = (touching + full) / 2.0
+        spread = 0.0
+        if n_offsets > 1:
+            dims = [fit_power_law(sizes, row, fit_mask)[0]
+                    for row in (touching_at + full_at) / 2.0]
+            spread = float(np.std(dims, ddof=1))
+        method = "box counting, mean over all grid placements, partly covered boxes half"
+    dim, ci, r2 = fit_power_law(sizes, counts, fit_mask)
+    return FractalFit(dimension=dim, ci95=ci, r2=r2, sizes=np.asarray(sizes), counts=counts,
+                      fit_mask=fit_mask, offset_sd=spread, method=method)

@@ -1,0 +1,129 @@
+"""Fractal dimension of a height profile h(x), the graph of a surface's cross-section.
+
+Two estimators, both returning :class:`analysis.boxcount.FractalFit`:
+
+- ``boxcount``: boxes of width and height e (x and h in the same unit) over the graph of the
+  piecewise-linear profile (segments between samples, not the sample points). A column of
+  width e = k dx whose heights span R meets R / e + 1 boxes on average over vertical grid
+  placements, and every horizontal placement of the columns is averaged too (sliding windows
+  of k + 1 samples: both ends of the column's segments belong to it).
+- ``higuchi`` (Higuchi 1988): the curve length L(k) at lag k, mean over the k starting
+  samples, scales as k^-D.
+"""
+
+import numpy as np
+from scipy.ndimage import maximum_filter1d, minimum_filter1d
+
+from analysis.boxcount import FractalFit, fit_power_law
+
+MIN_SAMPLES = 64
+
+
+def _check_profile(x, h):
+    x = np.asarray(x, dtype=float)
+    h = np.asarray(h, dtype=float)
+    if x.ndim != 1 or h.shape != x.shape:
+        raise ValueError("x and h must be 1-D arrays of one length, got shapes %s and %s"
+                         % (x.shape, h.shape))
+    for name, a in (("x", x), ("h", h)):
+        bad = np.flatnonzero(~np.isfinite(a))
+        if bad.size:
+            raise ValueError("%s[%d] is not a finite number" % (name, bad[0]))
+    if len(x) < MIN_SAMPLES:
+        raise ValueError("the profile has %d samples; at least %d are needed for a fit over "
+                         "several scales" % (len(x), MIN_SAMPLES))
+    dx = np.diff(x)
+    if np.any(dx <= 0):
+        raise ValueError("x must increase strictly (x[%d] = %g follows %g)"
+                         % (np.flatnonzero(dx <= 0)[0] + 1, x[np.flatnonzero(dx <= 0)[0] + 1],
+                            x[np.flatnonzero(dx <= 0)[0]]))
+    step = (x[-1] - x[0]) / (len(x) - 1)
+    # uniform spacing to rounding: CSV round trips move x by a few ulps of its magnitude
+    if np.max(np.abs(dx - step)) > 1e-6 * step:
+        raise ValueError("x must be uniformly spaced (steps range from %g to %g)"
+                         % (dx.min(), dx.max()))
+    if np.ptp(h) == 0:
+        raise ValueError("the profile is flat: h is constant")
+    return x, h, step
+
+
+def _lags(n_samples, k_min, k_max):
+    """Geometric ladder of integer lags (samples) from k_min to k_max, about 4 per octave."""
+    k = np.unique(np.round(np.geomspace(k_min, k_max, int(4 * np.log2(k_max / k_min)) + 1)))
+    return k.astype(np.int64)
+
+
+def _graph_counts(h, lags, step):
+    """Mean box count of the profile's graph at box size e = k * step for each lag k."""
+    counts = np.zeros(len(lags))
+    n = len(h)
+    for i, k in enumerate(lags):
+        size = k + 1  # the window holds both ends of its k segments
+        # centred filters: output j covers samples j - size//2 ... j - size//2 + size - 1
+        first = size // 2
+        ranges = (maximum_filter1d(h, size) - minimum_filter1d(h, size))[first:n - size + 1
+                                                                           + first]
+        # each horizontal placement has (n - 1) / k columns; average their boxes
+        counts[i] = ((n - 1) / k) * np.mean(ranges / (k * step) + 1.0)
+    return counts
+
+
+def _higuchi_lengths(h, lags):
+    """Higuchi's normalised curve length L(k) for each lag k (mean over the k start samples)."""
+    n = len(h)
+    lengths = np.zeros(len(lags))
+    for i, k in enumerate(lags):
+        per_start = []
+        for m in range(k):
+            d = np.abs(np.diff(h[m::k]))
+            if d.size:
+                per_start.append(d.sum() * (n - 1) / (d.size * k) / k)
+        lengths[i] = np.mean(per_start)
+    return lengths
+
+
+def profile_dimension(x, h, method="boxcount", k_min=None, k_max=None):
+    """Fractal dimension of the graph of a uniformly sampled profile h(x).
+
+    Parameters
+    ----------
+    x : ndarray, shape (n,)
+        Positions along the profile, strictly increasing, uniformly spaced (any length unit).
+    h : ndarray, shape (n,)
+        Heights, same unit as ``x`` (box counting compares the two; Higuchi does not).
+    method : {"boxcount", "higuchi"}
+    k_min, k_max : int, optional
+        Fitted lags in samples. Defaults: boxcount 4 to n/16 (above the sample spacing, where
+        a window's range depends on how few samples it holds, and well below the profile's
+        length); higuchi 1 to 10 (Higuchi's kmax = 10, where L(k) follows k^-D closely).
+
+    Returns
+    -------
+    FractalFit
+        ``sizes`` are box sizes (boxcount) or lags (higuchi) in the unit of ``x``; ``counts``
+        are N(e) or L(k); ``offset_sd`` is 0 (every placement is averaged).
+    """
+    x, h, step = _check_profile(x, h)
+    n = len(x)
+    if method == "boxcount":
+        k_min = 4 if k_min is None else int(k_min)
+        k_max = n // 16 if k_max is None else int(k_max)
+    elif method == "higuchi":
+        k_min = 1 if k_min is None else int(k_min)
+        k_max = 10 if k_max is None else int(k_max)
+    else:
+        raise ValueError("method must be 'boxcount' or 'higuchi', got %r" % (method,))
+    if not 1 <= k_min < k_max <= n // 2:
+        raise ValueError("lags must satisfy 1 <= k_min < k_max <= n/2 = %d, got %d and %d"
+                         % (n // 2, k_min, k_max))
+    lags = _lags(n, k_min, k_max)
+    if method == "boxcount":
+        values = _graph_counts(h, lags, step)
+        label = "profile box counting, graph of the segments, all placements averaged"
+    else:
+        values = _higuchi_lengths(h, lags)
+        label = "Higuchi curve length"
+    fit_mask = np.ones(len(lags), dtype=bool)
+    dim, ci, r2 = fit_power_law(lags * step, values, fit_mask)
+    return FractalFit(dimension=dim, ci95=ci, r2=r2, sizes=lags * step, counts=values,
+                      fit_mask=fit_mask, offset_sd=0.0, method=label)

@@ -1,0 +1,1 @@
+"""Reference cases with known answers: exact fractal sets and profiles, contact-mechanics references."""
