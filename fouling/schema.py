@@ -160,11 +160,16 @@ def _coerce(param, value):
     return value
 
 
-def check_value(name, value):
-    """Return ``value`` coerced to the parameter's type, or raise ParamError naming the range."""
-    if name not in PARAMS:
-        raise ParamError("unknown parameter %r (fouling params lists them all)" % name)
-    param = PARAMS[name]
+def check_value(name, value, table=None):
+    """Return ``value`` coerced to the parameter's type, or raise ParamError naming the range.
+
+    ``table`` is the parameter table (default PARAMS, the deposit's; CONTACT_PARAMS for impacts).
+    """
+    table = PARAMS if table is None else table
+    if name not in table:
+        hint = "fouling params lists them all" if table is PARAMS else "allowed: " + ", ".join(table)
+        raise ParamError("unknown parameter %r (%s)" % (name, hint))
+    param = table[name]
     if value is None:
         if param.default is None:
             return None
@@ -182,29 +187,27 @@ def check_value(name, value):
     return value
 
 
-def parse_value(name, text):
+def parse_value(name, text, table=None):
     """Parse a command-line or table value (text) for parameter ``name``.
 
     Numbers and quoted strings are read as Python literals (as yade-batch tables do); a bare word
     is taken as a string, so ``scene=tube`` and ``scene='tube'`` both work.
     """
-    if name not in PARAMS:
-        raise ParamError("unknown parameter %r (fouling params lists them all)" % name)
     text = text.strip()
     try:
         value = ast.literal_eval(text)
     except (ValueError, SyntaxError):
         value = text
-    return check_value(name, value)
+    return check_value(name, value, table)
 
 
-def parse_assignment(text):
+def parse_assignment(text, table=None):
     """Split ``NAME=VALUE`` and parse the value; return (name, value)."""
     if "=" not in text:
         raise ParamError("%r: expected NAME=VALUE" % text)
     name, raw = text.split("=", 1)
     name = name.strip()
-    return name, parse_value(name, raw)
+    return name, parse_value(name, raw, table)
 
 
 def resolve(values=None):
@@ -256,3 +259,95 @@ def describe():
         lines.append("  %-19s %-7s default %-16s %s" % (p.name, p.unit, default, p.allowed()))
         lines.append("      %s" % p.help)
     return "\n".join(lines).lstrip("\n")
+
+
+# --- contact benchmarks: two-body impacts (yade_scripts/impact.py, validation/) ---
+# A contact case names the two bodies and the impact; its material, damping, friction and time
+# step parameters become a full deposit parameter set (``contact_deposit_params``), so the impact
+# runs exactly the physics the deposits run. Body 1 is a sphere moving towards body 2 (a second
+# sphere, an infinite wall or a large facet); the incidence plane is x-z, z along the normal.
+
+CONTACT_CASES = ("sphere-sphere", "sphere-wall", "sphere-facet")
+
+_CONTACT_PARAMS = [
+    _p("case", str, "-", "sphere-wall", "the two bodies: sphere-sphere, sphere-wall (utils.wall, "
+       "an infinite plane) or sphere-facet (one large triangle)", "contact", choices=CONTACT_CASES),
+    _p("radius", float, "m", 25e-6, "radius of sphere 1 (the impacting sphere)", "contact",
+       lo=1e-7, hi=1.0),
+    _p("radius2", float, "m", None, "radius of sphere 2 (sphere-sphere only; default: radius)",
+       "contact", lo=1e-7, hi=1.0),
+    _p("young", float, "Pa", PARAMS["young"].default, "Young's modulus of the spheres", "contact",
+       lo=PARAMS["young"].lo, hi=PARAMS["young"].hi),
+    _p("poisson", float, "-", PARAMS["poisson"].default, "Poisson's ratio of the spheres",
+       "contact", lo=0.0, hi=0.5, hi_open=True),
+    _p("density", float, "kg/m^3", PARAMS["density"].default, "density of the spheres",
+       "contact", lo=PARAMS["density"].lo, hi=PARAMS["density"].hi),
+    _p("wall_young", float, "Pa", PARAMS["target_young"].default, "Young's modulus of the wall "
+       "or facet (steel)", "contact", lo=PARAMS["target_young"].lo, hi=PARAMS["target_young"].hi),
+    _p("wall_poisson", float, "-", PARAMS["target_poisson"].default, "Poisson's ratio of the "
+       "wall or facet", "contact", lo=0.0, hi=0.5, hi_open=True),
+    _p("speed", float, "m/s", 10.0, "impact speed: magnitude of the relative velocity of the two "
+       "bodies before contact", "contact", lo=0.0, hi=200.0, lo_open=True),
+    _p("angle_deg", float, "deg", 0.0, "incident angle between the relative velocity and the "
+       "contact normal (0 = normal impact)", "contact", lo=0.0, hi=89.0),
+    _p("spin", float, "rad/s", 0.0, "initial angular velocity of sphere 1 about y (the normal "
+       "of the incidence plane, right-handed); positive spin moves its lowest point towards -x", "contact",
+       lo=-1e9, hi=1e9),
+    _p("restitution", float, "-", None, "normal restitution coefficient e_n; default 1 (elastic) "
+       "unless beta is given (give one of the two)", "contact", lo=0.0, hi=1.0, lo_open=True),
+    _p("beta", float, "-", None, PARAMS["beta"].help, "contact", lo=0.0, hi=10.0),
+    _p("friction", float, "-", PARAMS["friction"].default, "Coulomb friction coefficient of the "
+       "pair", "contact", lo=0.0, hi=2.0),
+    _p("dt_fraction", float, "-", PARAMS["dt_fraction"].default, PARAMS["dt_fraction"].help,
+       "contact", lo=0.0, hi=1.0, lo_open=True, hi_open=True),
+]
+
+CONTACT_PARAMS = {p.name: p for p in _CONTACT_PARAMS}
+
+
+def resolve_contact(values=None):
+    """Complete and check a contact case (like ``resolve`` for deposits).
+
+    Parameters
+    ----------
+    values : mapping of str to object, optional
+        Contact parameters that differ from the defaults (CONTACT_PARAMS names).
+
+    Returns
+    -------
+    dict
+        Every contact parameter, checked; ``radius2`` defaults to ``radius``; with neither
+        ``restitution`` nor ``beta`` given the impact is elastic (``beta`` = 0).
+
+    Raises
+    ------
+    ParamError
+        With a one-line message naming the parameter and what is allowed.
+    """
+    out = {p.name: p.default for p in _CONTACT_PARAMS}
+    for name, value in dict(values or {}).items():
+        out[name] = check_value(name, value, CONTACT_PARAMS)
+    if out["restitution"] is not None and out["beta"] is not None:
+        raise ParamError("restitution and beta are both given: give one of the two damping forms")
+    if out["restitution"] is None and out["beta"] is None:
+        out["beta"] = 0.0
+    if out["radius2"] is None:
+        out["radius2"] = out["radius"]
+    elif out["case"] != "sphere-sphere" and out["radius2"] != out["radius"]:
+        raise ParamError("radius2 is for case=sphere-sphere only (case=%s)" % out["case"])
+    return out
+
+
+def contact_deposit_params(contact):
+    """The full deposit parameter set that gives a contact case's physics.
+
+    The particle material, friction, damping and time-step fraction come from the case; the
+    wall/facet takes the target's place. Sizes and feed are irrelevant to two-body physics and
+    keep their defaults (the impact scene passes its radii to the physics builder directly).
+    """
+    return resolve({
+        "young": contact["young"], "poisson": contact["poisson"], "density": contact["density"],
+        "friction": contact["friction"], "target_friction": contact["friction"],
+        "target_young": contact["wall_young"], "target_poisson": contact["wall_poisson"],
+        "restitution": contact["restitution"], "beta": contact["beta"],
+        "dt_fraction": contact["dt_fraction"]})

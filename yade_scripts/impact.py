@@ -1,0 +1,186 @@
+"""Two-body impact benchmark scene: a sphere against a sphere, a wall or a facet.
+
+Run inside YADE: ``yade -n -x yade_scripts/impact.py CASE.json OUT.json``. CASE.json holds
+contact parameters (fouling.schema.CONTACT_PARAMS names; missing ones take their defaults);
+OUT.json receives the resolved parameters, the contact physics YADE built (kno, kso, radii)
+and the time series of the impact, one row per step.
+
+Geometry: body 1 is a sphere whose centre starts at x = 0, moving towards -z with normal speed
+``speed cos(angle)`` and tangential speed ``speed sin(angle)`` along +x, spinning about y;
+body 2 (second sphere, wall z = 0 or a facet in z = 0) lies below. Sphere-sphere impacts run in
+the centre-of-mass frame, so both spheres move. The physics (materials, Hertz-Mindlin functors,
+time step) comes from yade_scripts/physics.py exactly as the deposits call it; gravity is zero
+and NewtonIntegrator has no numerical damping.
+"""
+
+import json
+import math
+import os
+import sys
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(sys.argv[0])))
+sys.path.insert(0, REPO)
+sys.path.insert(0, os.path.join(REPO, "yade_scripts"))
+
+from yade import (Bo1_Facet_Aabb, Bo1_Sphere_Aabb, Bo1_Wall_Aabb, ForceResetter,  # noqa: E402
+                  InsertionSortCollider, InteractionLoop, NewtonIntegrator, O, utils)
+import yade.config  # noqa: E402
+
+import physics  # noqa: E402
+from fouling import schema  # noqa: E402
+
+# Starting gap in steps of normal travel: the first rows are free flight, which the analysis
+# uses to interpolate the contact start exactly.
+START_GAP_STEPS = 3.5
+# Free-flight steps recorded after the contact ends (the rebound velocities are then constant).
+AFTER_STEPS = 3
+# Safety cap on the run length, in Hertz contact times of the elastic impact: damping lengthens
+# the contact only by a few tens of percent, so a contact that is still open after this many is
+# a failure worth reporting, not waiting for.
+MAX_CONTACT_TIMES = 20.0
+# Half-size of the facet triangle's inscribed circle, in sphere radii: the sphere, which slides
+# or rolls a small fraction of its radius during one contact, stays far from the edges.
+FACET_SIZE_RADII = 20.0
+
+
+def hertz_contact_time_estimate(contact, m_star, r_star, e_star):
+    """Hertz elastic contact time (s), for sizing the run only (validation/hertz.py is the
+    reference)."""
+    vn = contact["speed"] * math.cos(math.radians(contact["angle_deg"]))
+    overlap = (15.0 * m_star * vn ** 2 / (16.0 * e_star * math.sqrt(r_star))) ** 0.4
+    return 2.94 * overlap / vn
+
+
+def build_scene(contact):
+    """Add the two bodies to O.bodies; return (id1, id2, masses (m1, m2 or None), dt)."""
+    params = schema.contact_deposit_params(contact)
+    particle_mat, target_mat = physics.make_materials(params)
+    O.materials.append(particle_mat)
+    O.materials.append(target_mat)
+    r1, r2 = contact["radius"], contact["radius2"]
+    dt = physics.time_step(params, min(r1, r2))
+    vn = contact["speed"] * math.cos(math.radians(contact["angle_deg"]))
+    vt = contact["speed"] * math.sin(math.radians(contact["angle_deg"]))
+    gap = START_GAP_STEPS * vn * dt
+    case = contact["case"]
+    if case == "sphere-sphere":
+        id2 = O.bodies.append(utils.sphere((0, 0, 0), r2, material=particle_mat))
+        id1 = O.bodies.append(utils.sphere((0, 0, r1 + r2 + gap), r1, material=particle_mat))
+        m1, m2 = O.bodies[id1].state.mass, O.bodies[id2].state.mass
+        # centre-of-mass frame: the relative velocity is (vt, 0, -vn)
+        O.bodies[id1].state.vel = (vt * m2 / (m1 + m2), 0, -vn * m2 / (m1 + m2))
+        O.bodies[id2].state.vel = (-vt * m1 / (m1 + m2), 0, vn * m1 / (m1 + m2))
+    else:
+        if case == "sphere-wall":
+            id2 = O.bodies.append(utils.wall(0.0, axis=2, sense=1, material=target_mat))
+        else:
+            a = FACET_SIZE_RADII * r1
+            # equilateral triangle in z = 0 with inscribed circle of radius a about the origin
+            corners = [(2 * a * math.cos(math.radians(90 + 120 * k)),
+                        2 * a * math.sin(math.radians(90 + 120 * k)), 0.0) for k in range(3)]
+            id2 = O.bodies.append(utils.facet(corners, material=target_mat))
+        id1 = O.bodies.append(utils.sphere((0, 0, r1 + gap), r1, material=particle_mat))
+        m1, m2 = O.bodies[id1].state.mass, None
+        O.bodies[id1].state.vel = (vt, 0, -vn)
+    O.bodies[id1].state.angVel = (0, contact["spin"], 0)
+    ig2, ip2, law2 = physics.contact_functors(params, particle_mat, target_mat)
+    O.engines = [
+        ForceResetter(),
+        InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Wall_Aabb(), Bo1_Facet_Aabb()],
+                              verletDist=0.1 * min(r1, r2)),
+        InteractionLoop(ig2, ip2, law2),
+        NewtonIntegrator(damping=0.0, gravity=(0, 0, 0)),
+    ]
+    O.dt = dt
+    return id1, id2, (m1, m2), dt, params
+
+
+def geometric_overlap(contact, id1, id2):
+    """Overlap (m) from the body positions: positive in contact, negative = gap."""
+    p1 = O.bodies[id1].state.pos
+    if contact["case"] == "sphere-sphere":
+        p2 = O.bodies[id2].state.pos
+        return contact["radius"] + contact["radius2"] - (p1 - p2).norm()
+    return contact["radius"] - p1[2]
+
+
+def _vec(v):
+    return [v[0], v[1], v[2]]
+
+
+def run(contact):
+    """Run one impact; return the JSON-ready result (see the module docstring)."""
+    id1, id2, masses, dt, params = build_scene(contact)
+    r_star = contact["radius"]
+    m_star = masses[0]
+    if masses[1] is not None:
+        r_star = contact["radius"] * contact["radius2"] / (contact["radius"] + contact["radius2"])
+        m_star = masses[0] * masses[1] / (masses[0] + masses[1])
+    young2, poisson2 = ((contact["young"], contact["poisson"]) if masses[1] is not None
+                        else (contact["wall_young"], contact["wall_poisson"]))
+    e_star = 1.0 / ((1 - contact["poisson"] ** 2) / contact["young"]
+                    + (1 - poisson2 ** 2) / young2)
+    max_steps = int(MAX_CONTACT_TIMES * hertz_contact_time_estimate(contact, m_star, r_star, e_star)
+                    / dt) + 100
+    names = ("t", "overlap", "overlap_yade", "fn", "ft", "pos1", "vel1", "angvel1", "pos2", "vel2",
+             "angvel2")
+    series = {k: [] for k in names}
+    phys_seen = None
+    touched, after = False, 0
+    stop = "step limit"
+    for _ in range(max_steps):
+        # state at t_n before the step; the step then computes the forces from these positions
+        row = {"t": O.time, "overlap": geometric_overlap(contact, id1, id2)}
+        b1, b2 = O.bodies[id1].state, O.bodies[id2].state
+        row.update(pos1=_vec(b1.pos), vel1=_vec(b1.vel), angvel1=_vec(b1.angVel),
+                   pos2=_vec(b2.pos), vel2=_vec(b2.vel), angvel2=_vec(b2.angVel))
+        O.step()
+        inter = O.interactions[id1, id2] if O.interactions.has(id1, id2) else None
+        real = inter is not None and inter.isReal
+        if real:
+            touched = True
+            # YADE applies -(normalForce + shearForce) to its id1, +() to id2; geom.normal
+            # points from id1 to id2, so normalForce . normal is the repulsion either way
+            sign = 1.0 if inter.id1 == id2 else -1.0
+            row.update(overlap_yade=inter.geom.penetrationDepth,
+                       fn=inter.phys.normalForce.dot(inter.geom.normal),
+                       ft=_vec(inter.phys.shearForce * sign))
+            if phys_seen is None:
+                phys_seen = {"kno": inter.phys.kno, "kso": inter.phys.kso,
+                             "betan": inter.phys.betan, "betas": inter.phys.betas,
+                             "tan_friction_angle": inter.phys.tangensOfFrictionAngle,
+                             "refR1": inter.geom.refR1, "refR2": inter.geom.refR2,
+                             "body1_is": "impacting sphere" if inter.id1 == id1 else "target"}
+        else:
+            row.update(overlap_yade=None, fn=0.0, ft=[0.0, 0.0, 0.0])
+        for k in names:
+            series[k].append(row[k])
+        if touched and not real:
+            after += 1
+            if after > AFTER_STEPS:
+                stop = "separated"
+                break
+    return {"contact": contact, "deposit_params": params, "dt": dt, "yade_version":
+            yade.config.version, "masses": list(masses), "stop": stop, "phys": phys_seen,
+            "series": series}
+
+
+def main(argv):
+    if len(argv) != 3:
+        sys.stderr.write("usage: yade -n -x impact.py CASE.json OUT.json\n")
+        return 2
+    with open(argv[1]) as f:
+        try:
+            contact = schema.resolve_contact(json.load(f))
+        except ValueError as exc:
+            sys.stderr.write("impact.py: %s\n" % exc)
+            return 2
+    result = run(contact)
+    tmp = argv[2] + ".tmp"
+    with open(tmp, "w") as f:
+        json.dump(result, f)
+    os.replace(tmp, argv[2])
+    return 0 if result["stop"] == "separated" else 1
+
+
+sys.exit(main(sys.argv))
