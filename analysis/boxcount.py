@@ -1,4 +1,4 @@
-"""Box-counting dimension of a 2-D set, averaged over every grid placement.
+"""Box-counting dimension of a 2-D set, averaged over grid placements.
 
 N(s) is the number of s x s boxes of a square grid that hold at least one pixel of the set.
 It depends on where the grid is laid; we count every one of the s**2 integer placements at
@@ -7,7 +7,10 @@ is q holds a set pixel): the boxes of the grid with origin o are the pixels of B
 lattice o + s Z^2, so the s**2 placements partition B_s and their mean count is |B_s| / s**2
 (the Minkowski-Bouligand form of box counting). B_s comes from B_c, c = ceil(s / 2), by two
 shifted ORs (a box of side s is the union of two overlapping boxes of side c, in x then in
-y): every size costs a few passes over the image, powers of two and the sizes between alike.
+y). Boxes of 16 px and more are counted the same way on a 2 x 2 OR-pooling pyramid, as boxes
+of 8 or 12 pooled pixels: there the mean runs over the 64 or 144 placements whose origin is
+a multiple of the pooling (the same fractions of the box at every size), and each size costs
+a few passes over an image 4**j times smaller.
 
 Boxes wholly inside the set are counted the same way on the background's dilation, and the
 default count weighs partly covered boxes by one half (see ``box_count_dimension``).
@@ -28,6 +31,10 @@ from scipy import stats
 # steps of 1.5 and 4/3 (close to geometric, about 2.4 sizes per octave) whose every size s has
 # ceil(s / 2) on the ladder too, so each dilation is built from one already made.
 _LADDER = sorted({b << k for b in (1, 3) for k in range(31)})
+# Boxes of 8 px or more are counted on a 2 x 2 OR-pooling pyramid as boxes of 8 or 12 pooled
+# pixels: 64 or 144 grid placements per size (the same fractions of the box at every size)
+# instead of all s**2, for a cost that no longer grows with s.
+PYRAMID_MIN_BOX = 8
 
 
 @dataclass(frozen=True)
@@ -168,15 +175,39 @@ def _lattice_counts(d, s, offsets, first):
             for fy, fx in offsets]
 
 
+def _pool(image, op):
+    """2 x 2 pooling (``op`` = np.logical_or or np.logical_and), padding odd sides with False."""
+    h, w = image.shape
+    if h % 2 or w % 2:
+        padded = np.zeros((h + h % 2, w + w % 2), dtype=bool)
+        padded[:h, :w] = image
+        image = padded
+    return op(op(image[0::2, 0::2], image[0::2, 1::2]), op(image[1::2, 0::2], image[1::2, 1::2]))
+
+
+def pyramid_level(size, min_box=PYRAMID_MIN_BOX):
+    """Pyramid level j at which ``size`` is counted: the largest j with size = t 2**j, t an
+    integer >= ``min_box`` (0 when there is none)."""
+    j = 0
+    while size % (2 << j) == 0 and size >> (j + 1) >= min_box:
+        j += 1
+    return j
+
+
 def dilation_counts(mask, sizes, offsets=()):
-    """Box counts of ``mask`` at each size, for every grid placement at once.
+    """Box counts of ``mask`` at each size, averaged over grid placements.
+
+    A size s = t 2**j (see ``pyramid_level``) is counted on the 2 x 2 pooling pyramid's level
+    j, where a box is t pooled pixels: every grid placement whose origin is a multiple of 2**j
+    px is counted, i.e. all t**2 fractions (a/t, b/t) of the box, the same fractions at every
+    size of the ladder above ``PYRAMID_MIN_BOX`` (and every one of the s**2 placements below).
 
     Parameters
     ----------
     mask : ndarray of bool, shape (h, w)
         The set.
     sizes : sequence of int
-        Box sizes, px, each >= 1.
+        Box sizes, px, each >= 1, ascending.
     offsets : sequence of (float, float)
         Fractional grid origins (fy, fx) in [0, 1): the grid with origin (round(fy s),
         round(fx s)) px is also counted on its own, at every size the same fractions.
@@ -184,32 +215,46 @@ def dilation_counts(mask, sizes, offsets=()):
     Returns
     -------
     touching, full : ndarray of float, shape (k,)
-        Mean over all s**2 integer grid placements of the number of boxes that hold a set
-        pixel, and of the number lying wholly in the set.
+        Mean over the placements of the number of boxes that hold a set pixel, and of the
+        number lying wholly in the set.
     touching_at, full_at : ndarray of int, shape (m, k)
         The same two counts for each grid of ``offsets`` (m rows).
     """
-    sizes = sorted(int(s) for s in sizes)
+    sizes = [int(s) for s in sizes]
     offsets = list(offsets)
-    h, w = mask.shape
-    pad = sizes[-1] - 1
-    # boxes that touch the image may start up to s - 1 px before its first row/column
-    work = np.zeros((h + pad, w + pad), dtype=bool)
-    work[pad:, pad:] = mask
+    levels = [pyramid_level(s) for s in sizes]
     touching = np.zeros(len(sizes))
-    touching_at = np.zeros((len(offsets), len(sizes)), dtype=np.int64)
-    for i, (s, d) in enumerate(_dilations(work, sizes)):
-        touching[i] = np.count_nonzero(d) / float(s * s)
-        touching_at[:, i] = _lattice_counts(d, s, offsets, (pad, pad))
     full = np.zeros(len(sizes))
+    touching_at = np.zeros((len(offsets), len(sizes)), dtype=np.int64)
     full_at = np.zeros_like(touching_at)
-    # a box lies wholly in the set when it lies in the image and holds no background pixel
-    for i, (s, d) in enumerate(_dilations(~mask, sizes)):
-        inside = ~d[:h - s + 1, :w - s + 1]
-        full[i] = np.count_nonzero(inside) / float(s * s)
-        full_at[:, i] = _lattice_counts(inside, s, offsets, (0, 0))
-        if full[i] == 0:  # no larger box fits either
-            break
+    any_image, all_image = mask, mask
+    any_full = True  # once no box fits wholly in the set, no larger one does
+    for j in range(max(levels) + 1):
+        if j:
+            any_image = _pool(any_image, np.logical_or)
+            all_image = _pool(all_image, np.logical_and)
+        idx = [i for i, lv in enumerate(levels) if lv == j]
+        if not idx:
+            continue
+        boxes = [sizes[i] >> j for i in idx]
+        h, w = any_image.shape
+        pad = max(boxes) - 1
+        # boxes that touch the image may start up to t - 1 pooled px before its first pixel
+        work = np.zeros((h + pad, w + pad), dtype=bool)
+        work[pad:, pad:] = any_image
+        for i, (t, d) in zip(idx, _dilations(work, boxes)):
+            touching[i] = np.count_nonzero(d) / float(t * t)
+            touching_at[:, i] = _lattice_counts(d, t, offsets, (pad, pad))
+        if not any_full:
+            continue
+        # a box lies wholly in the set when it lies in the image and holds no background pixel
+        for i, (t, d) in zip(idx, _dilations(~all_image, boxes)):
+            inside = ~d[:h - t + 1, :w - t + 1]
+            full[i] = np.count_nonzero(inside) / float(t * t)
+            full_at[:, i] = _lattice_counts(inside, t, offsets, (0, 0))
+            if full[i] == 0:
+                any_full = False
+                break
     return touching, full, touching_at, full_at
 
 

@@ -2,11 +2,14 @@
 
 Two estimators, both returning :class:`analysis.boxcount.FractalFit`:
 
-- ``boxcount``: boxes of width and height e (x and h in the same unit) over the graph of the
-  piecewise-linear profile (segments between samples, not the sample points). A column of
-  width e = k dx whose heights span R meets R / e + 1 boxes on average over vertical grid
-  placements, and every horizontal placement of the columns is averaged too (sliding windows
-  of k + 1 samples: both ends of the column's segments belong to it).
+- ``boxcount``: boxes of width and height e over the graph of the piecewise-linear profile
+  (segments between samples, not the sample points). A column of width e = k dx whose heights
+  span R meets R / e + 1 boxes on average over vertical grid placements; every horizontal
+  placement of the columns is averaged too (sliding windows of k + 1 samples: both ends of the
+  column's segments belong to it). The "+ 1" (one box per column, whatever the roughness) is
+  left out: it is the flat graph's D = 1 and makes the count depend on the unit of h against
+  x, while the roughness term R / e alone scales as e^-D for any unit (the variation form of
+  box counting, Dubuc et al. 1989).
 - ``higuchi`` (Higuchi 1988): the curve length L(k) at lag k, mean over the k starting
   samples, scales as k^-D.
 """
@@ -54,7 +57,7 @@ def _lags(n_samples, k_min, k_max):
 
 
 def _graph_counts(h, lags, step):
-    """Mean box count of the profile's graph at box size e = k * step for each lag k."""
+    """Mean box count of the profile's graph (roughness term) at box size e = k * step."""
     counts = np.zeros(len(lags))
     n = len(h)
     for i, k in enumerate(lags):
@@ -64,7 +67,7 @@ def _graph_counts(h, lags, step):
         ranges = (maximum_filter1d(h, size) - minimum_filter1d(h, size))[first:n - size + 1
                                                                            + first]
         # each horizontal placement has (n - 1) / k columns; average their boxes
-        counts[i] = ((n - 1) / k) * np.mean(ranges / (k * step) + 1.0)
+        counts[i] = ((n - 1) / k) * np.mean(ranges) / (k * step)
     return counts
 
 
@@ -90,7 +93,7 @@ def profile_dimension(x, h, method="boxcount", k_min=None, k_max=None):
     x : ndarray, shape (n,)
         Positions along the profile, strictly increasing, uniformly spaced (any length unit).
     h : ndarray, shape (n,)
-        Heights, same unit as ``x`` (box counting compares the two; Higuchi does not).
+        Heights (any unit: neither estimator depends on it).
     method : {"boxcount", "higuchi"}
     k_min, k_max : int, optional
         Fitted lags in samples. Defaults: boxcount 4 to n/16 (above the sample spacing, where
@@ -119,7 +122,7 @@ def profile_dimension(x, h, method="boxcount", k_min=None, k_max=None):
     lags = _lags(n, k_min, k_max)
     if method == "boxcount":
         values = _graph_counts(h, lags, step)
-        label = "profile box counting, graph of the segments, all placements averaged"
+        label = "profile box counting (variation form), segments, all placements averaged"
     else:
         values = _higuchi_lengths(h, lags)
         label = "Higuchi curve length"
