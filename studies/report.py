@@ -225,21 +225,25 @@ def _scatter_mean(ax, xs, ys, color, marker, label):
     ax.errorbar(levels, means, yerr=sds, color=color, marker=marker, capsize=3, label=label)
 
 
-def figure_against_factors(records, key, ylabel, path, factors=None):
-    """One panel per swept factor: ``key`` against the factor, one colour per scene."""
+QUANTITY_LABEL = {"porosity": "porosity (-)", "fd_pore_contour": "pore-contour dimension (-)",
+                  "fd_surface_profile": "surface-profile dimension (-)"}
+
+
+def figure_against_factors(records, keys, factors, path):
+    """A panel per (quantity, factor): the quantity against the factor, a colour per scene.
+
+    Each panel uses the rows of that factor's one-at-a-time sweep (sweep_of); ``keys`` name
+    summary quantities (porosity, fd_pore_contour, fd_surface_profile).
+    """
     plt = _plt()
     groups = by_scene(records)
-    factors = factors or sorted({f for rows in groups.values() for f in swept_factors(rows)},
-                                key=lambda f: (list(DERIVED_FACTORS) + list(schema.PARAMS))
-                                .index(f))
-    if not factors:
-        return None
-    ncol = min(3, len(factors))
-    nrow = math.ceil(len(factors) / ncol)
-    fig, axes = plt.subplots(nrow, ncol, figsize=(4.3 * ncol, 3.4 * nrow), squeeze=False)
-    for ax, factor in zip(axes.flat, factors):
+    panels = [(key, factor) for key in keys for factor in factors]
+    ncol = len(factors) if len(keys) > 1 else min(3, len(factors))
+    nrow = math.ceil(len(panels) / ncol)
+    fig, axes = plt.subplots(nrow, ncol, figsize=(4.3 * ncol, 3.3 * nrow), squeeze=False)
+    for ax, (key, factor) in zip(axes.flat, panels):
         for scene, rows in groups.items():
-            local = [f for f in swept_factors(rows)]
+            local = swept_factors(rows)
             if factor not in local:
                 continue
             rows = [r for r in sweep_of(rows, factor, local) if r.get(key) is not None]
@@ -247,13 +251,13 @@ def figure_against_factors(records, key, ylabel, path, factors=None):
             _scatter_mean(ax, [factor_value(r, factor) for r in rows], [r[key] for r in rows],
                           color, marker, scene)
         ax.set_xlabel(factor_label(factor))
-        ax.set_ylabel(ylabel)
+        ax.set_ylabel(QUANTITY_LABEL[key])
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
-    for ax in list(axes.flat)[len(factors):]:
+    for ax in list(axes.flat)[len(panels):]:
         ax.set_visible(False)
-    fig.suptitle("%s against each swept factor (other factors at their base value; "
-                 "points: rows, bars: mean +- sd over seeds)" % ylabel, fontsize=10)
+    fig.suptitle("Other factors at their base value; points: rows, bars: mean +- sd over seeds",
+                 fontsize=10)
     fig.tight_layout()
     return _save(fig, path)
 
@@ -274,7 +278,7 @@ def figure_dimensions_vs_porosity(records, fits, path):
                            for r in rows])
             hi = np.array([r[key + "_ci95_hi"] if r[key + "_ci95_hi"] is not None else r[key]
                            for r in rows])
-            ax.errorbar(x, y, yerr=[y - lo, hi - y], fmt=marker, color=color, capsize=2,
+            ax.errorbar(x, y, yerr=np.vstack([y - lo, hi - y]), fmt=marker, color=color, capsize=2,
                         ms=4, alpha=0.8, label=scene)
             fit = next((f["fit"] for f in fits if f["group"] == scene and f["dimension"] == key
                         and "fit" in f), None)
@@ -437,17 +441,16 @@ def write_report(out_dir, records, title="study"):
         if factors:
             parts.append("<h2>What moves porosity</h2>")
             parts.append(_img(fig_dir, figure_against_factors(
-                good, "porosity", "porosity (-)", os.path.join(fig_dir, "porosity_vs_factors.png"),
-                factors), "Porosity against each swept factor."))
-        if "d_mean_um" in factors or "d_spread" in factors:
-            diam = [f for f in ("d_mean_um", "d_spread") if f in factors]
+                good, ["porosity"], factors, os.path.join(fig_dir, "porosity_vs_factors.png")),
+                "Porosity against each swept factor."))
+        diameter = [f for f in DERIVED_FACTORS if f in factors]
+        if diameter:
             parts.append("<h2>The particle diameter</h2>")
-            for key in ("porosity",) + tuple(CLAIMED_SIGN):
-                label = "porosity" if key == "porosity" else DIMENSION_LABEL[key]
-                parts.append(_img(fig_dir, figure_against_factors(
-                    good, key, label, os.path.join(fig_dir, "diameter_%s.png" % key), diam),
-                    "%s against the mean diameter and the spread of diameters." %
-                    label.capitalize()))
+            parts.append(_img(fig_dir, figure_against_factors(
+                good, list(QUANTITY_LABEL), diameter,
+                os.path.join(fig_dir, "diameter_effect.png")),
+                "Porosity and both dimensions against the mean particle diameter and the "
+                "relative spread of diameters."))
         parts.append("<h2>Deposits, sections and box counts</h2><div class='gallery'>")
         for scene, r in examples.items():
             parts.append(_img(fig_dir, figure_deposit_3d(
