@@ -1,0 +1,186 @@
+"""The target's wall in a section, and the deposit's outer boundary as a profile.
+
+Every position in a section is given two wall coordinates, both in metres:
+
+- ``d``: distance from the target surface, outwards (plate: along its normal; tube: radial
+  distance from the axis minus the radius);
+- ``s``: position along the wall in the section (plate: along ``normal x section axis``, which
+  is +y for a plate facing +z cut by x-planes; tube: arc length ``R theta`` on the tube's
+  surface, theta measured from the top (+z) towards +y, in [-pi R, pi R)).
+
+The target is the ``target`` mapping of scene.json: ``{"type": "plate", "point", "normal",
+"x_range", "y_range"}`` or ``{"type": "tube", "axis_point", "axis_dir", "radius", "x_range"}``.
+Sections of a tube must be perpendicular to its axis, and the tube's axis horizontal.
+
+The outer boundary (the envelope) at s is the largest d of solid on the ray from the wall at s:
+for a plate the deposit's height above it, for a tube its radial extent above the wall. It is
+computed exactly from the section's disks, sampled every ``step`` along the wall.
+"""
+
+import math
+
+import numpy as np
+
+from analysis.sections import AXES, chord_pairs
+
+_UP = np.array([0.0, 0.0, 1.0])
+
+
+def _unit(vector, what):
+    v = np.asarray(vector, dtype=float)
+    norm = float(np.linalg.norm(v)) if v.shape == (3,) else 0.0
+    if not (math.isfinite(norm) and norm > 0.0):
+        raise ValueError("target %s %r: expected three finite numbers, not all zero"
+                         % (what, vector))
+    return v / norm
+
+
+def check_target(target, where="scene.json"):
+    """Validate a target mapping; return it with numpy vectors. Raise ValueError naming the key."""
+    if not isinstance(target, dict) or target.get("type") not in ("plate", "tube"):
+        raise ValueError("%s: 'target' must be a mapping with type 'plate' or 'tube', got %r"
+                         % (where, target if not isinstance(target, dict) else target.get("type")))
+    keys = (("point", "normal", "x_range", "y_range") if target["type"] == "plate"
+            else ("axis_point", "axis_dir", "radius", "x_range"))
+    missing = [k for k in keys if k not in target]
+    if missing:
+        raise ValueError("%s: %s target lacks %s; a %s target needs %s" % (
+            where, target["type"], ",".join(missing), target["type"], ",".join(keys)))
+    out = dict(target)
+    try:
+        for key in keys:
+            value = np.asarray(target[key], dtype=float)
+            size = 1 if key == "radius" else (2 if key.endswith("_range") else 3)
+            if value.size != size or not np.all(np.isfinite(value)):
+                raise ValueError
+            out[key] = float(value) if key == "radius" else value.reshape(size)
+    except (TypeError, ValueError):
+        raise ValueError("%s: target %s=%r: expected %s finite number(s)"
+                         % (where, key, target[key], size)) from None
+    for key in keys:
+        if key.endswith("_range") and not out[key][0] < out[key][1]:
+            raise ValueError("%s: target %s=%r: expected [lo, hi] with lo < hi"
+                             % (where, key, target[key]))
+    if out["type"] == "plate":
+        out["normal"] = _unit(out["normal"], "normal")
+    else:
+        out["axis_dir"] = _unit(out["axis_dir"], "axis_dir")
+        if out["radius"] <= 0.0:
+            raise ValueError("%s: target radius=%g m: must be > 0" % (where, out["radius"]))
+        if abs(out["axis_dir"][2]) > 1e-9:
+            raise ValueError("%s: tube axis_dir %r: the tube axis must be horizontal (z = 0)"
+                             % (where, target["axis_dir"]))
+    return out
+
+
+def _frame(target, axis):
+    """(origin (3,), e_s (3,), e_d (3,)) for a plate; (axis point, up, side) for a tube."""
+    e_axis = np.eye(3)[AXES.index(axis)]
+    if target["type"] == "plate":
+        e_s = np.cross(target["normal"], e_axis)
+        if np.linalg.norm(e_s) < 1e-9:
+            raise ValueError("plane %s=const is parallel to the plate: cut the plate with a plane "
+                             "containing its normal" % axis)
+        return target["point"], e_s / np.linalg.norm(e_s), target["normal"]
+    if abs(abs(float(target["axis_dir"] @ e_axis)) - 1.0) > 1e-9:
+        raise ValueError("plane %s=const is not perpendicular to the tube axis %r: cut the tube "
+                         "across its axis" % (axis, list(target["axis_dir"])))
+    side = np.cross(_UP, target["axis_dir"])
+    return target["axis_point"], _UP, side / np.linalg.norm(side)
+
+
+def wall_coordinates(target, axis, value_m, a_m, b_m):
+    """Wall coordinates (s, d) of in-plane points (a, b) of the section ``axis = value``.
+
+    Parameters
+    ----------
+    target : dict
+        Checked target (``check_target``).
+    axis : {'x', 'y', 'z'}
+    value_m : float
+    a_m, b_m : arrays of one broadcastable shape
+        In-plane coordinates, m (for an image, pass a (1, n_a) row and an (n_b, 1) column).
+
+    Returns
+    -------
+    s_m, d_m : arrays of the broadcast shape
+        Along-wall position and distance from the wall, m.
+    """
+    k = AXES.index(axis)
+    ia, ib = [i for i in range(3) if i != k]
+    origin, e1, e2 = _frame(target, axis)
+    rel_k = value_m - origin[k]
+    da = np.asarray(a_m) - origin[ia]
+    db = np.asarray(b_m) - origin[ib]
+    u = rel_k * e1[k] + da * e1[ia] + db * e1[ib]
+    v = rel_k * e2[k] + da * e2[ia] + db * e2[ib]
+    if target["type"] == "plate":
+        return u, v
+    radius = target["radius"]
+    # For a tube e1 is up and e2 the side; the axis component drops out (e1, e2 are normal to it).
+    return radius * np.arctan2(v, u), np.hypot(u, v) - radius
+
+
+def envelope_profile(disk_centres_m, disk_radii_m, target, axis, value_m, step_m):
+    """The deposit's outer boundary in a section, sampled every ``step`` along the wall.
+
+    Parameters
+    ----------
+    disk_centres_m : (m, 2) float
+        Section disks' centres (a, b), m (``sections.section_disks``).
+    disk_radii_m : (m,) float
+    target : dict
+        Checked target.
+    axis : {'x', 'y', 'z'}
+    value_m : float
+        The section plane.
+    step_m : float
+        Sample spacing along the wall, m (for a tube, arc length on its surface).
+
+    Returns
+    -------
+    s_m : (n,) float
+        Sample positions along the wall, m: plate, every step over the span of the disks;
+        tube, every step round the whole circumference.
+    h_m : (n,) float
+        Envelope: largest distance from the wall of solid on the ray at s, m; NaN where the ray
+        meets no disk.
+    """
+    s_c, d_c = wall_coordinates(target, axis, value_m, disk_centres_m[:, 0],
+                                disk_centres_m[:, 1])
+    if target["type"] == "plate":
+        start = float(np.min(s_c - disk_radii_m))
+        n = max(1, int(math.ceil((float(np.max(s_c + disk_radii_m)) - start) / step_m)))
+        disk, k, ds = chord_pairs(s_c, disk_radii_m, start, step_m, n)
+        top = d_c[disk] + np.sqrt(np.maximum(disk_radii_m[disk] ** 2 - ds ** 2, 0.0))
+        s = start + (np.arange(n) + 0.5) * step_m
+    else:
+        radius = target["radius"]
+        rho_c = d_c + radius
+        theta_c = s_c / radius
+        n = max(8, int(math.ceil(2.0 * math.pi * radius / step_m)))
+        dtheta = 2.0 * math.pi / n
+        # A ray from the axis at angle theta meets the disk where |rho_c sin(theta - theta_c)|
+        # < r; disks lie outside the tube, so rho_c > r and that is |theta - theta_c| < asin(r/rho).
+        half = np.arcsin(np.clip(disk_radii_m / np.maximum(rho_c, disk_radii_m), 0.0, 1.0))
+        disk, k, dth = chord_pairs(theta_c, half, -math.pi, dtheta, n, periodic=True)
+        across = rho_c[disk] * np.sin(dth)
+        top = (rho_c[disk] * np.cos(dth)
+               + np.sqrt(np.maximum(disk_radii_m[disk] ** 2 - across ** 2, 0.0)) - radius)
+        s = radius * (-math.pi + (np.arange(n) + 0.5) * dtheta)
+    h = np.full(n, -np.inf)
+    np.maximum.at(h, k, top)
+    h[~np.isfinite(h)] = np.nan
+    return s, h
+
+
+def longest_covered_run(h_m, lo=0, hi=None):
+    """Slice of the longest run of finite samples of ``h_m[lo:hi]`` (indices into ``h_m``)."""
+    hi = len(h_m) if hi is None else hi
+    finite = np.concatenate([[False], np.isfinite(h_m[lo:hi]), [False]])
+    edges = np.flatnonzero(np.diff(finite.astype(np.int8)))
+    if edges.size == 0:
+        return slice(lo, lo)
+    starts, ends = edges[0::2], edges[1::2]
+    best = int(np.argmax(ends - starts))
+    return slice(lo + int(starts[best]), lo + int(ends[best]))

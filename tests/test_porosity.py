@@ -1,0 +1,169 @@
+"""Deposit region, porosity (section, against wall distance, bulk), overlap lens volumes."""
+
+import math
+
+import numpy as np
+import pytest
+
+from analysis.packing import lattice_packing
+from analysis.porosity import (box_porosity, bulk_porosity, deposit_region, lens_volumes,
+                               pool_profiles, porosity_profile, region_porosity,
+                               section_wall_coordinates)
+from analysis.surface import check_target
+
+A = 1e-4  # lattice cell edge used below, m
+
+
+def _plate_frame(shape, px):
+    """Wall coordinates of an image whose columns run along a plate and rows away from it."""
+    target = check_target({"type": "plate", "point": [0, 0, 0], "normal": [0, 0, 1],
+                           "x_range": [0, 1], "y_range": [-1, 1]})
+    window = (0.0, shape[1] * px, -2 * px, (shape[0] - 2) * px)  # two rows below the plate
+    return section_wall_coordinates(target, "x", 0.5, window, px, shape)
+
+
+def test_region_is_every_pixel_between_the_wall_and_the_top_solid_pixel_of_its_column():
+    rng = np.random.default_rng(1)
+    shape, px = (40, 30), 1e-6
+    solid = rng.random(shape) < 0.1
+    solid[:, 5] = False          # a column without solid is not in the region
+    solid[:, 9] = False
+    solid[0, 9] = True           # solid below the wall only: not in the region either
+    s, d = _plate_frame(shape, px)
+    region, envelope, _ = deposit_region(solid, s, d, px)
+    expected = np.zeros(shape, bool)
+    for j in range(shape[1]):
+        rows = np.flatnonzero(solid[2:, j])  # rows 0, 1 lie below the plate
+        if rows.size:
+            expected[2:2 + rows.max() + 1, j] = True
+    np.testing.assert_array_equal(region, expected)
+    assert np.isnan(envelope[5]) and np.isnan(envelope[9])
+    # Pores under an overhang count: a column with solid only at the top is all region.
+    assert region_porosity(solid, region) == pytest.approx(
+        1 - np.count_nonzero(solid & expected) / np.count_nonzero(expected), rel=1e-15)
+
+
+def test_region_is_limited_to_the_lateral_range():
+    shape, px = (10, 20), 1.0
+    solid = np.ones(shape, bool)
+    s, d = _plate_frame(shape, px)
+    region, _, _ = deposit_region(solid, s, d, px, s_range_m=(4.0, 9.0))
+    assert set(np.flatnonzero(region.any(axis=0))) == set(range(4, 9))  # centres 4.5 .. 8.5
+
+
+def test_empty_region_is_refused():
+    with pytest.raises(ValueError, match="region of the section is empty"):
+        region_porosity(np.ones((3, 3), bool), np.zeros((3, 3), bool))
+
+
+def test_porosity_profile_counts_each_distance_bin():
+    rng = np.random.default_rng(2)
+    shape, px = (50, 40), 1.0
+    solid = rng.random(shape) < np.linspace(0.9, 0.1, shape[0])[:, None]
+    s, d = _plate_frame(shape, px)
+    region, _, _ = deposit_region(solid, s, d, px)
+    prof = porosity_profile(solid, region, d, 5.0)
+    for k, dist in enumerate(prof["distance_m"]):
+        in_bin = region & (d >= dist - 2.5) & (d < dist + 2.5)
+        assert prof["pixels"][k] == np.count_nonzero(in_bin)
+        assert prof["porosity"][k] == pytest.approx(
+            1 - np.count_nonzero(solid & in_bin) / np.count_nonzero(in_bin), rel=1e-14)
+    halves = [porosity_profile(solid[:, :20], region[:, :20], d[:, :20], 5.0),
+              porosity_profile(solid[:, 20:], region[:, 20:], d[:, 20:], 5.0)]
+    pooled = pool_profiles(halves, 5.0)
+    assert pooled["pixels"] == prof["pixels"]
+    np.testing.assert_allclose(pooled["porosity"], prof["porosity"], rtol=1e-14)
+
+
+def test_tube_region_of_a_solid_ring_is_the_ring_and_the_gap_below_it():
+    target = check_target({"type": "tube", "axis_point": [0, 0, 0], "axis_dir": [1, 0, 0],
+                           "radius": 1.0, "x_range": [0, 1]})
+    px = 0.005
+    window = (-1.5, 1.5, -1.5, 1.5)
+    shape = (600, 600)
+    s, d = section_wall_coordinates(target, "x", 0.5, window, px, shape)
+    solid = (d >= 0.2) & (d <= 0.3)
+    region, _, _ = deposit_region(solid, s, d, px)
+    # Every angular bin holds ring pixels, so the region is the annulus 0 <= d <= (top of the
+    # ring in that bin), which lies within a pixel diagonal of d = 0.3.
+    assert np.all(region[(d >= 0) & (d <= 0.3 - math.sqrt(2) * px)])
+    assert not np.any(region[(d < 0) | (d > 0.3)])
+    # Porosity: the gap's area over the annulus', to within the ring's outer band of pixels.
+    gap, ring = math.pi * (1.2 ** 2 - 1.0 ** 2), math.pi * (1.3 ** 2 - 1.2 ** 2)
+    band = 2 * math.pi * 1.3 * math.sqrt(2) * px
+    phi = region_porosity(solid, region)
+    assert gap / (gap + ring) - 0.02 < phi < gap / (gap + ring - band) + 0.02
+
+
+@pytest.mark.parametrize("kind, exact", [
+    ("sc", 1 - math.pi / 6), ("bcc", 1 - math.sqrt(3) * math.pi / 8),
+    ("fcc", 1 - math.pi / (3 * math.sqrt(2))),
+])
+def test_box_porosity_of_lattices_is_exact(kind, exact):
+    packing = lattice_packing(kind, A, (7, 7, 7))
+    # A box of 4^3 whole cells, placed off the lattice sites so no centre lies on its faces.
+    lo = np.full(3, 1.3 * A)
+    assert box_porosity(packing.centres_m, packing.radii_m, lo, lo + 4 * A) == pytest.approx(
+        exact, rel=1e-12)
+
+
+def test_box_porosity_subtracts_overlap_lenses():
+    # Spheres of radius 0.6 a on a simple cubic lattice overlap each neighbour in a lens.
+    packing = lattice_packing("sc", A, (7, 7, 7), radius_m=0.6 * A)
+    r = 0.6 * A
+    lens = float(lens_volumes(A, r, r))
+    exact = 1 - (4 / 3 * math.pi * r ** 3 - 6 * lens / 2) / A ** 3
+    lo = np.full(3, 1.3 * A)
+    assert box_porosity(packing.centres_m, packing.radii_m, lo, lo + 4 * A) == pytest.approx(
+        exact, rel=1e-12)
+
+
+@pytest.mark.parametrize("d, r1, r2, expected", [
+    (3.0, 1.0, 1.0, 0.0),                              # apart
+    (2.0, 1.0, 1.0, 0.0),                              # touching
+    (0.5, 2.0, 1.0, 4 / 3 * math.pi),                  # nested: the small sphere
+    (1.0, 1.0, 1.0, 5 / 12 * math.pi),                 # equal spheres at d = r
+    (0.0, 1.0, 1.0, 4 / 3 * math.pi),                  # coincident
+])
+def test_lens_volumes(d, r1, r2, expected):
+    assert float(lens_volumes(d, r1, r2)) == pytest.approx(expected, rel=1e-14, abs=1e-300)
+
+
+def test_lens_volume_is_the_sum_of_two_caps():
+    d, r1, r2 = 1.3, 1.0, 0.7
+    a = (d * d + r1 * r1 - r2 * r2) / (2 * d)      # plane of the lens from centre 1
+    h1, h2 = r1 - a, r2 - (d - a)
+    caps = math.pi * h1 ** 2 * (3 * r1 - h1) / 3 + math.pi * h2 ** 2 * (3 * r2 - h2) / 3
+    assert float(lens_volumes(d, r1, r2)) == pytest.approx(caps, rel=1e-13)
+
+
+def test_bulk_porosity_of_a_lattice_standing_on_a_plate():
+    # Simple cubic spheres (r = a/2) in columns of 3 on the plate z = 0. Under the envelope each
+    # column is a cylinder of radius r up to the top centres (z_top) and a hemisphere above it,
+    # so phi = 1 - 3 (4/3) pi r^3 / (pi r^2 z_top + (2/3) pi r^3) = 5/17 for z_top = 5 r.
+    r, layers = A / 2, 3
+    packing = lattice_packing("sc", A, (6, 8, layers), origin_m=(A / 2, -3.5 * A, A / 2))
+    target = check_target({"type": "plate", "point": [0, 0, 0], "normal": [0, 0, 1],
+                           "x_range": [0, 6 * A], "y_range": [-4 * A, 4 * A]})
+    z_top = A / 2 + (layers - 1) * A
+    exact = 1 - layers * 4 / 3 * math.pi * r ** 3 / (math.pi * r * r * z_top
+                                                     + 2 / 3 * math.pi * r ** 3)
+    assert exact == pytest.approx(5 / 17, rel=1e-14)
+    k, px = 64, A / 128
+    xs = 2 * A + (np.arange(k) + 0.5) * (2 * A / k)     # midpoints of 64 slabs over 2 cells
+    result = bulk_porosity(packing.centres_m, packing.radii_m, target, "x", xs,
+                           (-4 * A, 4 * A, 0.0, 3 * A), px, s_range_m=(-2 * A, 2 * A))
+    # Tolerance: (1) pixels: a misclassified pixel lies within a pixel of the boundary of the
+    # solid (its circles) or of the region (plate, envelope arcs, and the columns' vertical
+    # sides, up to z_top + r high), so each area errs by at most ~2 px x boundary length;
+    # (2) the midpoint rule over the slabs, whose section areas vary as sqrt(r^2 - x^2) near
+    # each sphere's ends: its relative error is O((dx / r)^1.5).
+    columns = 2 * 4                                      # sphere columns in the analysed volume
+    region_volume = columns * (math.pi * r * r * z_top + 2 / 3 * math.pi * r ** 3)
+    solid_volume = (1 - exact) * region_volume
+    region_err = 2 * px * 2 * A * 4 * (2 * r + math.pi * r + 2 * (z_top + r)) / region_volume
+    solid_err = 2 * px * 2 * A * 4 * layers * 2 * math.pi * r / solid_volume
+    midpoint_err = (2 * A / k / r) ** 1.5
+    tolerance = (1 - exact) * (region_err + solid_err + 2 * midpoint_err)
+    assert abs(result["porosity"] - exact) <= tolerance
+    assert result["sections"] == k

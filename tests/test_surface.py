@@ -1,0 +1,111 @@
+"""Wall coordinates of sections and the deposit's outer profile."""
+
+import math
+
+import numpy as np
+import pytest
+
+from analysis.surface import check_target, envelope_profile, longest_covered_run, wall_coordinates
+
+PLATE = {"type": "plate", "point": [0.0, 0.0, 1e-4], "normal": [0, 0, 1], "x_range": [0, 1e-3],
+         "y_range": [-1e-3, 1e-3]}
+TUBE = {"type": "tube", "axis_point": [0.0, 0.0, 0.0], "axis_dir": [1, 0, 0], "radius": 1e-3,
+        "x_range": [0, 1e-3]}
+
+
+def test_plate_coordinates_are_height_and_position_along_y():
+    s, d = wall_coordinates(check_target(PLATE), "x", 5e-4, np.array([-2e-4, 3e-4]),
+                            np.array([1e-4, 4e-4]))
+    np.testing.assert_allclose(s, [-2e-4, 3e-4], rtol=0, atol=1e-20)
+    np.testing.assert_allclose(d, [0.0, 3e-4], rtol=1e-15, atol=0)  # one rounded subtraction
+
+
+@pytest.mark.parametrize("y, z, s_over_r", [
+    (0.0, 1.5e-3, 0.0), (1.5e-3, 0.0, math.pi / 2), (-1.5e-3, 0.0, -math.pi / 2),
+    (1.5e-3 / math.sqrt(2), 1.5e-3 / math.sqrt(2), math.pi / 4),
+])
+def test_tube_coordinates_are_arc_length_from_the_top_and_radial_distance(y, z, s_over_r):
+    s, d = wall_coordinates(check_target(TUBE), "x", 2e-4, y, z)
+    assert s == pytest.approx(s_over_r * 1e-3, abs=1e-15)
+    assert d == pytest.approx(0.5e-3, rel=1e-12)
+
+
+@pytest.mark.parametrize("change, words", [
+    ({"type": "cone"}, "type 'plate' or 'tube'"),
+    ({"radius": None}, "lacks radius"),
+    ({"radius": -1.0}, "must be > 0"),
+    ({"radius": "big"}, "radius='big'"),
+    ({"axis_dir": [0, 0, 1]}, "must be horizontal"),
+    ({"axis_dir": [0, 0, 0]}, "not all zero"),
+    ({"x_range": [1.0, 0.0]}, "lo < hi"),
+    ({"axis_point": [0, float("nan"), 0]}, "finite"),
+])
+def test_bad_target_is_refused(change, words):
+    target = dict(TUBE, **change)
+    if change.get("radius", 0) is None:
+        del target["radius"]
+    with pytest.raises(ValueError, match=words):
+        check_target(target, where="run/scene.json")
+
+
+def test_section_not_across_the_tube_is_refused():
+    with pytest.raises(ValueError, match="not perpendicular to the tube axis"):
+        wall_coordinates(check_target(TUBE), "y", 0.0, 0.0, 0.0)
+
+
+def test_section_parallel_to_the_plate_is_refused():
+    with pytest.raises(ValueError, match="parallel to the plate"):
+        wall_coordinates(check_target(PLATE), "z", 0.0, 0.0, 0.0)
+
+
+def test_plate_profile_is_the_top_of_the_disks():
+    target = check_target(PLATE)
+    centres = np.array([[0.0, 1e-4 + 5e-5], [1.2e-4, 1e-4 + 2e-4]])
+    radii = np.array([5e-5, 3e-5])
+    step = 1e-6
+    s, h = envelope_profile(centres, radii, target, "x", 0.0, step)
+    assert s[0] == pytest.approx(-5e-5 + 0.5 * step) and np.allclose(np.diff(s), step)
+    top = np.full(s.shape, -np.inf)
+    for (y, z), r in zip(centres, radii):
+        inside = np.abs(s - y) <= r
+        top[inside] = np.maximum(top[inside], z - 1e-4 + np.sqrt(r ** 2 - (s[inside] - y) ** 2))
+    covered = np.isfinite(top)
+    np.testing.assert_array_equal(np.isfinite(h), covered)
+    np.testing.assert_allclose(h[covered], top[covered], rtol=1e-12)
+    assert not covered.all()  # there is a gap between the two disks
+
+
+def _ray_exit(theta, centre, r, tube_r):
+    """Largest t with (t sin theta, t cos theta) in the disk: solved in Cartesian coordinates."""
+    u = np.array([math.sin(theta), math.cos(theta)])  # (y, z) of the ray from the axis
+    b = float(u @ centre)
+    disc = b * b - (float(centre @ centre) - r * r)
+    if disc < 0 or b + math.sqrt(disc) <= 0:  # misses, or lies behind the axis
+        return -np.inf
+    return b + math.sqrt(disc) - tube_r
+
+
+@pytest.mark.parametrize("theta_c", [0.0, 0.7, -2.0, math.pi - 0.01])
+def test_tube_profile_is_the_radial_exit_of_the_rays(theta_c):
+    target = check_target(TUBE)
+    rho_c, r = 1e-3 + 4e-5, 4e-5
+    centres = np.array([[rho_c * math.sin(theta_c), rho_c * math.cos(theta_c)],
+                        [(rho_c + 6e-5) * math.sin(theta_c + 0.03),
+                         (rho_c + 6e-5) * math.cos(theta_c + 0.03)]])
+    radii = np.array([r, 3e-5])
+    s, h = envelope_profile(centres, radii, target, "x", 0.0, 1e-6)
+    theta = s / 1e-3
+    expected = np.array([max(_ray_exit(t, c, rr, 1e-3) for c, rr in zip(centres, radii))
+                         for t in theta])
+    covered = np.isfinite(expected)
+    np.testing.assert_array_equal(np.isfinite(h), covered)
+    np.testing.assert_allclose(h[covered], expected[covered], rtol=1e-9)
+    # The sphere resting on the wall reaches 2 r above it on the ray through its centre.
+    assert np.nanmax(h) >= 2 * r - 1e-12
+
+
+def test_longest_covered_run():
+    h = np.array([np.nan, 1, 2, np.nan, 1, 1, 1, np.nan, 5])
+    assert longest_covered_run(h) == slice(4, 7)
+    assert longest_covered_run(h, 0, 3) == slice(1, 3)
+    assert longest_covered_run(np.full(4, np.nan)) == slice(0, 0)
