@@ -194,6 +194,7 @@ def read_spheres(path):
 def figure_deposit_3d(run_dir, title, path):
     """3-D scatter of a deposit's spheres, marker area from the radius, colour the height."""
     plt = _plt()
+    from matplotlib.ticker import MaxNLocator
     centres, radii = read_spheres(os.path.join(run_dir, "packing.csv"))
     fig = plt.figure(figsize=(6.4, 5.2))
     ax = fig.add_subplot(projection="3d")
@@ -209,10 +210,21 @@ def figure_deposit_3d(run_dir, title, path):
            zlim=(mid[2] - half, mid[2] + half), xlabel="x (mm)", ylabel="y (mm)",
            zlabel="z (mm)")
     ax.set_box_aspect((1, 1, 1))
+    for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
+        axis.set_major_locator(MaxNLocator(4))
     ax.view_init(elev=25, azim=-60)
     fig.colorbar(sc, ax=ax, shrink=0.6, pad=0.12, label="height z (mm)")
     ax.set_title("%s: %d spheres" % (title, len(radii)), fontsize=10)
     return _save(fig, path)
+
+
+def _legend_or_note(ax):
+    """A legend, or a note that the panel has nothing to show (no row has that value)."""
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=8)
+    else:
+        ax.text(0.5, 0.5, "no row has a value here", transform=ax.transAxes, ha="center",
+                color="0.4")
 
 
 def _scatter_mean(ax, xs, ys, color, marker, label):
@@ -253,7 +265,7 @@ def figure_against_factors(records, keys, factors, path):
         ax.set_xlabel(factor_label(factor))
         ax.set_ylabel(QUANTITY_LABEL[key])
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
+        _legend_or_note(ax)
     for ax in list(axes.flat)[len(panels):]:
         ax.set_visible(False)
     fig.suptitle("Other factors at their base value; points: rows, bars: mean +- sd over seeds",
@@ -290,7 +302,7 @@ def figure_dimensions_vs_porosity(records, fits, path):
         ax.set_xlabel("porosity (-)")
         ax.set_ylabel(DIMENSION_LABEL[key] + " (-)")
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
+        _legend_or_note(ax)
     fig.suptitle("Fractal dimensions against porosity (bars: 95% interval of each row's "
                  "box-count fit; lines: weighted least squares)", fontsize=10)
     fig.tight_layout()
@@ -314,14 +326,17 @@ def figure_boxcount_fits(examples, path):
             ax.loglog(sizes[inside], counts[inside], marker, color=color,
                       label="%s (%s): D = %.3f" % (scene, record["description"],
                                                    fit["dimension"]))
-            c = np.polyfit(np.log(sizes[inside]), np.log(counts[inside]), 1)
+            # the reported dimension as a line of slope -D through the fitted points' centroid
+            ls, ln = np.log(sizes[inside]), np.log(counts[inside])
             ss = np.array([s_lo, s_hi], float)
-            ax.loglog(ss, np.exp(np.polyval(c, np.log(ss))), "-", color=color, lw=1)
-        ax.set_xlabel("box size s (px, profile units for the surface)")
+            ax.loglog(ss, np.exp(ln.mean() - fit["dimension"] * (np.log(ss) - ls.mean())), "-",
+                      color=color, lw=1)
+        # analysis.json gives contour box sizes in section pixels, profile ones in metres
+        ax.set_xlabel("box size s (%s)" % ("px" if key == "fd_pore_contour" else "m"))
         ax.set_ylabel("boxes N(s)")
         ax.set_title(DIMENSION_LABEL[key] + ": filled = fitted range", fontsize=10)
         ax.grid(alpha=0.3, which="both")
-        ax.legend(fontsize=8)
+        _legend_or_note(ax)
     fig.tight_layout()
     return _save(fig, path)
 
@@ -447,10 +462,10 @@ def write_report(out_dir, records, title="study"):
         if diameter:
             parts.append("<h2>The particle diameter</h2>")
             parts.append(_img(fig_dir, figure_against_factors(
-                good, list(QUANTITY_LABEL), diameter,
+                good, list(CLAIMED_SIGN), diameter,
                 os.path.join(fig_dir, "diameter_effect.png")),
-                "Porosity and both dimensions against the mean particle diameter and the "
-                "relative spread of diameters."))
+                "Both dimensions against the mean particle diameter and the relative spread of "
+                "diameters (porosity against them is in the figure above)."))
         parts.append("<h2>Deposits, sections and box counts</h2><div class='gallery'>")
         for scene, r in examples.items():
             parts.append(_img(fig_dir, figure_deposit_3d(
@@ -458,7 +473,9 @@ def write_report(out_dir, records, title="study"):
                 os.path.join(fig_dir, "deposit_3d_%s.png" % r["description"])),
                 "3-D view of row %s (%s): spheres to scale, coloured by height."
                 % (r["description"], scene)))
-            for name in sorted(os.listdir(r["run_dir"])):
+            # sections first, box counts last (the comparison figure below has them all)
+            for name in sorted(os.listdir(r["run_dir"]), key=lambda n: (
+                    not n.startswith("section"), n.startswith("boxcount"), n)):
                 if name.endswith(".png"):
                     copy = os.path.join(fig_dir, "%s__%s" % (r["description"], name))
                     shutil.copyfile(os.path.join(r["run_dir"], name), copy)

@@ -90,3 +90,30 @@ def analyze(run_dir):
     with open(os.path.join(run_dir, "analysis.json"), "w") as f:
         json.dump(result, f)
     return result
+
+
+def target_of(params):
+    """scene.json's target for params, in the layout the deposit script uses."""
+    x_range = [0.0, params["section_length"]]
+    if params["scene"] == "plate":
+        half = params["plate_width"] / 2
+        return {"type": "plate", "point": [0.0, 0.0, 0.0], "normal": [0.0, 0.0, 1.0],
+                "x_range": x_range, "y_range": [-half, half]}
+    return {"type": "tube", "axis_point": [0.0, 0.0, 0.0], "axis_dir": [1.0, 0.0, 0.0],
+            "radius": params["tube_diameter"] / 2, "x_range": x_range}
+
+
+def ballistic_simulate(params, run_dir, threads):
+    """A real (if physics-free) deposit: analysis.packing's ballistic deposit on the target."""
+    from analysis.packing import ballistic_deposit, write_csv
+
+    _log_execution(run_dir)
+    target = target_of(params)
+    packing = ballistic_deposit(params["n_particles"], (params["d_min"] / 2, params["d_max"] / 2),
+                                target, seed=params["seed"])
+    write_csv(os.path.join(run_dir, "packing.csv"), packing)
+    scene = {"params": params, "target": target, "counts": {"deposited": len(packing)},
+             "stop_reason": "rest", "complete": True, "seed": params["seed"]}
+    with open(os.path.join(run_dir, "scene.json"), "w") as f:
+        json.dump(scene, f)
+    return scene

@@ -207,3 +207,25 @@ def test_local_backend_runs_without_dask_importable(tmp_path):
     done = subprocess.run([sys.executable, "-c", BLOCK_DASK, str(tmp_path / "t.table"),
                            str(tmp_path / "o")], capture_output=True, text=True, timeout=120)
     assert "LOCAL-OK" in done.stdout, done.stderr
+
+
+def test_study_with_the_real_analysis_summarises_each_rows_analysis_json(tmp_path):
+    """Ballistic deposits (no YADE) through analysis.analyze: the summary quotes analysis.json."""
+    (tmp_path / "p.table").write_text(
+        "description scene   n_particles section_length plate_width seed\n"
+        "p1          'plate' 400         6e-4           6e-4        1\n"
+        "p2          =       =           =              =           2\n")
+    out = tmp_path / "out"
+    records = runner.run_study(str(tmp_path / "p.table"), str(out), jobs=2,
+                               simulate=study_doubles.ballistic_simulate, log=lambda line: None)
+    assert [r["status"] for r in records] == ["ok", "ok"]
+    with open(out / "summary.csv") as f:
+        table = list(csv.DictReader(f))
+    for row in table:
+        with open(out / "rows" / row["description"] / "analysis.json") as f:
+            analysis = __import__("json").load(f)
+        assert float(row["porosity"]) == analysis["porosity"]
+        assert float(row["fd_pore_contour"]) == analysis["fd_pore_contour"]["dimension"]
+        assert float(row["coordination_number"]) == analysis["coordination_number"]
+    figures = os.listdir(out / "figures")
+    assert "deposit_3d_p1.png" in figures and "p1__section.png" in figures
