@@ -23,6 +23,7 @@ integrated by scipy's DOP853 with tight tolerances, and every switch is located 
 and restarts the integration, so no step straddles a kink.
 """
 
+import functools
 import math
 
 import numpy as np
@@ -301,6 +302,7 @@ def dimensionless_restitution(beta, rtol=RTOL):
     return integrate(unit, y0, rtol)["restitution"]
 
 
+@functools.lru_cache(maxsize=256)  # a pure function of its arguments; the suite asks repeatedly
 def beta_for_restitution(restitution, rtol=RTOL):
     """The model's damping ratio beta (secant form) giving normal restitution ``restitution``.
 

@@ -1,0 +1,123 @@
+"""YADE impacts (yade_scripts/impact.py) against Hertz theory and the model's integrator.
+
+Each impact is a YADE subprocess of about a hundred steps (about a second).
+"""
+
+import json
+import math
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+from fouling import schema
+from validation import contact_suite, hertz, integrator
+
+pytestmark = pytest.mark.skipif(shutil.which("yade") is None, reason="yade not installed")
+
+
+@pytest.mark.parametrize("values", [
+    {"case": "sphere-wall"},
+    {"case": "sphere-facet"},
+    {"case": "sphere-sphere"},
+    {"case": "sphere-sphere", "radius": 100e-6, "radius2": 10e-6},
+    {"case": "sphere-wall", "radius": 0.1, "speed": 0.2, "young": 4e10, "poisson": 0.35,
+     "density": 1800.0, "wall_young": 1e13},
+])
+def test_elastic_normal_impact_is_hertz_within_half_percent(values):
+    record = contact_suite.run_case(values)
+    assert record["hertz"] is not None
+    for name in ("contact_time", "max_overlap", "max_force", "restitution"):
+        row = record["table"][name]
+        assert row["target"] == contact_suite.TARGET_ELASTIC or name == "restitution"
+        assert abs(row["rel_error"]) <= contact_suite.TARGET_ELASTIC, (name, row)
+
+
+@pytest.mark.parametrize("case", ["sphere-wall", "sphere-facet"])
+def test_walls_and_facets_are_infinite_bodies_with_mindlin_shear_modulus(case):
+    # hertzian=True makes R* the sphere's radius (YADE's default halves it for walls); kso is
+    # Mindlin's 8 G* sqrt(R*) with G* = [(2-nu1)/G1 + (2-nu2)/G2]^-1, not an averaged G.
+    contact = schema.resolve_contact({"case": case})
+    phys = contact_suite.run_yade(contact)["phys"]
+    args = (contact["young"], contact["poisson"], contact["wall_young"], contact["wall_poisson"])
+    r = contact["radius"]
+    # YADE's wall and facet use a reference radius 1e8 R: R* = R / (1 + 1e-8)
+    assert phys["kno"] == pytest.approx(hertz.normal_stiffness(hertz.effective_modulus(*args), r),
+                                        rel=1e-7)
+    assert phys["kso"] == pytest.approx(8.0 * hertz.effective_shear_modulus(*args) * math.sqrt(r),
+                                        rel=1e-7)
+
+
+@pytest.mark.parametrize("restitution", [0.7, 0.3])
+def test_restitution_matches_the_model_within_one_percent(restitution):
+    record = contact_suite.run_case({"case": "sphere-wall", "restitution": restitution})
+    assert abs(record["table"]["restitution"]["rel_error"]) <= contact_suite.TARGET_RESTITUTION
+    # the beta physics.py gives YADE (betan * sqrt(1.5)) is the model's beta: physics.py solves
+    # the dimensionless impact by RK4 with step 1e-3, measured 1e-5 from the integrator's root
+    assert record["beta_yade"] == pytest.approx(integrator.beta_for_restitution(restitution),
+                                                rel=1e-4)
+
+
+def test_heavy_damping_converges_to_the_model_as_the_step_shrinks():
+    # YADE's dashpot uses the half-step-old velocity: the restitution error is first order in dt
+    # (measured -2.4% at dt_fraction 0.2, -0.58% at 0.05 for e = 0.1).
+    errors = [abs(contact_suite.run_case({"restitution": 0.1, "dt_fraction": f})["table"]
+                  ["restitution"]["rel_error"]) for f in (0.2, 0.05)]
+    assert errors[1] < errors[0] / 3.0
+    assert errors[1] <= contact_suite.TARGET_RESTITUTION
+
+
+@pytest.mark.parametrize("values", [
+    {"case": "sphere-wall", "angle_deg": 30.0},
+    {"case": "sphere-facet", "angle_deg": 60.0, "restitution": 0.5},
+    {"case": "sphere-wall", "angle_deg": 80.0, "friction": 0.2},
+    {"case": "sphere-wall", "speed": 5.0, "spin": 4e5},
+    {"case": "sphere-sphere", "angle_deg": 45.0},
+])
+def test_oblique_rebound_matches_the_model_within_two_percent(values):
+    record = contact_suite.run_case(values)
+    for name in ("vt1", "spin1"):
+        assert abs(record["table"][name]["rel_error"]) <= contact_suite.TARGET_OBLIQUE, name
+
+
+@pytest.mark.parametrize("values", [
+    {"case": "sphere-wall", "angle_deg": 30.0},
+    {"case": "sphere-facet", "angle_deg": 30.0},
+    {"case": "sphere-wall", "angle_deg": 60.0, "dt_fraction": 0.05},
+])
+def test_lever_arm_and_branch_explain_the_oblique_difference(values):
+    # With YADE's lever arm (R - d on a wall, R - d/2 on a facet) and slip branch, the
+    # integrator reproduces YADE's elastic rebound to the time-step error: measured 2e-5..9e-5
+    # at 30 deg and dt_fraction 0.2, 1e-3 at 60 deg (2.5e-4 at dt_fraction 0.05).
+    record = contact_suite.run_case(values)
+    geometry = record["model_yade_geometry"]
+    for name in ("vt1", "spin1"):
+        assert record["yade"][name] == pytest.approx(geometry[name], rel=1e-3), name
+    model_error = abs(record["table"]["spin1"]["rel_error"])
+    assert model_error > 2e-3  # the lever arm's difference is visible, and measured
+
+
+def test_impact_script_refuses_bad_parameters_with_one_line(tmp_path):
+    case = tmp_path / "case.json"
+    case.write_text(json.dumps({"case": "sphere-wall", "poisson": 0.5}))
+    proc = subprocess.run([shutil.which("yade"), "-n", "-x", contact_suite.IMPACT_SCRIPT,
+                           str(case), str(tmp_path / "out.json")], capture_output=True,
+                          text=True, timeout=60)
+    assert proc.returncode == 2
+    assert "impact.py: poisson=0.5 -: allowed float in [0, 0.5)" in proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert not (tmp_path / "out.json").exists()
+
+
+def test_fouling_contact_json_has_yade_reference_and_error(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "fouling.cli", "contact", "--case",
+                           "sphere-wall", "--set", "angle_deg=40", "--json"],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout)
+    for name in ("contact_time", "max_overlap", "max_force", "restitution",
+                 "rebound_tangential_velocity", "rebound_spin"):
+        row = out[name]
+        assert row["rel_error"] == pytest.approx((row["yade"] - row["reference"])
+                                                 / abs(row["reference"]), rel=1e-12)

@@ -1,0 +1,389 @@
+"""Contact-physics validation: YADE impacts against Hertz theory and the independent integrator.
+
+``run_case`` runs one impact in YADE (yade_scripts/impact.py, a subprocess; the two exchange
+JSON files) and compares its summary with the references; ``SUITE`` lists the tests modelled on
+the eight benchmark tests of Chung & Ooi (Granular Matter 13 (2011) 643), ``run_suite`` runs
+them all.
+
+Summary quantities (SI): ``contact_time`` (s), ``max_overlap`` (m), ``max_force`` (N),
+``restitution`` (normal, relative velocity along z, the normal at first touch), ``vt1``
+(rebound x velocity of sphere 1, m/s), ``spin1`` (its rebound spin about y, rad/s), and for two
+spheres ``vt2``, ``spin2``.
+"""
+
+import csv
+import json
+import math
+import os
+import shutil
+import subprocess
+import tempfile
+
+import numpy as np
+
+from fouling import schema
+from fouling.errors import UserError
+from validation import hertz, integrator
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+IMPACT_SCRIPT = os.path.join(REPO, "yade_scripts", "impact.py")
+NORMAL_QUANTITIES = ("contact_time", "max_overlap", "max_force", "restitution")
+OBLIQUE_QUANTITIES = ("vt1", "spin1")
+# YADE writes its banner and a localhost console port per process; a run of a few hundred steps
+# takes about a second, so a minute means it hangs.
+YADE_TIMEOUT_S = 120.0
+
+
+def run_yade(contact, workdir=None):
+    """Run one impact in YADE and return impact.py's result (dict, see its docstring).
+
+    Raises
+    ------
+    UserError
+        When yade is missing, fails or does not separate the bodies (exit code 1).
+    """
+    yade = shutil.which("yade")
+    if yade is None:
+        raise UserError("yade not found on PATH: install it (./install.sh)", exit_code=1)
+    with tempfile.TemporaryDirectory(dir=workdir) as tmp:
+        case_path, out_path = os.path.join(tmp, "case.json"), os.path.join(tmp, "out.json")
+        with open(case_path, "w") as f:
+            json.dump(contact, f)
+        try:
+            proc = subprocess.run([yade, "-n", "-x", IMPACT_SCRIPT, case_path, out_path],
+                                  capture_output=True, text=True, timeout=YADE_TIMEOUT_S, cwd=tmp)
+        except subprocess.TimeoutExpired:
+            raise UserError("yade impact did not finish in %g s" % YADE_TIMEOUT_S, exit_code=1)
+        if proc.returncode != 0 or not os.path.exists(out_path):
+            last = (proc.stderr.strip().splitlines() or ["no message"])[-1]
+            raise UserError("yade impact failed (exit %d): %s" % (proc.returncode, last),
+                            exit_code=1)
+        with open(out_path) as f:
+            return json.load(f)
+
+
+def _crossing(t, y, k):
+    """Time where y crosses zero between samples k and k+1 (linear: the overlap is linear in
+    time over a step in which no force acts, which is the case on both sides of a contact)."""
+    return t[k] + (t[k + 1] - t[k]) * y[k] / (y[k] - y[k + 1])
+
+
+def _peak(t, y):
+    """Maximum of y through a parabola on the largest sample and its two neighbours."""
+    k = int(np.argmax(y))
+    if k == 0 or k == len(y) - 1:
+        return float(y[k])
+    y0, y1, y2 = y[k - 1], y[k], y[k + 1]
+    curvature = y0 - 2.0 * y1 + y2
+    if curvature >= 0:
+        return float(y1)
+    return float(y1 - 0.125 * (y2 - y0) ** 2 / curvature)
+
+
+def yade_summary(result):
+    """Summary quantities of a YADE impact from its time series (see the module docstring).
+
+    The contact start and end are interpolated between the steps around the zero crossings of
+    the geometric overlap; the maxima of overlap and force through a parabola on three steps.
+    """
+    s = result["series"]
+    t = np.asarray(s["t"])
+    overlap = np.asarray(s["overlap"])
+    inside = np.nonzero(overlap > 0)[0]
+    start, end = inside[0] - 1, inside[-1]
+    vel1, vel2 = np.asarray(s["vel1"]), np.asarray(s["vel2"])
+    spin1, spin2 = np.asarray(s["angvel1"])[:, 1], np.asarray(s["angvel2"])[:, 1]
+    out = {"contact_time": _crossing(t, overlap, end) - _crossing(t, overlap, start),
+           "max_overlap": _peak(t, overlap), "max_force": _peak(t, np.asarray(s["fn"])),
+           "restitution": -(vel1[-1, 2] - vel2[-1, 2]) / (vel1[0, 2] - vel2[0, 2]),
+           "vt1": vel1[-1, 0], "spin1": spin1[-1]}
+    if result["contact"]["case"] == "sphere-sphere":
+        out.update(vt2=vel2[-1, 0], spin2=spin2[-1])
+    return out
+
+
+def model_beta(contact):
+    """The model's damping ratio of a contact case (beta, or from restitution)."""
+    if contact["beta"] is not None:
+        return contact["beta"]
+    return integrator.beta_for_restitution(contact["restitution"])
+
+
+def references(contact, geometry="model"):
+    """Reference summary of a contact case: the integrator's, and Hertz's when it applies.
+
+    Returns
+    -------
+    (dict, dict or None, dict)
+        integrator summary (with ``series``), Hertz summary for an elastic normal impact without
+        spin (else None), and the integrator's model constants (kn, kt coefficient, R*, m*).
+    """
+    model, y0 = integrator.from_case(contact, model_beta(contact), geometry)
+    ref = integrator.integrate(model, y0)
+    elastic_normal = (contact["angle_deg"] == 0 and contact["spin"] == 0
+                      and model_beta(contact) == 0)
+    hz = None
+    if elastic_normal:
+        hz = hertz.impact(contact["speed"], model.e_star, model.r_star, model.m_star)
+    constants = {"kno": model.kn, "kso": model.kt_coef, "r_star": model.r_star,
+                 "m_star": model.m_star}
+    return ref, hz, constants
+
+
+def rel_error(value, reference):
+    """(value - reference) / |reference|; for a zero reference the absolute difference."""
+    if reference == 0:
+        return float(value)
+    return float((value - reference) / abs(reference))
+
+
+def target(contact, quantity):
+    """Relative-error target of a quantity in a case (None: reported, no target stated)."""
+    if quantity == "restitution":
+        return TARGET_RESTITUTION
+    if quantity in OBLIQUE_QUANTITIES:
+        return TARGET_OBLIQUE
+    return TARGET_ELASTIC if contact["beta"] == 0 else None
+
+
+def is_oblique(contact):
+    """True when the impact has a tangential velocity or spin."""
+    return contact["angle_deg"] > 0 or contact["spin"] != 0
+
+
+def _plain(summary):
+    return {k: v for k, v in summary.items() if k not in ("series", "switches")}
+
+
+def evaluate(contact, yade_result):
+    """Compare one YADE impact with its references.
+
+    The reference is Hertz theory for elastic normal impacts (restitution 1 exactly), the
+    integrator of the model otherwise. Oblique cases also carry the integrator with YADE's lever
+    arms and slip branches (``model_yade_geometry``), which isolates that difference.
+
+    Returns
+    -------
+    dict
+        ``table``: for each compared quantity ``yade``, ``reference``, ``rel_error``, ``target``
+        and ``ok`` (None without a target); ``yade``, ``model``, ``hertz``,
+        ``model_yade_geometry`` summaries; ``beta_model`` and ``beta_yade`` (YADE's betan times
+        sqrt(1.5), the secant-form beta it was given); YADE's ``phys`` and the model's
+        constants; the force-overlap ``series`` of YADE (in contact) and the model.
+    """
+    ys = yade_summary(yade_result)
+    ref, hz, constants = references(contact)
+    names = list(NORMAL_QUANTITIES) + (list(OBLIQUE_QUANTITIES) if is_oblique(contact) else [])
+    table = {}
+    for name in names:
+        reference = hz[name] if hz is not None else ref[name]
+        err = rel_error(ys[name], reference)
+        tol = target(contact, name)
+        table[name] = {"yade": float(ys[name]), "reference": float(reference), "rel_error": err,
+                       "target": tol, "ok": None if tol is None else abs(err) <= tol}
+    geometry = None
+    if is_oblique(contact):
+        geometry = _plain(references(contact, geometry="yade")[0])
+    s = yade_result["series"]
+    inside = [k for k, d in enumerate(s["overlap"]) if d > 0]
+    phys = yade_result["phys"]
+    return {"contact": contact, "table": table, "yade": ys, "model": _plain(ref), "hertz": hz,
+            "model_yade_geometry": geometry, "model_constants": constants, "phys": phys,
+            "beta_model": model_beta(contact),
+            "beta_yade": phys["betan"] * math.sqrt(1.5), "dt": yade_result["dt"],
+            "steps_in_contact": len(inside), "yade_version": yade_result["yade_version"],
+            "series": {"yade_overlap": [s["overlap"][k] for k in inside],
+                       "yade_fn": [s["fn"][k] for k in inside],
+                       "model_overlap": ref["series"]["overlap"][::10].tolist(),
+                       "model_fn": ref["series"]["fn"][::10].tolist()}}
+
+
+def run_case(values, workdir=None):
+    """Resolve a contact case, run it in YADE and evaluate it (see ``evaluate``)."""
+    contact = schema.resolve_contact(values)
+    return evaluate(contact, run_yade(contact, workdir))
+
+
+def run_suite(tests=None, progress=None, workdir=None):
+    """Run the validation suite.
+
+    Parameters
+    ----------
+    tests : list of str, optional
+        Test ids to run (default all of SUITE).
+    progress : callable(str), optional
+        Called with a one-line note before each case.
+
+    Returns
+    -------
+    list of dict
+        Per test: ``id``, ``title``, ``kind`` and ``variants``, a list of ``evaluate`` records
+        with a ``label``.
+    """
+    known = [t["id"] for t in SUITE]
+    for name in tests or []:
+        if name not in known:
+            raise ValueError("unknown test %r: allowed %s" % (name, ", ".join(known)))
+    out = []
+    for test in SUITE:
+        if tests and test["id"] not in tests:
+            continue
+        records = []
+        for label, values in test["variants"]:
+            if progress:
+                progress("%s %s" % (test["id"], label))
+            record = run_case(values, workdir)
+            record["label"] = label
+            records.append(record)
+        out.append({"id": test["id"], "title": test["title"], "kind": test["kind"],
+                    "variants": records})
+    return out
+
+
+# Targets of the issue, as relative errors: elastic normal impacts against Hertz, restitution
+# against the integrator, oblique rebound (tangential velocity, spin) against the integrator.
+TARGET_ELASTIC = 0.005
+TARGET_RESTITUTION = 0.01
+TARGET_OBLIQUE = 0.02
+
+# Material sets (SI). Fly ash on a steel tube: the project's defaults. The others are of the
+# kind Chung & Ooi use (glass, an aluminium and a magnesium alloy, alumina), values as commonly
+# quoted for these materials; RIGID is the stiffest wall the schema allows, for their "rigid
+# plane" (its 1/E still enters E*, in YADE and in the references alike).
+FLY_ASH = {"young": 7.0e10, "poisson": 0.25, "density": 2300.0}
+GLASS = {"young": 4.8e10, "poisson": 0.20, "density": 2800.0}
+AL_ALLOY = {"young": 7.0e10, "poisson": 0.33, "density": 2700.0}
+MG_ALLOY = {"young": 4.0e10, "poisson": 0.35, "density": 1800.0}
+ALUMINA = {"young": 3.8e11, "poisson": 0.23, "density": 4000.0}
+RIGID = {"wall_young": 1.0e13, "wall_poisson": 0.3}
+SWEEP_ANGLES_DEG = (5.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0, 70.0, 80.0)
+
+
+def _oblique_at_normal_speed(normal_speed, tangential_speed):
+    """speed and angle_deg giving the normal and tangential speeds (m/s)."""
+    return {"speed": math.hypot(normal_speed, tangential_speed),
+            "angle_deg": math.degrees(math.atan2(tangential_speed, normal_speed))}
+
+
+SUITE = [
+    {"id": "T1", "title": "Elastic normal impact of two identical spheres",
+     "kind": "elastic",
+     "variants": [("fly ash R=25um v=10", dict(FLY_ASH, case="sphere-sphere")),
+                  ("glass R=10mm v=10", dict(GLASS, case="sphere-sphere", radius=0.01))]},
+    {"id": "T2", "title": "Elastic normal impact of a sphere with a wall and a facet",
+     "kind": "elastic",
+     "variants": [("fly ash on steel wall", dict(FLY_ASH, case="sphere-wall")),
+                  ("fly ash on steel facet", dict(FLY_ASH, case="sphere-facet")),
+                  ("fly ash R=100um on steel wall v=2", dict(FLY_ASH, case="sphere-wall",
+                                                             radius=100e-6, speed=2.0)),
+                  ("Al alloy R=0.1m on rigid wall v=0.2", dict(AL_ALLOY, **RIGID, case="sphere-wall",
+                                                              radius=0.1, speed=0.2)),
+                  ("Mg alloy R=0.1m on rigid wall v=0.2", dict(MG_ALLOY, **RIGID, case="sphere-wall",
+                                                              radius=0.1, speed=0.2)),
+                  ("Mg alloy R=0.1m on rigid facet v=0.2", dict(MG_ALLOY, **RIGID,
+                                                               case="sphere-facet", radius=0.1,
+                                                               speed=0.2))]},
+    {"id": "T3", "title": "Normal sphere-wall impact with damping: restitution against damping",
+     "kind": "damping",
+     "variants": [("e=%g" % e, dict(FLY_ASH, case="sphere-wall", restitution=e))
+                  for e in (0.95, 0.9, 0.8, 0.7, 0.5, 0.3, 0.2, 0.1)]
+     + [("e=%g dt_fraction=0.05" % e, dict(FLY_ASH, case="sphere-wall", restitution=e,
+                                           dt_fraction=0.05)) for e in (0.3, 0.2, 0.1)]},
+    {"id": "T4", "title": "Oblique sphere-wall impact at constant speed over incident angles",
+     "kind": "oblique",
+     "variants": [("fly ash e=0.5 angle=%g" % a, dict(FLY_ASH, case="sphere-wall",
+                                                      restitution=0.5, angle_deg=a))
+                  for a in SWEEP_ANGLES_DEG]
+     + [("alumina R=2.5mm v=3.9 mu=0.092 angle=%g" % a,
+         dict(ALUMINA, case="sphere-wall", radius=2.5e-3, speed=3.9, friction=0.092,
+              angle_deg=a)) for a in SWEEP_ANGLES_DEG]},
+    {"id": "T5", "title": "Oblique sphere-wall impact at constant normal speed, varying "
+                         "tangential speed",
+     "kind": "oblique",
+     "variants": [("fly ash vn=5 vt=%g" % vt, dict(FLY_ASH, case="sphere-wall", friction=0.4,
+                                                   **_oblique_at_normal_speed(5.0, vt)))
+                  for vt in (0.5, 1.0, 2.0, 3.0, 5.0, 10.0, 20.0, 40.0)]},
+    {"id": "T6", "title": "Normal sphere-wall impact with initial spin (constant normal speed)",
+     "kind": "oblique",
+     "variants": [("fly ash vn=5 spin*R/vn=%g" % s, dict(FLY_ASH, case="sphere-wall",
+                                                         speed=5.0, spin=s * 5.0 / 25e-6))
+                  for s in (-4.0, -2.0, -1.0, -0.5, 0.5, 1.0, 2.0, 4.0)]},
+    {"id": "T7", "title": "Oblique impact of two identical spheres",
+     "kind": "oblique",
+     "variants": [("fly ash e=0.5 angle=%g" % a, dict(FLY_ASH, case="sphere-sphere",
+                                                      restitution=0.5, angle_deg=a))
+                  for a in SWEEP_ANGLES_DEG]},
+    {"id": "T8", "title": "Impact of two spheres of different sizes",
+     "kind": "elastic",
+     "variants": [("R1=100um R2=10um normal", dict(FLY_ASH, case="sphere-sphere", radius=100e-6,
+                                                   radius2=10e-6)),
+                  ("R1=10um R2=100um normal", dict(FLY_ASH, case="sphere-sphere", radius=10e-6,
+                                                   radius2=100e-6)),
+                  ("R1=100um R2=10um angle=40", dict(FLY_ASH, case="sphere-sphere",
+                                                     radius=100e-6, radius2=10e-6,
+                                                     angle_deg=40.0))]},
+]
+COMPARE_QUANTITIES = NORMAL_QUANTITIES + OBLIQUE_QUANTITIES + ("vt2", "spin2")
+
+
+def read_compare(path):
+    """Read another code's impact results for the same suite (CSV, SI units).
+
+    Two layouts, told apart by the header:
+
+    - summary values, ``test,variant,quantity,value``: one row per quantity of a case, with
+      ``test`` a suite id (T1...), ``variant`` the case label as the report prints it and
+      ``quantity`` one of COMPARE_QUANTITIES;
+    - a time series, ``test,variant,t,overlap,fn``: the normal force (N) against the overlap (m)
+      at times t (s) of a case, drawn on the force-overlap plots.
+
+    Returns
+    -------
+    dict
+        ``name`` (the file's base name), ``summary``: {(test, variant): {quantity: value}},
+        ``series``: {(test, variant): {"t", "overlap", "fn": lists}}.
+
+    Raises
+    ------
+    ValueError
+        ``path:line: what is wrong`` for the first bad row or an unknown test, case or quantity.
+    """
+    labels = {t["id"]: [label for label, _ in t["variants"]] for t in SUITE}
+    out = {"name": os.path.basename(path), "summary": {}, "series": {}}
+    with open(path, newline="") as f:
+        rows = csv.reader(f)
+        header = [h.strip() for h in next(rows, [])]
+        layouts = (["test", "variant", "quantity", "value"], ["test", "variant", "t", "overlap",
+                                                              "fn"])
+        if header not in layouts:
+            raise ValueError("%s:1: header %s: expected %s or %s" % (
+                path, ",".join(header), ",".join(layouts[0]), ",".join(layouts[1])))
+        for line, row in enumerate(rows, start=2):
+            if not row or row[0].startswith("#"):
+                continue
+            if len(row) != len(header):
+                raise ValueError("%s:%d: %d fields, expected %d" % (path, line, len(row),
+                                                                    len(header)))
+            test, variant = row[0].strip(), row[1].strip()
+            if test not in labels:
+                raise ValueError("%s:%d: test %r: allowed %s" % (path, line, test,
+                                                                 ", ".join(labels)))
+            if variant not in labels[test]:
+                raise ValueError("%s:%d: %s has no case %r (the report lists them)"
+                                 % (path, line, test, variant))
+            try:
+                numbers = [float(x) for x in row[3 if header[2] == "quantity" else 2:]]
+            except ValueError:
+                raise ValueError("%s:%d: not a number in %s" % (path, line, ",".join(row)))
+            if header[2] == "quantity":
+                quantity = row[2].strip()
+                if quantity not in COMPARE_QUANTITIES:
+                    raise ValueError("%s:%d: quantity %r: allowed %s" % (
+                        path, line, quantity, ", ".join(COMPARE_QUANTITIES)))
+                out["summary"].setdefault((test, variant), {})[quantity] = numbers[0]
+            else:
+                series = out["series"].setdefault((test, variant),
+                                                  {"t": [], "overlap": [], "fn": []})
+                for key, value in zip(("t", "overlap", "fn"), numbers):
+                    series[key].append(value)
+    return out

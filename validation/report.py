@@ -1,0 +1,263 @@
+"""Markdown report and PNG figures of the contact validation suite.
+
+``write_report(results, out_dir, header, compare)`` takes ``contact_suite.run_suite`` output and
+writes ``report.md``, ``results.json`` and one figure per test (YADE and the references on the
+same axes, another code's values too when ``compare`` is given) into ``out_dir``.
+"""
+
+import json
+import math
+import os
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from fouling import schema  # noqa: E402
+from validation import integrator  # noqa: E402
+
+UNITS = {"contact_time": "s", "max_overlap": "m", "max_force": "N", "restitution": "-",
+         "vt1": "m/s", "spin1": "rad/s", "vt2": "m/s", "spin2": "rad/s"}
+
+
+def _figure(n_axes):
+    fig, axes = plt.subplots(1, n_axes, figsize=(5.2 * n_axes, 4.0), squeeze=False)
+    return fig, list(axes[0])
+
+
+def _save(fig, out_dir, name):
+    fig.tight_layout()
+    fig.savefig(os.path.join(out_dir, name), dpi=110)
+    plt.close(fig)
+    return name
+
+
+def plot_force_overlap(test, out_dir, compare=None):
+    """Normal force against overlap, each case scaled by its Hertz maxima."""
+    fig, (ax,) = _figure(1)
+    x = np.linspace(0.0, 1.0, 200)
+    ax.plot(x, x ** 1.5, "k-", lw=1.2, label="Hertz: F/F_max = (d/d_max)^1.5")
+    for k, rec in enumerate(test["variants"]):
+        ref = rec["hertz"] or rec["model"]
+        s = rec["series"]
+        ax.plot(np.asarray(s["yade_overlap"]) / ref["max_overlap"],
+                np.asarray(s["yade_fn"]) / ref["max_force"], "o", ms=3.5, mfc="none",
+                color="C%d" % k, label="YADE: %s" % rec["label"])
+        other = (compare or {}).get("series", {}).get((test["id"], rec["label"]))
+        if other:
+            ax.plot(np.asarray(other["overlap"]) / ref["max_overlap"],
+                    np.asarray(other["fn"]) / ref["max_force"], "x", ms=4, color="C%d" % k,
+                    label="%s: %s" % (compare["name"], rec["label"]))
+    ax.set_xlabel("overlap / Hertz max overlap")
+    ax.set_ylabel("normal force / Hertz max force")
+    ax.set_title("%s: %s" % (test["id"], test["title"]), fontsize=9)
+    ax.legend(fontsize=7)
+    return _save(fig, out_dir, "%s_force_overlap.png" % test["id"])
+
+
+def _other_values(compare, test_id, records, quantity):
+    summary = (compare or {}).get("summary", {})
+    return [summary.get((test_id, r["label"]), {}).get(quantity, math.nan) for r in records]
+
+
+def plot_damping(test, out_dir, compare=None):
+    """Restitution against the model's damping ratio beta, and YADE's relative error."""
+    fig, (ax, ax_err) = _figure(2)
+    betas = np.linspace(0.0, 1.6, 41)
+    ax.plot(betas, [integrator.dimensionless_restitution(b) for b in betas], "k-", lw=1.2,
+            label="model (integrator)")
+    groups = {}
+    for rec in test["variants"]:
+        groups.setdefault(rec["contact"]["dt_fraction"], []).append(rec)
+    for k, (fraction, recs) in enumerate(sorted(groups.items(), reverse=True)):
+        b = [r["beta_model"] for r in recs]
+        e = [r["yade"]["restitution"] for r in recs]
+        ax.plot(b, e, "o", mfc="none", color="C%d" % k, label="YADE, dt_fraction %g" % fraction)
+        ax_err.plot(b, [100 * r["table"]["restitution"]["rel_error"] for r in recs], "o-",
+                    color="C%d" % k, label="YADE, dt_fraction %g" % fraction)
+        other = _other_values(compare, test["id"], recs, "restitution")
+        if not all(math.isnan(v) for v in other):
+            ax.plot(b, other, "x", color="C%d" % k, label="%s" % compare["name"])
+    ax_err.axhspan(-100 * test["variants"][0]["table"]["restitution"]["target"],
+                   100 * test["variants"][0]["table"]["restitution"]["target"], color="0.9",
+                   label="target")
+    ax.set_xlabel("model damping ratio beta (secant form)")
+    ax.set_ylabel("normal restitution e_n")
+    ax_err.set_xlabel("model damping ratio beta (secant form)")
+    ax_err.set_ylabel("YADE e_n relative error vs model (%)")
+    ax.set_title("%s: %s" % (test["id"], test["title"]), fontsize=9)
+    for a in (ax, ax_err):
+        a.legend(fontsize=7)
+    return _save(fig, out_dir, "%s_restitution.png" % test["id"])
+
+
+def _sweep_axis(test_id, contact):
+    """x value and label of an oblique sweep."""
+    vn = contact["speed"] * math.cos(math.radians(contact["angle_deg"]))
+    if test_id == "T5":
+        vt = contact["speed"] * math.sin(math.radians(contact["angle_deg"]))
+        return vt / vn, "initial tangential / normal speed"
+    if test_id == "T6":
+        return contact["spin"] * contact["radius"] / vn, "initial spin * R / normal speed"
+    return contact["angle_deg"], "incident angle (deg)"
+
+
+def _initial_tangential_or_normal(contact):
+    """Sphere 1's tangential speed before the impact (m/s), or its normal speed when zero."""
+    angle = math.radians(contact["angle_deg"])
+    share = 1.0
+    if contact["case"] == "sphere-sphere":
+        share = contact["radius2"] ** 3 / (contact["radius"] ** 3 + contact["radius2"] ** 3)
+    vt = contact["speed"] * math.sin(angle) * share
+    return vt if vt > 0 else contact["speed"] * math.cos(angle) * share
+
+
+def _series_key(label):
+    """Group label of a sweep's case: the label without its swept value."""
+    return label.rsplit(" ", 1)[0]
+
+
+def plot_oblique(test, out_dir, compare=None):
+    """Rebound tangential velocity and spin (scaled by the impact speed) along a sweep."""
+    fig, (ax_v, ax_w) = _figure(2)
+    groups = {}
+    for rec in test["variants"]:
+        groups.setdefault(_series_key(rec["label"]), []).append(rec)
+    xlabel = ""
+    for k, (name, recs) in enumerate(groups.items()):
+        xs, xlabel = zip(*[_sweep_axis(test["id"], r["contact"]) for r in recs])
+        xlabel = xlabel[0]
+        vt_scale = np.array([_initial_tangential_or_normal(r["contact"]) for r in recs])
+        spin_scale = np.array([r["contact"]["speed"] / r["contact"]["radius"] for r in recs])
+        for ax, key, scale in ((ax_v, "vt1", vt_scale), (ax_w, "spin1", spin_scale)):
+            ax.plot(xs, [r["model"][key] for r in recs] / scale, "-", color="C%d" % k,
+                    label="model: %s" % name)
+            ax.plot(xs, [r["model_yade_geometry"][key] for r in recs] / scale, ":",
+                    color="C%d" % k, label="model, YADE lever/branch")
+            ax.plot(xs, [r["yade"][key] for r in recs] / scale, "o", mfc="none",
+                    color="C%d" % k, label="YADE")
+            other = np.array(_other_values(compare, test["id"], recs, key))
+            if not np.all(np.isnan(other)):
+                ax.plot(xs, other / scale, "x", color="C%d" % k, label=compare["name"])
+    ax_v.set_ylabel("tangential restitution vt1 / vt1 before (normal speed if that is 0)")
+    ax_w.set_ylabel("rebound spin * R / impact speed")
+    for ax in (ax_v, ax_w):
+        ax.set_xlabel(xlabel)
+        ax.axhline(0.0, color="0.8", lw=0.8)
+        ax.legend(fontsize=6)
+    ax_v.set_title("%s: %s" % (test["id"], test["title"]), fontsize=9)
+    return _save(fig, out_dir, "%s_oblique.png" % test["id"])
+
+
+PLOTS = {"elastic": plot_force_overlap, "damping": plot_damping, "oblique": plot_oblique}
+
+
+def _fmt(x):
+    return "—" if x is None or (isinstance(x, float) and math.isnan(x)) else "%.6g" % x
+
+
+def _parameters_table(test):
+    """Markdown table of each case's parameters that differ between cases or from defaults."""
+    contacts = [r["contact"] for r in test["variants"]]
+    two_spheres = any(c["case"] == "sphere-sphere" for c in contacts)
+    names = [p for p in schema.CONTACT_PARAMS
+             if (any(c[p] != schema.CONTACT_PARAMS[p].default for c in contacts)
+                 or p in ("case", "radius", "speed")) and (p != "radius2" or two_spheres)]
+    lines = ["| case | " + " | ".join("%s (%s)" % (n, schema.CONTACT_PARAMS[n].unit)
+                                     for n in names) + " |",
+             "|---" * (len(names) + 1) + "|"]
+    for rec in test["variants"]:
+        lines.append("| %s | " % rec["label"] + " | ".join(
+            str(rec["contact"][n]) if isinstance(rec["contact"][n], str)
+            else _fmt(rec["contact"][n]) for n in names) + " |")
+    unchanged = [p for p in schema.CONTACT_PARAMS if p not in names]
+    lines.append("")
+    lines.append("Other parameters at their defaults: " + ", ".join(
+        "%s = %s %s" % (p, schema.CONTACT_PARAMS[p].default, schema.CONTACT_PARAMS[p].unit)
+        for p in unchanged) + ".")
+    return lines
+
+
+def _results_table(test, compare):
+    other = compare["name"] if compare else None
+    head = "| case | quantity | YADE | reference | rel. error | target | ok |"
+    rule = "|---|---|---|---|---|---|---|"
+    if other:
+        head += " %s | its rel. error |" % other
+        rule += "---|---|"
+    lines = [head, rule]
+    for rec in test["variants"]:
+        ref_name = "Hertz" if rec["hertz"] else "model"
+        for q, row in rec["table"].items():
+            ok = "—" if row["ok"] is None else ("yes" if row["ok"] else "**NO**")
+            target = "—" if row["target"] is None else "%.1f%%" % (100 * row["target"])
+            line = "| %s | %s (%s, %s) | %s | %s | %+.3f%% | %s | %s |" % (
+                rec["label"], q, UNITS[q], ref_name, _fmt(row["yade"]), _fmt(row["reference"]),
+                100 * row["rel_error"], target, ok)
+            if other:
+                value = compare["summary"].get((test["id"], rec["label"]), {}).get(q)
+                err = "—" if value is None else "%+.3f%%" % (
+                    100 * (value - row["reference"]) / abs(row["reference"]))
+                line += " %s | %s |" % (_fmt(value), err)
+            lines.append(line)
+    return lines
+
+
+def summary_counts(results):
+    """(checks with a target, checks outside it) over all tests."""
+    rows = [row for test in results for rec in test["variants"] for row in rec["table"].values()
+            if row["ok"] is not None]
+    return len(rows), sum(1 for row in rows if not row["ok"])
+
+
+def write_report(results, out_dir, header, compare=None):
+    """Write report.md, results.json and the figures into out_dir (which must exist).
+
+    Parameters
+    ----------
+    results : list of dict
+        ``contact_suite.run_suite`` output.
+    header : list of str
+        Lines put first (the command, machine, date, YADE version).
+    compare : dict, optional
+        ``contact_suite.read_compare`` output.
+
+    Returns
+    -------
+    list of str
+        Names of the files written.
+    """
+    n_checks, n_failed = summary_counts(results)
+    lines = ["# Contact-physics validation: YADE Hertz-Mindlin against Hertz theory and the "
+             "model's integrator", ""] + header + [
+        "", "%d checks with a target, %d outside it." % (n_checks, n_failed), "",
+        "Reference: Hertz theory for elastic normal impacts, otherwise the independent "
+        "integrator of the model (validation/integrator.py). Oblique figures also show the "
+        "integrator with YADE's lever arm and slip branch (dotted), which isolates that "
+        "difference. Restitution is the normal one along the normal at first touch; rebound "
+        "velocities and spins are those of sphere 1 (the impacting sphere).", ""]
+    written = []
+    for test in results:
+        lines += ["## %s: %s" % (test["id"], test["title"]), ""]
+        lines += _parameters_table(test) + [""]
+        name = PLOTS[test["kind"]](test, out_dir, compare)
+        written.append(name)
+        lines += ["![%s](%s)" % (test["id"], name), ""]
+        lines += _results_table(test, compare) + [""]
+        betas = [(r["label"], r["beta_model"], r["beta_yade"]) for r in test["variants"]
+                 if r["beta_model"] > 0]
+        if betas:
+            lines += ["Damping ratio (secant form): the integrator's root of e(beta) and "
+                      "YADE's betan * sqrt(1.5) as physics.py set it:", "",
+                      "| case | beta (integrator) | beta (physics.py) | rel. difference |",
+                      "|---|---|---|---|"]
+            lines += ["| %s | %.8f | %.8f | %+.1e |" % (label, b, by, (by - b) / b)
+                      for label, b, by in betas]
+            lines.append("")
+    with open(os.path.join(out_dir, "report.md"), "w") as f:
+        f.write("\n".join(lines) + "\n")
+    with open(os.path.join(out_dir, "results.json"), "w") as f:
+        json.dump({"header": header, "tests": results}, f, indent=1, default=float)
+    return written + ["report.md", "results.json"]
