@@ -14,8 +14,9 @@ Choices made against YADE's defaults (each measured in the validation report):
   ``betan = beta / sqrt(1.5)``. A restitution coefficient is turned into beta by solving the
   model's own dimensionless impact equation (``beta_for_restitution``), not by a fitted formula.
 - The model has no tangential dashpot: ``betas = 0``.
-- The tangential stiffness is YADE's Mindlin form ks = 8 G* sqrt(R* delta) with its averaged G*
-  and nu (see docs/physics.md).
+- The tangential stiffness is YADE's Mindlin form ks = 8 G* sqrt(R* delta) with Mindlin's
+  G* = [(2 - nu1)/G1 + (2 - nu2)/G2]^-1 (measured on YADE 2023.02a: no averaged G or nu; see
+  docs/contact-validation.md, pinned by tests/test_contact_yade.py).
 """
 
 import math
