@@ -20,6 +20,7 @@ COMMAND_MODULES = [
     "fouling.commands.study",
     "fouling.commands.contact",
     "fouling.commands.validate",
+    "fouling.commands.fd",
 ]
 
 

@@ -1,4 +1,4 @@
-"""Exact fractal test sets and profiles of known dimension, drawn with numpy only.
+"""Exact fractal test sets and profiles of known dimension, drawn with numpy.
 
 Every set is drawn into a square canvas of ``canvas_px`` x ``canvas_px`` pixels. Pixel (row r,
 column c) covers [c, c+1) x [r, r+1) in pixel coordinates (x to the right, y down). A set is
@@ -9,7 +9,7 @@ set can be placed on or off the pixel grid.
 Digit sets (Sierpinski carpet, Sierpinski triangle, Vicsek) test each pixel centre against the
 digits of its unit-square coordinates: grid-aligned (``size_px == canvas_px == base**level``) the
 image is exact and box counts at sizes ``base**k`` are exact integers (8**k, 3**k, 5**k). Curves
-(Koch, quadratic Koch, circle) are polylines drawn segment by segment (8-connected, no gaps);
+(Koch, quadratic Koch, circle) are polylines drawn segment by segment (4-connected by default);
 regions (Koch snowflake, disk, square) are filled polygons (even-odd rule at pixel centres).
 
 Profiles: Weierstrass-Mandelbrot functions and fractional Brownian motion (Davies-Harte exact
@@ -19,6 +19,8 @@ synthesis), whose graphs have dimension D = 2 - H.
 import math
 
 import numpy as np
+
+from analysis.contours import four_connected
 
 # Exact dimensions of the sets below.
 DIM_CARPET = math.log(8) / math.log(3)
@@ -159,13 +161,19 @@ def to_pixels(vertices, canvas_px, size_px, shift_px=(0.0, 0.0), angle_deg=0.0):
     return np.column_stack([z.real, z.imag])
 
 
-def draw_polyline(shape, xy):
-    """Draw a polyline as 8-connected 1-px segments (a DDA: each segment sampled once per pixel
-    step along its major axis, rounded to pixel indices), bool ``shape``.
+def draw_polyline(shape, xy, connectivity=4):
+    """Draw a polyline as 1-px segments, bool ``shape``.
+
+    A DDA samples each segment once per pixel step along its major axis, rounded to pixel
+    indices (an 8-connected line); with ``connectivity=4`` the corner pixel of every diagonal
+    step is added (``analysis.contours.four_connected``), the digital curve that covers like
+    the continuous one under box counting.
 
     ``xy`` : float (n, 2) of (x, y) in pixel coordinates (pixel (r, c) spans [c, c+1) x [r, r+1)).
     Points outside the canvas are dropped.
     """
+    if connectivity not in (4, 8):
+        raise ValueError("connectivity must be 4 or 8, got %r" % (connectivity,))
     xy = np.asarray(xy, dtype=float) - 0.5  # pixel centres at integer coordinates
     d = np.diff(xy, axis=0)
     steps = np.maximum(np.ceil(np.abs(d).max(axis=1)), 1).astype(np.int64)
@@ -174,8 +182,10 @@ def draw_polyline(shape, xy):
     t = (np.arange(steps.sum()) - np.repeat(first, steps)) / np.repeat(steps, steps)
     pts = xy[seg] + d[seg] * t[:, None]
     pts = np.vstack([pts, xy[-1:]])
-    col = np.rint(pts[:, 0]).astype(np.int64)
-    row = np.rint(pts[:, 1]).astype(np.int64)
+    pix = np.rint(pts).astype(np.int64)
+    if connectivity == 4:
+        pix = four_connected(pix)
+    col, row = pix[:, 0], pix[:, 1]
     ok = (row >= 0) & (row < shape[0]) & (col >= 0) & (col < shape[1])
     out = np.zeros(shape, dtype=bool)
     out[row[ok], col[ok]] = True

@@ -1,0 +1,136 @@
+"""Box counting: exact on grid-aligned exact sets, equal to brute force, invariant, robust input."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from analysis import boxcount
+from analysis.boxcount import box_count_dimension, dilation_counts
+from validation import fractals
+
+
+@pytest.mark.parametrize("level", [4, 5, 6])
+def test_grid_aligned_carpet_with_powers_of_three_is_exact(level):
+    fit = box_count_dimension(fractals.sierpinski_carpet(level),
+                              sizes=[3 ** k for k in range(level)], placement="grid")
+    assert fit.counts.tolist() == [8.0 ** (level - k) for k in range(level)]
+    assert abs(fit.dimension - math.log(8) / math.log(3)) < 1e-12
+    assert fit.r2 == pytest.approx(1.0, abs=1e-12)
+
+
+@pytest.mark.parametrize("level", [7, 9, 10])
+def test_pascal_triangle_mod_2_with_powers_of_two_is_exact(level):
+    fit = box_count_dimension(fractals.sierpinski_triangle(level),
+                              sizes=[2 ** k for k in range(level)], placement="grid")
+    assert fit.counts.tolist() == [3.0 ** (level - k) for k in range(level)]
+    assert abs(fit.dimension - math.log(3) / math.log(2)) < 1e-12
+
+
+def test_grid_aligned_vicsek_with_powers_of_three_is_exact():
+    fit = box_count_dimension(fractals.vicsek(6), sizes=[3 ** k for k in range(6)],
+                              placement="grid")
+    assert abs(fit.dimension - math.log(5) / math.log(3)) < 1e-12
+
+
+def _brute_force(mask, s, origins):
+    """Mean (touching, full) box counts over the given grid origins, by explicit loops."""
+    h, w = mask.shape
+    touch, full = [], []
+    for oy, ox in origins:
+        t = f = 0
+        for y in range(oy - s, h, s):
+            for x in range(ox - s, w, s):
+                box = mask[max(y, 0):max(y + s, 0), max(x, 0):max(x + s, 0)]
+                inside = y >= 0 and x >= 0 and y + s <= h and x + s <= w
+                t += bool(box.any())
+                f += bool(inside and box.all())
+        touch.append(t)
+        full.append(f)
+    return np.mean(touch), np.mean(full), touch, full
+
+
+@pytest.mark.parametrize("s", [1, 2, 3, 5, 6, 8, 12, 16, 24, 40])
+def test_placement_means_equal_brute_force(s):
+    rng = np.random.default_rng(s)
+    # blobs of several sizes, so boxes both touch and fill the set
+    mask = np.kron(rng.random((14, 13)) < 0.5, np.ones((7, 7), bool))[:93, :88]
+    mask ^= rng.random(mask.shape) < 0.02
+    step = 2 ** boxcount.pyramid_level(s)
+    origins = [(a, b) for a in range(0, s, step) for b in range(0, s, step)]
+    fractions = [(0.0, 0.0), (0.25, 0.5), (0.5, 0.75)]
+    touching, full, t_at, f_at = dilation_counts(mask, [s], fractions)
+    t_ref, f_ref, _, _ = _brute_force(mask, s, origins)
+    assert touching[0] == pytest.approx(t_ref, rel=1e-12)
+    assert full[0] == pytest.approx(f_ref, rel=1e-12)
+    # a fractional origin f is round(f t) pooled pixels of 2**j px, t = s / 2**j
+    grid = [(int(round(fy * s / step)) * step, int(round(fx * s / step)) * step)
+            for fy, fx in fractions]
+    _, _, t_grid, f_grid = _brute_force(mask, s, grid)
+    assert t_at[:, 0].tolist() == t_grid
+    assert f_at[:, 0].tolist() == f_grid
+
+
+@pytest.mark.parametrize("shift", [(0, 0), (3, 5), (17, 2)])
+def test_mean_placement_does_not_depend_on_where_the_set_sits(shift):
+    koch = fractals.draw_polyline((600, 600), fractals.to_pixels(
+        fractals.koch_vertices(5), 600, 500, angle_deg=11))
+    moved = np.zeros((640, 640), bool)
+    moved[shift[0]:shift[0] + 600, shift[1]:shift[1] + 600] = koch
+    # the mean over placements is taken on the set's bounding box: exactly the same numbers
+    assert box_count_dimension(moved).dimension == box_count_dimension(koch).dimension
+
+
+# Off-grid exact sets at 1024 px. The tolerance is the bias measured at this size plus a
+# margin: five to six octaves between the 4-px start and extent/16 leave the outline of the
+# set inside the fit (see docs/fractal-dimension.md; the 4096-px figures are the benchmark's).
+@pytest.mark.parametrize("name, make, exact, tol", [
+    ("circle edge", lambda: fractals.draw_polyline((1024, 1024), fractals.to_pixels(
+        fractals.circle_vertices(8192), 1024, 900, (0.3, 0.2))), 1.0, 0.02),
+    ("filled disk", lambda: fractals.fill_polygon((1024, 1024), fractals.to_pixels(
+        fractals.circle_vertices(8192), 1024, 900, (0.3, 0.2))), 2.0, 0.01),
+    ("rotated square", lambda: fractals.fill_polygon((1024, 1024), fractals.to_pixels(
+        fractals.square_vertices(), 1024, 600, (0.3, 0.2), 27)), 2.0, 0.01),
+    ("koch curve, rotated", lambda: fractals.draw_polyline((1024, 1024), fractals.to_pixels(
+        fractals.koch_vertices(6), 1024, 820, (7.3, 3.1), 13)), fractals.DIM_KOCH, 0.03),
+    ("carpet, rotated", lambda: fractals.sierpinski_carpet(
+        6, canvas_px=1024, size_px=850, shift_px=(3.3, -7.1), angle_deg=17),
+     fractals.DIM_CARPET, 0.07),
+])
+def test_off_grid_sets_within_their_measured_tolerance(name, make, exact, tol):
+    fit = box_count_dimension(make())
+    assert abs(fit.dimension - exact) <= tol, name
+    assert fit.ci95[0] < fit.dimension < fit.ci95[1]
+    assert 0.99 < fit.r2 <= 1.0
+    assert 0.0 < fit.offset_sd < 0.05
+
+
+def test_fit_result_is_json_safe_and_plottable():
+    fit = box_count_dimension(fractals.sierpinski_carpet(5))
+    d = json.loads(json.dumps(fit.to_dict()))
+    assert set(d) >= {"dimension", "ci95", "r2", "sizes", "counts", "fit_range", "offset_sd",
+                      "method"}
+    assert len(d["sizes"]) == len(d["counts"]) == len(fit.fit_mask)
+    assert d["fit_range"] == [fit.sizes[fit.fit_mask].min(), fit.sizes[fit.fit_mask].max()]
+    assert np.all(np.diff(fit.counts) < 0)
+
+
+@pytest.mark.parametrize("image, message", [
+    (np.zeros((256, 256), bool), "single phase"),
+    (np.ones((256, 256), bool), "single phase"),
+    (np.zeros((4, 4, 4), bool), "2-D"),
+    (np.full((64, 64), np.nan), "finite"),
+    (np.pad(np.ones((20, 20), bool), 10), "too small"),
+])
+def test_bad_images_are_refused_with_a_message(image, message):
+    with pytest.raises(ValueError, match=message):
+        box_count_dimension(image)
+
+
+def test_bad_options_are_refused():
+    carpet = fractals.sierpinski_carpet(5)
+    with pytest.raises(ValueError, match="placement"):
+        box_count_dimension(carpet, placement="min")
+    with pytest.raises(ValueError, match="sizes"):
+        box_count_dimension(carpet, sizes=[0, 3, 9])

@@ -1,0 +1,70 @@
+"""Profile dimension: exact on lines, close on Weierstrass-Mandelbrot and fBm, bad input refused."""
+
+import numpy as np
+import pytest
+
+from analysis.profile import profile_dimension
+from validation import fractals
+
+
+@pytest.mark.parametrize("method", ["boxcount", "higuchi"])
+@pytest.mark.parametrize("slope", [0.0001, 1.0, 300.0])
+def test_straight_line_has_dimension_one(method, slope):
+    x = np.linspace(0.0, 2.0, 1000)
+    fit = profile_dimension(x, slope * x, method=method)
+    assert fit.dimension == pytest.approx(1.0, abs=1e-9)
+
+
+@pytest.mark.parametrize("method", ["boxcount", "higuchi"])
+def test_height_unit_does_not_change_d(method):
+    h = fractals.fbm(2048, 1.4, np.random.default_rng(3))
+    x = np.arange(2048.0)
+    a = profile_dimension(x, h, method=method).dimension
+    b = profile_dimension(x * 1e-6, h * 1e-3, method=method).dimension
+    assert a == pytest.approx(b, abs=1e-9)
+
+
+# Higuchi's L(k) at small lags follows k^-D for both families (bias <= 0.01 measured on
+# 16384 samples); 4096 samples and 3 realisations leave a sampling spread of about 0.01.
+@pytest.mark.parametrize("family", ["wm", "fbm"])
+@pytest.mark.parametrize("dim", [1.2, 1.5, 1.7])
+def test_higuchi_recovers_known_dimension(family, dim):
+    est = []
+    for seed in range(3):
+        rng = np.random.default_rng(seed)
+        h = (fractals.weierstrass_mandelbrot(4096, dim, rng) if family == "wm"
+             else fractals.fbm(4096, dim, rng))
+        est.append(profile_dimension(np.arange(4096.0), h, method="higuchi").dimension)
+    assert abs(np.mean(est) - dim) <= 0.03
+
+
+def test_boxcount_orders_profiles_by_roughness():
+    # the range-based count is biased low for rough profiles (docs/fractal-dimension.md), but
+    # it still ranks them
+    x = np.arange(4096.0)
+    d = [profile_dimension(x, fractals.fbm(4096, dim, np.random.default_rng(0))).dimension
+         for dim in (1.2, 1.4, 1.6, 1.8)]
+    assert np.all(np.diff(d) > 0.1)
+    assert abs(d[0] - 1.2) < 0.03
+
+
+@pytest.mark.parametrize("x, h, message", [
+    (np.arange(10.0), np.arange(10.0), "at least"),
+    (np.arange(100.0), np.r_[np.zeros(50), np.nan, np.zeros(49)], r"h\[50\]"),
+    (np.r_[np.arange(50.0), np.arange(49.0, 99.0)], np.arange(100.0), "increase"),
+    (np.r_[np.arange(50.0), np.arange(51.0, 101.0)], np.arange(100.0), "uniformly"),
+    (np.arange(100.0), np.ones(100), "flat"),
+    (np.arange(100.0), np.ones(99), "one length"),
+])
+def test_bad_profiles_are_refused(x, h, message):
+    with pytest.raises(ValueError, match=message):
+        profile_dimension(x, h)
+
+
+def test_unknown_method_and_lags_are_refused():
+    x = np.arange(256.0)
+    h = np.sin(x)
+    with pytest.raises(ValueError, match="method"):
+        profile_dimension(x, h, method="katz")
+    with pytest.raises(ValueError, match="lags"):
+        profile_dimension(x, h, k_min=8, k_max=4)
