@@ -167,7 +167,8 @@ def check_value(name, value, table=None):
     """
     table = PARAMS if table is None else table
     if name not in table:
-        hint = "fouling params lists them all" if table is PARAMS else "allowed: " + ", ".join(table)
+        hint = ("fouling params lists them all" if table is PARAMS
+                else "allowed: " + ", ".join(table))
         raise ParamError("unknown parameter %r (%s)" % (name, hint))
     param = table[name]
     if value is None:
@@ -291,8 +292,8 @@ _CONTACT_PARAMS = [
     _p("angle_deg", float, "deg", 0.0, "incident angle between the relative velocity and the "
        "contact normal (0 = normal impact)", "contact", lo=0.0, hi=89.0),
     _p("spin", float, "rad/s", 0.0, "initial angular velocity of sphere 1 about y (the normal "
-       "of the incidence plane, right-handed); positive spin moves its lowest point towards -x", "contact",
-       lo=-1e9, hi=1e9),
+       "of the incidence plane, right-handed); positive spin moves its lowest point towards -x",
+       "contact", lo=-1e9, hi=1e9),
     _p("restitution", float, "-", None, "normal restitution coefficient e_n; default 1 (elastic) "
        "unless beta is given (give one of the two)", "contact", lo=0.0, hi=1.0, lo_open=True),
     _p("beta", float, "-", None, PARAMS["beta"].help, "contact", lo=0.0, hi=10.0),
