@@ -100,8 +100,8 @@ def porosity_profile(solid, region, d_m, bin_m):
     -------
     dict
         ``distance_m`` bin centres, ``porosity`` per bin, ``pixels`` and ``solid_pixels``
-        (region pixels and solid ones per bin), lists over the bins from the wall up to the highest region pixel; bins without region
-        pixels are left out (no NaN).
+        (region pixels and solid ones per bin), lists over the bins from the wall up to the
+        highest region pixel; bins without region pixels are left out (no NaN).
     """
     d = d_m[region]
     if d.size == 0:
@@ -169,6 +169,8 @@ def bulk_porosity(centres_m, radii_m, target, axis, values_m, window_m, px_m, s_
     check_window(window_m, px_m)
     solid_px = region_px = 0
     for value in values_m:
+        if not np.any(np.abs(centres_m[:, "xyz".index(axis)] - value) < radii_m):
+            continue  # a plane through no sphere (at most touching points) adds no area
         sec = section_region(centres_m, radii_m, target, axis, float(value), window_m, px_m,
                              s_range_m)
         region_px += int(np.count_nonzero(sec["region"]))

@@ -172,17 +172,22 @@ def intercept_stereology(solid, region, px_m):
     for name, image, inside in zip(_DIRECTIONS, (labels, labels.T), (region, region.T)):
         value, length, left, right, first_in = _runs(np.ascontiguousarray(image),
                                                      np.ascontiguousarray(inside))
-        pore_run = value == 0
         complete_solid = (value == 1) & first_in & (left != -2) & (right != -2)
-        complete_pore = pore_run & (left == 1) & (right == 1)
-        # A crossing is an end of a pore run (all in the region) that meets solid.
+        complete_pore = (value == 0) & (left == 1) & (right == 1)
         counts[name] = np.array([
-            np.count_nonzero(pore_run & (left == 1)) + np.count_nonzero(pore_run & (right == 1)),
-            line_px, np.count_nonzero(complete_solid), np.sum(length[complete_solid]),
-            np.count_nonzero(complete_pore), np.sum(length[complete_pore])], dtype=np.int64)
+            _crossings(image == 1, inside), line_px, np.count_nonzero(complete_solid),
+            np.sum(length[complete_solid]), np.count_nonzero(complete_pore),
+            np.sum(length[complete_pore])], dtype=np.int64)
     out = _chord_summary(sum(counts.values()), px_m)
     out["per_direction"] = {name: _chord_summary(c, px_m) for name, c in counts.items()}
     return out
+
+
+def _crossings(solid, region):
+    """Solid/non-solid boundaries between neighbours along the last axis, the solid side in the
+    region (the deposit's outer surface counts: it is solid surface too)."""
+    a, b = solid[:, :-1], solid[:, 1:]
+    return int(np.count_nonzero(a & ~b & region[:, :-1]) + np.count_nonzero(~a & b & region[:, 1:]))
 
 
 def _chord_summary(counts, px_m):

@@ -137,33 +137,50 @@ def test_lens_volume_is_the_sum_of_two_caps():
     assert float(lens_volumes(d, r1, r2)) == pytest.approx(caps, rel=1e-13)
 
 
-def test_bulk_porosity_of_a_lattice_standing_on_a_plate():
-    # Simple cubic spheres (r = a/2) in columns of 3 on the plate z = 0. Under the envelope each
-    # column is a cylinder of radius r up to the top centres (z_top) and a hemisphere above it,
-    # so phi = 1 - 3 (4/3) pi r^3 / (pi r^2 z_top + (2/3) pi r^3) = 5/17 for z_top = 5 r.
-    r, layers = A / 2, 3
-    packing = lattice_packing("sc", A, (6, 8, layers), origin_m=(A / 2, -3.5 * A, A / 2))
-    target = check_target({"type": "plate", "point": [0, 0, 0], "normal": [0, 0, 1],
-                           "x_range": [0, 6 * A], "y_range": [-4 * A, 4 * A]})
+def sc_on_plate(layers=3, x_shift_m=0.0):
+    """Simple cubic spheres (r = a/2) in columns of ``layers`` on the plate z = 0, 6 x 8 columns
+    (the first at x = a/2 + x_shift).
+
+    Under the envelope each column is a cylinder of radius r up to the top centres (z_top) and
+    a hemisphere above it, so phi = 1 - layers (4/3) pi r^3 / (pi r^2 z_top + (2/3) pi r^3).
+
+    Returns (packing, scene target, exact porosity).
+    """
+    r = A / 2
+    packing = lattice_packing("sc", A, (6, 8, layers),
+                              origin_m=(A / 2 + x_shift_m, -3.5 * A, A / 2))
+    target = {"type": "plate", "point": [0, 0, 0], "normal": [0, 0, 1], "x_range": [0, 6 * A],
+              "y_range": [-4 * A, 4 * A]}
     z_top = A / 2 + (layers - 1) * A
     exact = 1 - layers * 4 / 3 * math.pi * r ** 3 / (math.pi * r * r * z_top
                                                      + 2 / 3 * math.pi * r ** 3)
-    assert exact == pytest.approx(5 / 17, rel=1e-14)
+    return packing, target, exact
+
+
+def sc_bulk_tolerance(layers, px, slab_m, exact):
+    """Error bound of the bulk porosity of ``sc_on_plate`` from sections (per unit volume).
+
+    (1) Pixels: a misclassified pixel lies within a pixel of the boundary of the solid (its
+    circles) or of the region (plate, envelope arcs and the columns' vertical sides, up to
+    z_top + r high), so each area errs by at most ~2 px x boundary length per unit area of
+    section. (2) The midpoint rule over slabs of width ``slab_m``: section areas vary as
+    sqrt(r^2 - x^2) near each sphere's ends, so its relative error is O((slab / r)^1.5).
+    """
+    r = A / 2
+    z_top = A / 2 + (layers - 1) * A
+    region_per_column = math.pi * r * r * z_top + 2 / 3 * math.pi * r ** 3   # volume per cell
+    region_err = 2 * px * A * (2 * r + math.pi * r + 2 * (z_top + r)) / region_per_column
+    solid_err = 2 * px * A * layers * 2 * math.pi * r / ((1 - exact) * region_per_column)
+    return (1 - exact) * (region_err + solid_err + 2 * (slab_m / r) ** 1.5)
+
+
+def test_bulk_porosity_of_a_lattice_standing_on_a_plate():
+    layers = 3
+    packing, target, exact = sc_on_plate(layers)
+    assert exact == pytest.approx(5 / 17, rel=1e-14)   # z_top = 5 r
     k, px = 64, A / 128
     xs = 2 * A + (np.arange(k) + 0.5) * (2 * A / k)     # midpoints of 64 slabs over 2 cells
-    result = bulk_porosity(packing.centres_m, packing.radii_m, target, "x", xs,
+    result = bulk_porosity(packing.centres_m, packing.radii_m, check_target(target), "x", xs,
                            (-4 * A, 4 * A, 0.0, 3 * A), px, s_range_m=(-2 * A, 2 * A))
-    # Tolerance: (1) pixels: a misclassified pixel lies within a pixel of the boundary of the
-    # solid (its circles) or of the region (plate, envelope arcs, and the columns' vertical
-    # sides, up to z_top + r high), so each area errs by at most ~2 px x boundary length;
-    # (2) the midpoint rule over the slabs, whose section areas vary as sqrt(r^2 - x^2) near
-    # each sphere's ends: its relative error is O((dx / r)^1.5).
-    columns = 2 * 4                                      # sphere columns in the analysed volume
-    region_volume = columns * (math.pi * r * r * z_top + 2 / 3 * math.pi * r ** 3)
-    solid_volume = (1 - exact) * region_volume
-    region_err = 2 * px * 2 * A * 4 * (2 * r + math.pi * r + 2 * (z_top + r)) / region_volume
-    solid_err = 2 * px * 2 * A * 4 * layers * 2 * math.pi * r / solid_volume
-    midpoint_err = (2 * A / k / r) ** 1.5
-    tolerance = (1 - exact) * (region_err + solid_err + 2 * midpoint_err)
-    assert abs(result["porosity"] - exact) <= tolerance
+    assert abs(result["porosity"] - exact) <= sc_bulk_tolerance(layers, px, 2 * A / k, exact)
     assert result["sections"] == k

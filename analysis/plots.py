@@ -1,0 +1,141 @@
+"""Figures of the analysis (matplotlib, Agg): a section with its pore contours, a box-count fit,
+a surface profile, porosity against wall distance.
+
+Each function draws one figure from arrays and writes it as PNG to ``path`` (the caller chooses
+the name; ``analyze`` writes to a temporary name and renames). Lengths are shown in um or mm.
+"""
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.collections import LineCollection  # noqa: E402
+from matplotlib.colors import ListedColormap  # noqa: E402
+from scipy import ndimage  # noqa: E402
+
+_UM, _MM = 1e6, 1e3
+_DPI = 130
+
+
+def _save(fig, path):
+    fig.savefig(path, format="png", dpi=_DPI)
+    plt.close(fig)
+
+
+SECTION_KEY = "grey: solid, blue: pores in the deposit region, red: pore contours"
+
+
+def plot_section(solid, region, contours, window_m, px_m, path, title, axis_names=("y", "z"),
+                 key=SECTION_KEY):
+    """A section: solid, the deposit region's pores, and the pore contours drawn over them.
+
+    Parameters
+    ----------
+    solid, region : (n_b, n_a) bool
+    contours : list of (k, 2) int arrays
+        Contours in pixel (x, y) = (column, row) coordinates.
+    window_m : (4,) floats
+        (a0, a1, b0, b1) of the image, m.
+    px_m : float
+    path : str
+    title : str
+    axis_names : (2,) str
+        Names of the in-plane axes (a, b).
+    key : str
+        Second title line saying what the colours are.
+    """
+    # 0 outside the region (white), 1 pore in the region (pale blue), 2 solid (grey).
+    shown = np.where(solid, 2, np.where(region, 1, 0)).astype(np.uint8)
+    a0, b0 = window_m[0], window_m[2]
+    extent = np.array([a0, a0 + solid.shape[1] * px_m, b0, b0 + solid.shape[0] * px_m]) * _MM
+    height = 7.0 * solid.shape[0] / max(solid.shape[1], 1)
+    fig, ax = plt.subplots(figsize=(8.0, min(max(height, 3.5), 10.0) + 1.0))
+    ax.imshow(shown, origin="lower", extent=extent, interpolation="nearest",
+              cmap=ListedColormap(["white", "#cfe6f7", "#6b6b6b"]), vmin=0, vmax=2)
+    lines = [np.column_stack([a0 + (piece[:, 0] + 0.5) * px_m, b0 + (piece[:, 1] + 0.5) * px_m])
+             * _MM for piece in _inner_pieces(contours, region)]
+    ax.add_collection(LineCollection(lines, colors="#d62728", linewidths=0.4))
+    ax.set_xlabel("%s (mm)" % axis_names[0])
+    ax.set_ylabel("%s (mm)" % axis_names[1])
+    ax.set_title(title + "\n" + key, fontsize=9)
+    ax.set_aspect("equal")
+    fig.tight_layout()
+    _save(fig, path)
+
+
+def _inner_pieces(contours, region):
+    """Pieces of the contours off the region's edge (the edge is a cut, not a pore wall)."""
+    inner = ndimage.binary_erosion(region, np.ones((3, 3), bool), border_value=0)
+    pieces = []
+    for c in contours:
+        keep = inner[c[:, 1], c[:, 0]]
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], keep.astype(np.int8), [0]])))
+        pieces += [c[i:j] for i, j in zip(edges[0::2], edges[1::2]) if j - i > 1]
+    return pieces
+
+
+def plot_boxcount(fit, unit_m, path, title, size_label="box size"):
+    """Log-log box counts N(s) with the fitted sizes marked and the fitted line.
+
+    Parameters
+    ----------
+    fit : FractalFit
+    unit_m : float
+        Metres per unit of ``fit.sizes`` (the pixel size for images), so s is shown in um.
+    path, title : str
+    size_label : str
+    """
+    sizes = np.asarray(fit.sizes, float) * unit_m * _UM
+    counts = np.asarray(fit.counts, float)
+    mask = np.asarray(fit.fit_mask, bool)
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    ax.loglog(sizes[~mask], counts[~mask], "o", mfc="none", color="0.4", label="not fitted")
+    ax.loglog(sizes[mask], counts[mask], "o", color="#1f77b4", label="fitted")
+    # The least-squares line passes through the centroid of the fitted points in log-log.
+    lx, ly = np.log(sizes[mask]), np.log(counts[mask])
+    line_x = np.array([lx.min(), lx.max()])
+    ax.loglog(np.exp(line_x), np.exp(ly.mean() - fit.dimension * (line_x - lx.mean())), "-",
+              color="#d62728", label="D = %.3f [%.3f, %.3f] (95%%)"
+              % (fit.dimension, fit.ci95[0], fit.ci95[1]))
+    ax.axvspan(sizes[mask].min(), sizes[mask].max(), color="#1f77b4", alpha=0.08,
+               label="fitted range")
+    ax.set_xlabel("%s s (um)" % size_label)
+    ax.set_ylabel("N(s)")
+    ax.set_title(title, fontsize=10)
+    ax.legend(fontsize=8)
+    ax.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    _save(fig, path)
+
+
+def plot_profile(s_m, h_m, path, title, along_label, height_label, fitted=None):
+    """The deposit's outer boundary: height h (um) against position along the wall s (mm).
+
+    ``fitted`` is an optional slice of the samples used for the profile's dimension, shaded.
+    """
+    fig, ax = plt.subplots(figsize=(8.0, 3.6))
+    ax.plot(np.asarray(s_m) * _MM, np.asarray(h_m) * _UM, "-", lw=0.7, color="#333333")
+    if fitted is not None and fitted.stop > fitted.start:
+        ax.axvspan(s_m[fitted.start] * _MM, s_m[fitted.stop - 1] * _MM, color="#1f77b4",
+                   alpha=0.1, label="analysed part")
+        ax.legend(fontsize=8)
+    ax.set_xlabel("%s (mm)" % along_label)
+    ax.set_ylabel("%s (um)" % height_label)
+    ax.set_title(title, fontsize=10)
+    ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    _save(fig, path)
+
+
+def plot_porosity_profile(distance_m, porosity, path, title):
+    """Porosity of the deposit region against distance from the wall (um)."""
+    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    ax.plot(np.asarray(distance_m) * _UM, porosity, ".-", lw=0.8)
+    ax.set_xlabel("distance from the wall (um)")
+    ax.set_ylabel("porosity")
+    ax.set_ylim(0.0, 1.0)
+    ax.set_title(title, fontsize=10)
+    ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    _save(fig, path)

@@ -1,0 +1,50 @@
+"""``fouling analyze RUN_DIR``: porosity, stereology and fractal dimensions of one deposit."""
+
+import json
+
+
+def register(sub):
+    p = sub.add_parser(
+        "analyze", help="analyse a deposit: porosity, stereology, fractal dimensions, figures",
+        description="Analyses RUN_DIR/packing.csv with the target described in "
+                    "RUN_DIR/scene.json (any DEM code's packing works): sections across the "
+                    "tube or the plate, porosity (per section, against wall distance, bulk), "
+                    "stereology, box-counting dimensions of the pore contours and of the outer "
+                    "profile, coordination number. Writes RUN_DIR/analysis.json and PNG figures.")
+    p.add_argument("run_dir", metavar="RUN_DIR", help="directory with packing.csv and scene.json")
+    p.add_argument("--px", type=float, default=None, metavar="METRES",
+                   help="pixel size of the sections (default r_min/10, at most 4096 px a side)")
+    p.add_argument("--json", action="store_true", help="print analysis.json's content")
+    p.set_defaults(func=run)
+
+
+def _dimension(fit):
+    if fit["dimension"] is None:
+        return "none (%s)" % fit["note"]
+    return "%.3f [%.3f, %.3f]" % (fit["dimension"], fit["ci95"][0], fit["ci95"][1])
+
+
+def run(args):
+    from analysis.analyze import analyze_run
+
+    if args.px is not None and not args.px > 0:
+        raise ValueError("--px %r: must be a number of metres > 0" % args.px)
+    result = analyze_run(args.run_dir, px_m=args.px)
+    if args.json:
+        print(json.dumps(result, indent=1))
+        return 0
+    print("%s: %d particles on a %s, %d planes x = %s mm, px %.3g um"
+          % (args.run_dir, result["particles"], result["target"],
+             len(result["analysed"]["planes_x_m"]),
+             ", ".join("%.4g" % (x * 1e3) for x in result["analysed"]["planes_x_m"]),
+             result["analysed"]["px_m"] * 1e6))
+    print("porosity %.4f (sd %.4f over planes), bulk %.4f" % (
+        result["porosity"], result["porosity_sd"], result["bulk_porosity"]))
+    print("D pore contours %s; D outer profile box %s, Higuchi %s" % (
+        _dimension(result["fd_pore_contour"]), _dimension(result["fd_surface_profile"]),
+        _dimension(result["fd_surface_profile_higuchi"])))
+    print("S_V %.4g 1/m (perimeter), %.4g 1/m (intercepts); coordination number %.3f"
+          % (result["specific_surface_per_m"], result["specific_surface_intercept_per_m"],
+             result["coordination_number"]))
+    print("wrote %s/analysis.json and %s" % (args.run_dir, ", ".join(result["figures"])))
+    return 0
