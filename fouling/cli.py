@@ -18,6 +18,8 @@ from fouling.errors import UserError
 COMMAND_MODULES = [
     "fouling.commands.params",
     "fouling.commands.study",
+    "fouling.commands.slice",
+    "fouling.commands.analyze",
     "fouling.commands.contact",
     "fouling.commands.validate",
     "fouling.commands.fd",
