@@ -90,21 +90,21 @@ def section_window(packing, target):
     w = packing_window(packing.centres_m, packing.radii_m, SECTION_AXIS)
     if target["type"] == "tube":
         return w
-    (y0, y1), z = target["y_range"], target["point"][2]
-    return (min(w[0], y0), max(w[1], y1), min(w[2], z), max(w[3], z))
+    edges = surface.plate_edges(target)
+    return (min(w[0], edges[:, 1].min()), max(w[1], edges[:, 1].max()),
+            min(w[2], edges[:, 2].min()), max(w[3], edges[:, 2].max()))
 
 
 def lateral_range(target, margin_m):
     """Range of s kept in a plate's sections: its width less ``margin`` at each side (m)."""
     if target["type"] != "plate":
         return None
-    x = float(np.mean(target["x_range"]))
-    corners = [(y, target["point"][2]) for y in target["y_range"]]
-    s = [float(surface.wall_coordinates(target, SECTION_AXIS, x, y, z)[0]) for y, z in corners]
-    lo, hi = min(s) + margin_m, max(s) - margin_m
+    edges = surface.plate_edges(target)
+    s = surface.wall_coordinates(target, SECTION_AXIS, edges[:, 0], edges[:, 1], edges[:, 2])[0]
+    lo, hi = float(min(s)) + margin_m, float(max(s)) - margin_m
     if hi <= lo:
         raise ValueError("the plate (width %g m) is narrower than twice the edge margin %g m"
-                         % (max(s) - min(s), margin_m))
+                         % (float(max(s) - min(s)), margin_m))
     return lo, hi
 
 
@@ -252,6 +252,10 @@ def analyze_run(run_dir, px_m=None, figures=True):
         "mean_solid_chord_m": _mean(planes, "mean_solid_chord_m"),
         "mean_pore_chord_m": _mean(planes, "mean_pore_chord_m"),
         "contiguity": _mean(planes, "contiguity"),
+        "chords_per_direction": {
+            name: {key: _mean([p["per_direction"][name] for p in planes], key)
+                   for key in ("intercepts_per_m", "mean_solid_chord_m", "mean_pore_chord_m")}
+            for name in planes[0]["per_direction"]},
         "fd_pore_contour": _fd_summary(planes, "fd_pore_contour", middle),
         "fd_surface_profile": _fd_summary(planes, "fd_surface_profile", middle),
         "fd_surface_profile_higuchi": _fd_summary(planes, "fd_surface_profile_higuchi", middle),

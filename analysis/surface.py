@@ -73,6 +73,26 @@ def check_target(target, where="scene.json"):
     return out
 
 
+def plate_edges(target):
+    """The two edge points (2, 3) of a plate across its width, in the plane x = point's x, m.
+
+    ``y_range`` is taken along the plate's in-plane cross axis c: ``in_plane_axes[1]`` when the
+    target gives it (the deposit script does, for plates tilted against an inclined flow), else
+    +y projected on the plate; the edge at y is ``point + (y - point . c) c``.
+    """
+    n = target["normal"]
+    if "in_plane_axes" in target:
+        c = _unit(target["in_plane_axes"][1], "in_plane_axes[1]")
+    else:
+        c = np.array([0.0, 1.0, 0.0]) - n[1] * n
+        if np.linalg.norm(c) < 1e-9:
+            raise ValueError("plate normal %r is along y: give in_plane_axes to say along what "
+                             "y_range runs" % list(n))
+        c = c / np.linalg.norm(c)
+    p = target["point"]
+    return np.array([p + (y - float(p @ c)) * c for y in target["y_range"]])
+
+
 def _frame(target, axis):
     """(origin (3,), e_s (3,), e_d (3,)) for a plate; (axis point, up, side) for a tube."""
     e_axis = np.eye(3)[AXES.index(axis)]

@@ -104,6 +104,32 @@ def test_lattice_on_a_plate_bulk_porosity_and_coordination(tmp_path):
         _check_fit(result[key])
 
 
+def test_tilted_plate_gives_the_same_analysis(tmp_path):
+    # The deposit and its plate rotated 30 degrees about x (as the deposit script tilts a plate
+    # against an inclined flow): the sections are the same, only their pixel grids differ.
+    packing = ballistic_deposit(1500, (1e-5, 2e-5), PLATE, seed=7)
+    a = math.radians(30.0)
+    rot = np.array([[1, 0, 0], [0, math.cos(a), -math.sin(a)], [0, math.sin(a), math.cos(a)]])
+    tilted = {"type": "plate", "point": [3e-4, 0.0, 0.0], "normal": list(rot @ [0, 0, 1.0]),
+              "in_plane_axes": [[1.0, 0, 0], list(rot @ [0, 1.0, 0])],
+              "x_range": PLATE["x_range"], "y_range": PLATE["y_range"]}
+    flat = analyze_run(make_run(tmp_path / "flat", packing, dict(PLATE, point=[3e-4, 0, 0])),
+                       figures=False)
+    turned = analyze_run(make_run(tmp_path / "tilted", Packing(
+        packing.ids, packing.centres_m @ rot.T, packing.radii_m), tilted), figures=False)
+    assert turned["analysed"]["lateral_range_m"] == pytest.approx(
+        flat["analysed"]["lateral_range_m"], rel=1e-12)
+    # Exact quantities agree to rounding: contacts, and the profile computed from the disks.
+    assert turned["coordination_number"] == flat["coordination_number"]
+    for key in ("fd_surface_profile", "fd_surface_profile_higuchi"):
+        assert turned[key]["dimension"] == pytest.approx(flat[key]["dimension"], rel=1e-9)
+    # Area-based ones differ by pixel errors: a few pixels' band round each disk of r/px ~ 7-13,
+    # about 1 % of an area fraction by the lattice sections' bound (measured here: 0.4-0.8 %).
+    for key in ("porosity", "bulk_porosity", "specific_surface_per_m",
+                "specific_surface_intercept_per_m", "mean_solid_chord_m"):
+        assert turned[key] == pytest.approx(flat[key], rel=0.02)
+
+
 def _bad_runs(tmp_path):
     good = ballistic_deposit(200, (1e-5, 2e-5), PLATE, seed=1)
     runs = {}

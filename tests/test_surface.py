@@ -5,7 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from analysis.surface import check_target, envelope_profile, longest_covered_run, wall_coordinates
+from analysis.surface import (check_target, envelope_profile, longest_covered_run, plate_edges,
+                              wall_coordinates)
 
 PLATE = {"type": "plate", "point": [0.0, 0.0, 1e-4], "normal": [0, 0, 1], "x_range": [0, 1e-3],
          "y_range": [-1e-3, 1e-3]}
@@ -46,6 +47,24 @@ def test_bad_target_is_refused(change, words):
         del target["radius"]
     with pytest.raises(ValueError, match=words):
         check_target(target, where="run/scene.json")
+
+
+@pytest.mark.parametrize("angle_deg", [0.0, 30.0, -75.0])
+def test_tilted_plate_coordinates_and_edges(angle_deg):
+    a = math.radians(angle_deg)
+    normal, cross = np.array([0, -math.sin(a), math.cos(a)]), np.array([0, math.cos(a),
+                                                                        math.sin(a)])
+    target = check_target({"type": "plate", "point": [2e-4, 0, 0], "normal": list(normal),
+                           "in_plane_axes": [[1, 0, 0], list(cross)], "x_range": [0, 4e-4],
+                           "y_range": [-1e-3, 1e-3]})
+    edges = plate_edges(target)
+    np.testing.assert_allclose(edges, [[2e-4, 0, 0] - 1e-3 * cross, [2e-4, 0, 0] + 1e-3 * cross],
+                               rtol=0, atol=1e-18)
+    # A point t along the plate and h above it has s = t, d = h.
+    t, h = 3e-4, 5e-5
+    point = np.array([2e-4, 0, 0]) + t * cross + h * normal
+    s, d = wall_coordinates(target, "x", point[0], point[1], point[2])
+    assert s == pytest.approx(t, rel=1e-12) and d == pytest.approx(h, rel=1e-12)
 
 
 def test_section_not_across_the_tube_is_refused():
