@@ -238,9 +238,13 @@ def integrate(model, y0, rtol=RTOL):
     mode, sign = model.initial_mode(y0)
     t0, y, pieces, switches = 0.0, y0.copy(), [], []
     span = 50.0 * hz["contact_time"]  # far longer than any damped contact; the end event stops it
+    # At first touch the force and its derivatives vanish, so the step-size control sees free
+    # flight; a step cap keeps the first steps from jumping past a contact.
+    max_step = hz["contact_time"] / 20.0
     while True:
         sol = solve_ivp(model.rhs(mode, sign), (t0, t0 + span), y, method="DOP853", rtol=rtol,
-                        atol=atol, events=model.events(mode, sign), dense_output=True)
+                        atol=atol, events=model.events(mode, sign), dense_output=True,
+                        max_step=max_step)
         if sol.status != 1:
             raise RuntimeError("contact did not end within %g s (solver: %s)" % (span, sol.message))
         pieces.append((sol, mode, sign))
