@@ -16,6 +16,8 @@ from scipy import ndimage  # noqa: E402
 
 _UM, _MM = 1e6, 1e3
 _DPI = 130
+# Fixed margins for the line plots: tight_layout on log axes costs ~1 s a figure (tick layout).
+_MARGINS = dict(left=0.12, right=0.97, bottom=0.13, top=0.91)
 
 
 def _save(fig, path):
@@ -105,7 +107,7 @@ def plot_boxcount(fit, unit_m, path, title, size_label="box size"):
     ax.set_title(title, fontsize=10)
     ax.legend(fontsize=8)
     ax.grid(True, which="both", alpha=0.3)
-    fig.tight_layout()
+    fig.subplots_adjust(**_MARGINS)
     _save(fig, path)
 
 
@@ -124,7 +126,7 @@ def plot_profile(s_m, h_m, path, title, along_label, height_label, fitted=None):
     ax.set_ylabel("%s (um)" % height_label)
     ax.set_title(title, fontsize=10)
     ax.grid(True, alpha=0.3)
-    fig.tight_layout()
+    fig.subplots_adjust(**_MARGINS)
     _save(fig, path)
 
 
@@ -137,5 +139,5 @@ def plot_porosity_profile(distance_m, porosity, path, title):
     ax.set_ylim(0.0, 1.0)
     ax.set_title(title, fontsize=10)
     ax.grid(True, alpha=0.3)
-    fig.tight_layout()
+    fig.subplots_adjust(**_MARGINS)
     _save(fig, path)

@@ -184,12 +184,16 @@ def test_bad_run_is_refused_in_one_line_with_nothing_written(tmp_path, capsys, c
         assert sorted(os.listdir(run)) == before
 
 
-def test_analyze_command_prints_the_summary(deposit_run, capsys):
-    run, _ = deposit_run
+def test_analyze_command_writes_and_prints_the_analysis(tmp_path, capsys):
+    run = make_run(tmp_path, ballistic_deposit(400, (1e-5, 2e-5), PLATE, seed=3), PLATE)
     assert main(["analyze", run, "--json"]) == 0
     printed = json.loads(capsys.readouterr().out)
-    assert printed["porosity"] == pytest.approx(json.load(open(os.path.join(
-        run, "analysis.json")))["porosity"], rel=1e-15)
+    with open(os.path.join(run, "analysis.json")) as fh:
+        assert printed == json.load(fh)
+    assert main(["analyze", run]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[1].startswith("porosity %.4f" % printed["porosity"])
+    assert "analysis.json" in lines[-1]
 
 
 def test_slice_command_json_and_png(tmp_path, capsys):
