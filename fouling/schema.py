@@ -299,6 +299,9 @@ _CONTACT_PARAMS = [
     _p("beta", float, "-", None, PARAMS["beta"].help, "contact", lo=0.0, hi=10.0),
     _p("friction", float, "-", PARAMS["friction"].default, "Coulomb friction coefficient of the "
        "pair", "contact", lo=0.0, hi=2.0),
+    _p("surface_energy", float, "J/m^2", 0.0, "DMT adhesion surface energy gamma of the pair "
+       "(0 = none; the deposits' default is %g)" % PARAMS["surface_energy"].default, "contact",
+       lo=0.0, hi=10.0),
     _p("dt_fraction", float, "-", PARAMS["dt_fraction"].default, PARAMS["dt_fraction"].help,
        "contact", lo=0.0, hi=1.0, lo_open=True, hi_open=True),
 ]
@@ -342,13 +345,16 @@ def resolve_contact(values=None):
 def contact_deposit_params(contact):
     """The full deposit parameter set that gives a contact case's physics.
 
-    The particle material, friction, damping and time-step fraction come from the case; the
-    wall/facet takes the target's place. Sizes and feed are irrelevant to two-body physics and
-    keep their defaults (the impact scene passes its radii to the physics builder directly).
+    The particle material, friction, adhesion, damping and time-step fraction come from the
+    case; the wall/facet takes the target's place. Rolling resistance is off: the contact cases
+    validate Hertz-Mindlin with slip and adhesion, not the rolling moment. Sizes and feed are
+    irrelevant to two-body physics and keep their defaults (the impact scene passes its radii to
+    the physics builder directly).
     """
     return resolve({
         "young": contact["young"], "poisson": contact["poisson"], "density": contact["density"],
         "friction": contact["friction"], "target_friction": contact["friction"],
         "target_young": contact["wall_young"], "target_poisson": contact["wall_poisson"],
         "restitution": contact["restitution"], "beta": contact["beta"],
+        "surface_energy": contact["surface_energy"], "rolling_resistance": 0.0,
         "dt_fraction": contact["dt_fraction"]})
