@@ -12,7 +12,8 @@
 - the mean coordination number of the particles in that x range.
 
 Quantities measured on every plane are reported as the mean over the planes with the per-plane
-values; a fractal dimension is reported as the full fit of the middle plane (``to_dict`` of the
+values (a plane that cuts no sphere, or no deposit within the analysed width, is skipped and
+listed with the reason); a fractal dimension is reported as the full fit of the middle plane (``to_dict`` of the
 FractalFit: dimension, ci95, fit range, counts) with the other planes' dimensions beside it. A
 plane whose region has no pores reports that instead of a pore-contour dimension.
 
@@ -29,7 +30,7 @@ from analysis import plots, porosity, stereology, surface
 from analysis.contours import contour_dimension, find_contours
 from analysis.packing import coordination_number, read_packing
 from analysis.profile import profile_dimension
-from analysis.sections import default_px, packing_window
+from analysis.sections import default_px, packing_window, plane_cuts
 
 N_PLANES = 5
 N_BULK_SECTIONS = 16
@@ -113,6 +114,8 @@ def _plane(packing, target, x_m, window, px_m, s_range, bin_m):
     sec = porosity.section_region(packing.centres_m, packing.radii_m, target, SECTION_AXIS, x_m,
                                   window, px_m, s_range)
     solid, region = sec["solid"], sec["region"]
+    if not region.any():
+        return None, "no deposit region: no solid above the wall within the analysed width"
     area_m2 = np.count_nonzero(region) * px_m ** 2
     s_c, _ = surface.wall_coordinates(target, SECTION_AXIS, x_m, sec["disk_centres_m"][:, 0],
                                       sec["disk_centres_m"][:, 1])
@@ -207,12 +210,22 @@ def analyze_run(run_dir, px_m=None, figures=True):
     s_range = lateral_range(target, margin)
     bin_m = float(np.mean(radii))
 
-    planes, arts = [], []
+    planes, arts, skipped = [], [], []
     for x in planes_x:
-        out, art = _plane(packing, target, float(x), window, px, s_range, bin_m)
-        planes.append(out)
-        arts.append(art)
-    middle = N_PLANES // 2
+        out, art = None, "cuts no sphere"
+        if plane_cuts(packing.centres_m, radii, SECTION_AXIS, x):
+            out, art = _plane(packing, target, float(x), window, px, s_range, bin_m)
+        if out is None:
+            skipped.append({"x_m": float(x), "reason": art})
+        else:
+            planes.append(out)
+            arts.append(art)
+    if not planes:
+        raise ValueError("%s: none of the %d planes x = %s mm has deposit to analyse (%s)"
+                         % (packing_path, N_PLANES, ", ".join("%.4g" % (x * 1e3) for x in planes_x),
+                            skipped[0]["reason"]))
+    # Figures and the reported fits come from the analysed plane nearest the middle.
+    middle = int(np.argmin([abs(p["x_m"] - float(np.mean(planes_x))) for p in planes]))
 
     bulk_x, _ = plane_positions(target["x_range"], d_max, N_BULK_SECTIONS)
     bulk = porosity.bulk_porosity(packing.centres_m, radii, target, SECTION_AXIS, bulk_x, window,
@@ -230,7 +243,8 @@ def analyze_run(run_dir, px_m=None, figures=True):
         "packing": os.path.basename(packing_path),
         "particles": len(packing),
         "target": target["type"],
-        "analysed": {"section_axis": SECTION_AXIS, "planes_x_m": [float(x) for x in planes_x],
+        "analysed": {"section_axis": SECTION_AXIS, "planes_x_m": [p["x_m"] for p in planes],
+                     "planes_skipped": skipped,
                      "end_margin_m": margin, "px_m": px, "window_m": list(window),
                      "region": ("between the target surface and the deposit's outer envelope"
                                 + ("" if s_range is None else
@@ -239,7 +253,8 @@ def analyze_run(run_dir, px_m=None, figures=True):
                      "bulk_sections_x_m": [float(x) for x in bulk_x],
                      "bulk_px_m": BULK_PX_FACTOR * px, "distance_bin_m": bin_m},
         "porosity": float(np.mean([p["porosity"] for p in planes])),
-        "porosity_sd": float(np.std([p["porosity"] for p in planes], ddof=1)),
+        "porosity_sd": (float(np.std([p["porosity"] for p in planes], ddof=1))
+                        if len(planes) > 1 else None),
         "porosity_per_plane": [p["porosity"] for p in planes],
         "porosity_vs_distance": porosity.pool_profiles(
             [p["porosity_vs_distance"] for p in planes], bin_m),

@@ -19,7 +19,8 @@ exact for a lattice whose box holds whole cells.
 import numpy as np
 
 from analysis.packing import contact_pairs
-from analysis.sections import pixel_centres, section_disks, rasterise_disks, check_window
+from analysis.sections import (check_window, pixel_centres, plane_cuts, rasterise_disks,
+                               section_disks)
 from analysis.surface import wall_coordinates
 
 
@@ -169,7 +170,7 @@ def bulk_porosity(centres_m, radii_m, target, axis, values_m, window_m, px_m, s_
     check_window(window_m, px_m)
     solid_px = region_px = 0
     for value in values_m:
-        if not np.any(np.abs(centres_m[:, "xyz".index(axis)] - value) < radii_m):
+        if not plane_cuts(centres_m, radii_m, axis, value):
             continue  # a plane through no sphere (at most touching points) adds no area
         sec = section_region(centres_m, radii_m, target, axis, float(value), window_m, px_m,
                              s_range_m)

@@ -45,6 +45,11 @@ def parse_plane(text):
     return axis, value
 
 
+def plane_cuts(centres_m, radii_m, axis, value_m):
+    """True when the plane ``axis = value`` crosses at least one sphere (touching is not)."""
+    return bool(np.any(np.abs(centres_m[:, AXES.index(axis)] - value_m) < radii_m))
+
+
 def section_disks(centres_m, radii_m, axis, value_m):
     """The disks a plane cuts from spheres.
 

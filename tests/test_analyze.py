@@ -7,7 +7,7 @@ import os
 import numpy as np
 import pytest
 
-from analysis.analyze import analyze_run
+from analysis.analyze import analyze_run, plane_positions
 from analysis.packing import Packing, ballistic_deposit, write_csv
 from fouling.cli import main
 from test_porosity import A, sc_bulk_tolerance, sc_on_plate
@@ -229,6 +229,35 @@ def test_slice_command_refuses_bad_arguments(tmp_path, capsys, args, words):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and words in err
     assert sorted(os.listdir(tmp_path)) == ["packing.csv", "scene.json"]
+
+
+def _cluster(x_lo, x_hi, seed=5):
+    """A ballistic deposit on the part x in [x_lo, x_hi] of PLATE."""
+    return ballistic_deposit(300, (1e-5, 2e-5), dict(PLATE, x_range=[x_lo, x_hi]), seed=seed)
+
+
+def test_planes_without_deposit_are_skipped_and_listed(tmp_path):
+    # Deposit only over x in [1e-4, 2.5e-4] of a plate 6e-4 long: the planes spread over the
+    # middle of the plate cut it near their low end only.
+    packing = _cluster(1e-4, 2.5e-4)
+    result = analyze_run(make_run(tmp_path, packing, PLATE), figures=False)
+    all_x, _ = plane_positions(PLATE["x_range"], 2 * packing.radii_m.max(), 5)
+    reach = [packing.centres_m[:, 0].min() - 2e-5, packing.centres_m[:, 0].max() + 2e-5]
+    cut = [x for x in all_x if reach[0] < x < reach[1]]
+    assert 0 < len(cut) < 5
+    assert result["analysed"]["planes_x_m"] == pytest.approx(cut, rel=1e-15)
+    skipped = result["analysed"]["planes_skipped"]
+    assert [s["x_m"] for s in skipped] == pytest.approx([x for x in all_x if x not in cut])
+    assert {s["reason"] for s in skipped} == {"cuts no sphere"}
+    assert len(result["porosity_per_plane"]) == len(cut)
+
+
+def test_no_plane_with_deposit_is_refused(tmp_path, capsys):
+    run = make_run(tmp_path, _cluster(0.0, 1e-4), PLATE)
+    assert main(["analyze", run]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "none of the 5 planes" in err and "packing.csv" in err
+    assert sorted(os.listdir(run)) == ["packing.csv", "scene.json"]
 
 
 def test_no_pores_is_reported_not_a_number(tmp_path):

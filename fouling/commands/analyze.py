@@ -38,8 +38,12 @@ def run(args):
              len(result["analysed"]["planes_x_m"]),
              ", ".join("%.4g" % (x * 1e3) for x in result["analysed"]["planes_x_m"]),
              result["analysed"]["px_m"] * 1e6))
-    print("porosity %.4f (sd %.4f over planes), bulk %.4f" % (
-        result["porosity"], result["porosity_sd"], result["bulk_porosity"]))
+    sd = result["porosity_sd"]
+    print("porosity %.4f (%s), bulk %.4f" % (
+        result["porosity"], "one plane" if sd is None else "sd %.4f over planes" % sd,
+        result["bulk_porosity"]))
+    for skip in result["analysed"]["planes_skipped"]:
+        print("plane x = %.4g mm skipped: %s" % (skip["x_m"] * 1e3, skip["reason"]))
     print("D pore contours %s; D outer profile box %s, Higuchi %s" % (
         _dimension(result["fd_pore_contour"]), _dimension(result["fd_surface_profile"]),
         _dimension(result["fd_surface_profile_higuchi"])))
