@@ -14,7 +14,7 @@ from collections import Counter
 import numpy as np
 
 from fouling import schema
-from studies.runner import STATUS_OK, STATUS_TIME_LIMIT, format_duration, read_json, write_atomic
+from studies.runner import STATUS_OK, STATUS_INCOMPLETE, format_duration, read_json, write_atomic
 
 # The claim the study tests (the model authors'), as the sign of d(dimension)/d(porosity).
 CLAIM = ("as porosity decreases, the pore-contour dimension increases and the surface-profile "
@@ -51,8 +51,8 @@ def _save(fig, path):
 
 
 def analysed(records):
-    """Records with an analysed deposit (status ok or time_limit) and a porosity."""
-    return [r for r in records if r["status"] in (STATUS_OK, STATUS_TIME_LIMIT)
+    """Records with an analysed deposit (status ok or incomplete) and a porosity."""
+    return [r for r in records if r["status"] in (STATUS_OK, STATUS_INCOMPLETE)
             and r.get("porosity") is not None]
 
 
@@ -405,7 +405,7 @@ padding:.2em .5em;text-align:left}th{background:#f3f3f3}figure{margin:1em 0}
 img{max-width:100%;border:1px solid #eee}figcaption{font-size:.9em;color:#555}
 .confirmed{color:#070;font-weight:bold}.contradicted{color:#b00;font-weight:bold}
 .not-resolved{color:#a60;font-weight:bold}tr.failed,tr.analysis_failed,tr.not_run{background:#fee}
-tr.time_limit{background:#ffd}.gallery{display:flex;flex-wrap:wrap;gap:1em}
+tr.incomplete{background:#ffd}.gallery{display:flex;flex-wrap:wrap;gap:1em}
 .gallery figure{flex:1 1 45%}"""
 
 

@@ -42,7 +42,7 @@ THREAD_COLUMNS = ("!THREADS", "!OMP_NUM_THREADS")
 DESCRIPTION_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.=+-]*$")
 
 STATUS_OK = "ok"
-STATUS_TIME_LIMIT = "time_limit"   # the deposit stopped at a time limit; analysed, not at rest
+STATUS_INCOMPLETE = "incomplete"   # the run stopped at a time or feed limit: analysed, not at rest
 STATUS_FAILED = "failed"           # the simulation failed: no deposit
 STATUS_ANALYSIS_FAILED = "analysis_failed"
 
@@ -307,7 +307,7 @@ class RowTask:
     """What a worker needs to run one row (picklable: plain data and module-level functions).
 
     ``simulate(params, run_dir, threads)`` writes the deposit into run_dir and returns its
-    scene dict, raising UserError (exit_code 3: stopped at a time limit, files written);
+    scene dict, raising UserError (exit_code 3: stopped at a time or feed limit, files written);
     ``analyze(run_dir)`` writes run_dir/analysis.json and returns its dict.
     """
 
@@ -348,7 +348,7 @@ def execute_row(task):
     Returns
     -------
     dict
-        ``description``, ``status`` (ok | time_limit | failed | analysis_failed), ``message``,
+        ``description``, ``status`` (ok | incomplete | failed | analysis_failed), ``message``,
         ``run_time_s`` (simulation and analysis, wall clock) and ``host`` (host:pid).
     """
     start = time.monotonic()
@@ -364,17 +364,19 @@ def execute_row(task):
         except UserError as exc:
             if getattr(exc, "exit_code", None) != 3:
                 raise
-            record.update(status=STATUS_TIME_LIMIT, message=_one_line(exc))
+            record.update(status=STATUS_INCOMPLETE, message=_one_line(exc))
         try:
             task.analyze(staging)
         except Exception as exc:  # noqa: BLE001 - a row's failure is recorded, the study goes on
-            record.update(status=STATUS_ANALYSIS_FAILED, message=_one_line(exc))
+            before = record["message"] + "; " if record["message"] else ""
+            record.update(status=STATUS_ANALYSIS_FAILED,
+                          message=before + "analysis: " + _one_line(exc))
     except Exception as exc:  # noqa: BLE001 - idem: YADE failures and internal errors alike
         record.update(status=STATUS_FAILED, message=_one_line(exc))
         if not isinstance(exc, (UserError, ValueError)):
             record["traceback"] = traceback.format_exc()
     record["run_time_s"] = time.monotonic() - start
-    finished = record["status"] in (STATUS_OK, STATUS_TIME_LIMIT)
+    finished = record["status"] in (STATUS_OK, STATUS_INCOMPLETE)
     name = "row.json" if finished else "status.json"
     write_atomic(os.path.join(staging, name), json.dumps(record, indent=1, sort_keys=True))
     if finished:

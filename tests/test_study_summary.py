@@ -32,7 +32,7 @@ plate_e8     =        0.8          =      =      1     =
 plate_bad    =        0.5          =      =      2     %r
 plate_slow   =        0.5          =      =      3     %r
 """ % (study_doubles.FAIL_FRICTION, study_doubles.TIME_LIMIT_FRICTION)
-STATUSES = ["ok"] * 10 + ["failed", "time_limit"]
+STATUSES = ["ok"] * 10 + ["failed", "incomplete"]
 
 
 @pytest.fixture(scope="module")
