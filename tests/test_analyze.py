@@ -66,9 +66,11 @@ def test_analysis_reports_every_quantity(deposit_run):
         assert result[key] > 0.0
     # Solid chords of spheres of radii 10-20 um: between 0 and the largest diameter.
     assert result["mean_solid_chord_m"] < 4e-5
-    # The two estimators of S_V measure the same surface (isotropy assumed by both).
-    assert result["specific_surface_intercept_per_m"] == pytest.approx(
-        result["specific_surface_per_m"], rel=0.2)
+    # The two estimators of S_V measure the same surface. Intercepts come out lower: disks of
+    # touching spheres that come within a pixel merge, and the boundary between them is lost
+    # (measured: 1-2 % lower here), besides the +-1 line per disk of the row count.
+    ratio = result["specific_surface_intercept_per_m"] / result["specific_surface_per_m"]
+    assert 0.95 < ratio <= 1.01
     assert result["contiguity"] == pytest.approx(0.0, abs=1e-3)   # spheres only touch
     # Ballistic spheres stick at their first contact: about one contact each, both ends counted.
     assert 1.0 < result["coordination_number"] < 3.0
