@@ -131,21 +131,36 @@ def _bounding_box(mask):
     return rows[0], rows[-1] + 1, cols[0], cols[-1] + 1
 
 
-def _widen(d, step, axis, in_place):
-    """OR of ``d`` and ``d`` shifted by ``step`` towards lower indices along ``axis``."""
-    out = d if in_place else d.copy()
-    if step < d.shape[axis]:
-        if axis == 0:
-            out[:-step] |= d[step:]
-        else:
-            out[:, :-step] |= d[:, step:]
+def _pack(image):
+    """Bool image (h, w) as rows of bits: uint64 (h, ceil(w / 64)), bit b of word i is column
+    64 i + b (zero beyond w). Shifts and ORs then move 64 pixels per operation."""
+    h, w = image.shape
+    n_words = -(-w // 64)
+    packed = np.zeros((h, n_words * 8), dtype=np.uint8)
+    packed[:, :-(-w // 8)] = np.packbits(image, axis=1, bitorder="little")
+    return packed.view("<u8")
+
+
+def _or_shifted_x(p, step):
+    """p OR p shifted by ``step`` columns towards lower columns (zeros shifted in)."""
+    out = p.copy()
+    q, r = divmod(step, 64)
+    n = p.shape[1]
+    if q >= n:
+        return out
+    if r == 0:
+        out[:, :n - q] |= p[:, q:]
+    else:
+        out[:, :n - q] |= p[:, q:] >> np.uint64(r)
+        out[:, :n - q - 1] |= p[:, q + 1:] << np.uint64(64 - r)
     return out
 
 
 def _dilations(image, sizes):
-    """Yield (s, B_s) for each size of ``sizes`` in ascending order, where B_s[q] is True when
-    the s x s box with its first pixel at q holds a True pixel of ``image`` (pixels beyond the
-    image are False). Each B_s is made from B_c, c = ceil(s / 2), kept only while needed."""
+    """Yield (s, B_s) for each size of ``sizes`` in ascending order, where B_s (packed, see
+    ``_pack``) has bit q set when the s x s box with its first pixel at q holds a True pixel of
+    ``image`` (pixels beyond the image are False). Each B_s is made from B_c, c = ceil(s / 2),
+    kept only while needed."""
     needed = set()
     for s in sizes:
         while s not in needed:
@@ -153,36 +168,65 @@ def _dilations(image, sizes):
             s = (s + 1) // 2
     order = sorted(needed)
     last_use = {(s + 1) // 2: s for s in order if s > 1}  # ascending: the last user wins
-    made = {1: image}
+    made = {1: image if image.dtype == np.uint64 else _pack(image)}
     wanted = set(sizes)
     for s in order:
         if s > 1:
             c = (s + 1) // 2
-            reuse = last_use[c] == s and c > 1  # the chain's last user may overwrite it
-            d = _widen(made.pop(c) if reuse else made[c], s - c, 1, reuse)
-            made[s] = _widen(d, s - c, 0, True)
+            d = _or_shifted_x(made[c], s - c)
+            if last_use[c] == s:
+                del made[c]
+            d[:-(s - c)] |= d[s - c:]  # numpy buffers the overlap
+            made[s] = d
         if s in wanted:
             yield s, made[s]
         if s not in last_use:
             made.pop(s, None)
 
 
-def _lattice_counts(d, s, offsets, first):
-    """Count True pixels of ``d`` on the lattices first + round(f s) + s Z^2, one per
-    fractional offset f = (fy, fx); ``first`` (row, col) maps image pixel 0 into ``d``."""
-    return [np.count_nonzero(d[(first[0] + int(round(fy * s))) % s::s,
-                               (first[1] + int(round(fx * s))) % s::s])
-            for fy, fx in offsets]
+def _popcount(p, n_rows, n_cols):
+    """Set bits of packed ``p`` in rows [0, n_rows) and columns [0, n_cols)."""
+    rows = p[:n_rows]
+    q, r = divmod(n_cols, 64)
+    total = int(np.bitwise_count(rows[:, :q]).sum(dtype=np.int64))
+    if r:
+        total += int(np.bitwise_count(rows[:, q] & np.uint64((1 << r) - 1)).sum(dtype=np.int64))
+    return total
+
+
+def _lattice_counts(p, s, offsets, first, n_rows, n_cols, unset=False):
+    """Count set (or, with ``unset``, unset) bits of packed ``p`` within rows [0, n_rows) and
+    columns [0, n_cols) on the lattices first + round(f s) + s Z^2, one per fractional offset
+    f = (fy, fx); ``first`` (row, col) is where image pixel 0 sits in ``p``."""
+    counts = []
+    columns = np.arange(p.shape[1] * 64)
+    lattice_rows, lattice_columns = {}, {}
+    for fy, fx in offsets:
+        oy = (first[0] + int(round(fy * s))) % s
+        ox = (first[1] + int(round(fx * s))) % s
+        if oy not in lattice_rows:
+            lattice_rows[oy] = p[oy:n_rows:s]
+        if ox not in lattice_columns:
+            # the lattice's columns below n_cols, as a row of bits
+            lattice_columns[ox] = _pack(((columns % s == ox) & (columns < n_cols))[None, :])[0]
+        hits = int(np.bitwise_count(lattice_rows[oy] & lattice_columns[ox]).sum(dtype=np.int64))
+        size = len(range(oy, n_rows, s)) * len(range(ox, n_cols, s))
+        counts.append(size - hits if unset else hits)
+    return counts
 
 
 def _pool(image, op):
-    """2 x 2 pooling (``op`` = np.logical_or or np.logical_and), padding odd sides with False."""
+    """2 x 2 pooling, ``op`` "or" (any pixel) or "and" (every pixel), padding odd sides with
+    False; bool (ceil(h / 2), ceil(w / 2))."""
     h, w = image.shape
-    if h % 2 or w % 2:
+    if h % 2 or w % 2 or not image.flags.c_contiguous:
         padded = np.zeros((h + h % 2, w + w % 2), dtype=bool)
         padded[:h, :w] = image
         image = padded
-    return op(op(image[0::2, 0::2], image[0::2, 1::2]), op(image[1::2, 0::2], image[1::2, 1::2]))
+    # two horizontally adjacent bools read as one uint16: nonzero = either, 0x0101 = both
+    pairs = image.view(np.uint16)
+    cols = pairs != 0 if op == "or" else pairs == 0x0101
+    return (cols[0::2] | cols[1::2]) if op == "or" else (cols[0::2] & cols[1::2])
 
 
 def pyramid_level(size, min_box=PYRAMID_MIN_BOX):
@@ -194,7 +238,7 @@ def pyramid_level(size, min_box=PYRAMID_MIN_BOX):
     return j
 
 
-def dilation_counts(mask, sizes, offsets=()):
+def dilation_counts(mask, sizes, offsets=(), offset_sizes=None):
     """Box counts of ``mask`` at each size, averaged over grid placements.
 
     A size s = t 2**j (see ``pyramid_level``) is counted on the 2 x 2 pooling pyramid's level
@@ -209,8 +253,11 @@ def dilation_counts(mask, sizes, offsets=()):
     sizes : sequence of int
         Box sizes, px, each >= 1, ascending.
     offsets : sequence of (float, float)
-        Fractional grid origins (fy, fx) in [0, 1): the grid with origin (round(fy s),
-        round(fx s)) px is also counted on its own, at every size the same fractions.
+        Fractional grid origins (fy, fx) in [0, 1): the grid with origin
+        (round(fy t) 2**j, round(fx t) 2**j) px, s = t 2**j, is also counted on its own, at
+        every size the same fractions.
+    offset_sizes : collection of int, optional
+        The sizes at which ``offsets`` are counted (default: all; elsewhere their counts are 0).
 
     Returns
     -------
@@ -222,6 +269,7 @@ def dilation_counts(mask, sizes, offsets=()):
     """
     sizes = [int(s) for s in sizes]
     offsets = list(offsets)
+    offset_sizes = set(sizes if offset_sizes is None else offset_sizes)
     levels = [pyramid_level(s) for s in sizes]
     touching = np.zeros(len(sizes))
     full = np.zeros(len(sizes))
@@ -231,27 +279,38 @@ def dilation_counts(mask, sizes, offsets=()):
     any_full = True  # once no box fits wholly in the set, no larger one does
     for j in range(max(levels) + 1):
         if j:
-            any_image = _pool(any_image, np.logical_or)
-            all_image = _pool(all_image, np.logical_and)
+            any_image = _pool(any_image, "or")
+            if any_full:
+                all_image = _pool(all_image, "and")
         idx = [i for i, lv in enumerate(levels) if lv == j]
         if not idx:
             continue
         boxes = [sizes[i] >> j for i in idx]
         h, w = any_image.shape
         pad = max(boxes) - 1
-        # boxes that touch the image may start up to t - 1 pooled px before its first pixel
-        work = np.zeros((h + pad, w + pad), dtype=bool)
-        work[pad:, pad:] = any_image
+        # boxes that touch the image may start up to t - 1 pooled px before its first pixel:
+        # pad above by that many rows, on the left by whole 64-px words (more zeros are fine)
+        pad_words = -(-pad // 64)
+        packed = _pack(any_image)
+        work = np.zeros((h + pad, packed.shape[1] + pad_words), dtype=np.uint64)
+        work[pad:, pad_words:] = packed
+        first = (pad, 64 * pad_words)
         for i, (t, d) in zip(idx, _dilations(work, boxes)):
-            touching[i] = np.count_nonzero(d) / float(t * t)
-            touching_at[:, i] = _lattice_counts(d, t, offsets, (pad, pad))
+            touching[i] = _popcount(d, h + pad, w + first[1]) / float(t * t)
+            if sizes[i] in offset_sizes:
+                touching_at[:, i] = _lattice_counts(d, t, offsets, first, h + pad, w + first[1])
         if not any_full:
             continue
         # a box lies wholly in the set when it lies in the image and holds no background pixel
         for i, (t, d) in zip(idx, _dilations(~all_image, boxes)):
-            inside = ~d[:h - t + 1, :w - t + 1]
-            full[i] = np.count_nonzero(inside) / float(t * t)
-            full_at[:, i] = _lattice_counts(inside, t, offsets, (0, 0))
+            n_rows, n_cols = h - t + 1, w - t + 1
+            if n_rows <= 0 or n_cols <= 0:
+                any_full = False
+                break
+            full[i] = (n_rows * n_cols - _popcount(d, n_rows, n_cols)) / float(t * t)
+            if sizes[i] in offset_sizes:
+                full_at[:, i] = _lattice_counts(d, t, offsets, (0, 0), n_rows, n_cols,
+                                                unset=True)
             if full[i] == 0:
                 any_full = False
                 break
@@ -333,8 +392,8 @@ def box_count_dimension(mask, sizes=None, s_min=4, fit_stop=16, placement="mean"
     else:
         offsets = _placement_fractions(n_offsets) if n_offsets else []
         # the mean over all placements does not depend on where the set sits: count its box
-        touching, full, touching_at, full_at = dilation_counts(mask[r0:r1, c0:c1], sizes,
-                                                               offsets)
+        touching, full, touching_at, full_at = dilation_counts(
+            mask[r0:r1, c0:c1], sizes, offsets, offset_sizes=set(sizes[fit_mask].tolist()))
         counts = (touching + full) / 2.0
         spread = 0.0
         if n_offsets > 1:

@@ -1,0 +1,294 @@
+"""Accuracy and speed of the box-counting and profile dimensions on sets of known dimension.
+
+Usage (from the repository root, with the project's venv)::
+
+    .venv/bin/python benchmarks/fractal_accuracy.py [--quick] [--no-porespy]
+
+Every exact set of validation/fractals.py is drawn at 4096 px (1024 px with ``--quick``), on the
+pixel grid and off it (shifted by fractions of a pixel, rotated, scaled), and measured three ways
+in one run: ``analysis.boxcount.box_count_dimension`` with its defaults; a naive count (one grid
+at the image origin, box sizes 2**k from 2 px to extent/8, OLS); and porespy 3.2.0's
+``metrics.boxcount`` with its default sizes, its counts fitted by OLS over all its sizes with a
+nonzero count (porespy returns local slopes, not a fitted D). porespy runs in its own venv, built
+from benchmarks/requirements-porespy.lock on first use, on the same images (saved as .npy), and
+its call alone is timed. Profiles (Weierstrass-Mandelbrot and fBm, 16384 samples, 5 realisations)
+go through both profile estimators.
+
+Writes docs/fractal-accuracy.json and docs/fractal-accuracy.png and prints the table.
+"""
+
+import argparse
+import json
+import math
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+
+from analysis.boxcount import box_count_dimension  # noqa: E402
+from analysis.contours import contour_dimension, draw_contours, find_contours  # noqa: E402
+from analysis.profile import profile_dimension  # noqa: E402
+from validation import fractals as F  # noqa: E402
+
+ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
+PORESPY_LOCK = os.path.join(ROOT, "benchmarks", "requirements-porespy.lock")
+PORESPY_VENV = os.path.join(os.path.expanduser("~"), ".cache", "fouling", "porespy-venv")
+# the finest drawn detail (a carpet cell, a curve segment) is kept at >= 1.4 px: finer levels
+# are not drawn but aliased
+FINEST_PX = 1.4
+
+PORESPY_RUNNER = r"""
+import json, sys, time
+import numpy as np
+import porespy
+porespy.settings.tqdm["disable"] = True
+out = {}
+for name, path in json.load(open(sys.argv[1])).items():
+    im = np.load(path)
+    t = time.perf_counter()
+    r = porespy.metrics.boxcount(im)
+    dt = time.perf_counter() - t
+    out[name] = {"sizes": [int(s) for s in r.size], "counts": [int(c) for c in r.count],
+                 "time_s": dt}
+json.dump(out, open(sys.argv[2], "w"))
+"""
+
+
+def _level(size_px, scale):
+    return int(math.floor(math.log(size_px / FINEST_PX) / math.log(scale)))
+
+
+def exact_sets(n):
+    """(name, exact D, kind, image) for every test set drawn in an n x n canvas."""
+    def curve(verts, size, shift=(0.0, 0.0), angle=0.0, connectivity=4):
+        return F.draw_polyline((n, n), F.to_pixels(verts, n, size, shift, angle), connectivity)
+
+    def region(verts, size, shift=(0.0, 0.0), angle=0.0):
+        return F.fill_polygon((n, n), F.to_pixels(verts, n, size, shift, angle))
+
+    off = dict(shift_px=(3.3, -7.1), angle_deg=17.0)
+    c_grid = int(math.floor(math.log(n) / math.log(3)))
+    t_grid = int(round(math.log2(n)))
+    rows = [
+        ("Sierpinski carpet, grid", F.DIM_CARPET, "set", F.sierpinski_carpet(c_grid)),
+        ("Sierpinski carpet, off grid", F.DIM_CARPET, "set", F.sierpinski_carpet(
+            _level(0.83 * n, 3), canvas_px=n, size_px=0.83 * n, **off)),
+        ("Sierpinski triangle, grid", F.DIM_TRIANGLE, "set", F.sierpinski_triangle(t_grid)),
+        ("Sierpinski triangle, off grid", F.DIM_TRIANGLE, "set", F.sierpinski_triangle(
+            _level(0.8 * n, 2), canvas_px=n, size_px=0.8 * n, shift_px=(5.5, 2.25),
+            angle_deg=-23.0)),
+        ("Vicsek, off grid", F.DIM_VICSEK, "set", F.vicsek(
+            _level(0.85 * n, 3), canvas_px=n, size_px=0.85 * n, shift_px=(2.5, 1.7),
+            angle_deg=31.0)),
+        ("Koch curve", F.DIM_KOCH, "set",
+         curve(F.koch_vertices(_level(0.95 * n, 3)), 0.95 * n)),
+        ("Koch curve, off grid", F.DIM_KOCH, "set",
+         curve(F.koch_vertices(_level(0.8 * n, 3)), 0.8 * n, (7.3, 3.1), 13.0)),
+        ("Koch curve, off grid, 8-connected", F.DIM_KOCH, "set",
+         curve(F.koch_vertices(_level(0.8 * n, 3)), 0.8 * n, (7.3, 3.1), 13.0, 8)),
+        ("quadratic Koch curve, off grid", F.DIM_QUADRATIC_KOCH, "set",
+         curve(F.quadratic_koch_vertices(_level(0.8 * n, 4)), 0.8 * n, (1.3, 4.4), 8.0)),
+        ("Koch snowflake, contour", F.DIM_KOCH, "contour",
+         region(F.snowflake_vertices(_level(0.95 * n, 3)), 0.95 * n, (0.3, 0.7), 7.0)),
+        ("circle edge", 1.0, "set", curve(F.circle_vertices(8 * n), 0.9 * n, (0.3, 0.2))),
+        ("disk, contour", 1.0, "contour",
+         region(F.circle_vertices(8 * n), 0.9 * n, (0.3, 0.2))),
+        ("filled disk", 2.0, "set", region(F.circle_vertices(8 * n), 0.9 * n, (0.3, 0.2))),
+        ("filled square, rotated", 2.0, "set",
+         region(F.square_vertices(), 0.6 * n, (0.3, 0.2), 27.0)),
+    ]
+    return rows
+
+
+def naive_dimension(image):
+    """One grid at the origin, sizes 2**k from 2 px to extent/8, OLS (the common recipe)."""
+    rows = np.flatnonzero(image.any(axis=1))
+    cols = np.flatnonzero(image.any(axis=0))
+    extent = max(rows[-1] - rows[0] + 1, cols[-1] - cols[0] + 1)
+    sizes = [2 ** k for k in range(1, 31) if 2 ** k <= extent / 8]
+    return box_count_dimension(image, sizes=sizes, placement="grid").dimension
+
+
+def ols_dimension(sizes, counts):
+    s = np.asarray(sizes, float)
+    c = np.asarray(counts, float)
+    ok = c > 0
+    if ok.sum() < 2:
+        return float("nan")
+    return float(-np.polyfit(np.log(s[ok]), np.log(c[ok]), 1)[0])
+
+
+def porespy_python():
+    """The porespy venv's python, built from the lock file when missing (None if it fails)."""
+    py = os.path.join(PORESPY_VENV, "bin", "python")
+    if not os.path.exists(py):
+        print("building the porespy venv in %s (once)" % PORESPY_VENV, flush=True)
+        try:
+            subprocess.run(["/usr/bin/python3", "-m", "venv", PORESPY_VENV], check=True)
+            subprocess.run([py, "-m", "pip", "install", "-q", "--disable-pip-version-check",
+                            "-r", PORESPY_LOCK], check=True)
+        except (subprocess.CalledProcessError, OSError) as exc:
+            print("porespy venv could not be built: %s" % exc)
+            return None
+    return py
+
+
+def run_porespy(images):
+    """porespy.metrics.boxcount on each image: {name: {sizes, counts, time_s}} or None."""
+    py = porespy_python()
+    if py is None:
+        return None
+    with tempfile.TemporaryDirectory() as tmp:
+        paths = {}
+        for i, (name, image) in enumerate(images.items()):
+            paths[name] = os.path.join(tmp, "%d.npy" % i)
+            np.save(paths[name], image)
+        index = os.path.join(tmp, "index.json")
+        out = os.path.join(tmp, "out.json")
+        runner = os.path.join(tmp, "runner.py")
+        with open(index, "w") as f:
+            json.dump(paths, f)
+        with open(runner, "w") as f:
+            f.write(PORESPY_RUNNER)
+        subprocess.run([py, runner, index, out], check=True)
+        with open(out) as f:
+            return json.load(f)
+
+
+def timed(fn, repeat):
+    best = float("inf")
+    for _ in range(repeat):
+        t = time.perf_counter()
+        result = fn()
+        best = min(best, time.perf_counter() - t)
+    return result, best
+
+
+def profile_rows(n_samples, realisations):
+    rows = []
+    for family in ("Weierstrass-Mandelbrot", "fBm (Davies-Harte)"):
+        for dim in (1.2, 1.3, 1.5, 1.7):
+            est = {"boxcount": [], "higuchi": []}
+            for seed in range(realisations):
+                rng = np.random.default_rng(seed)
+                h = (F.weierstrass_mandelbrot(n_samples, dim, rng) if family.startswith("W")
+                     else F.fbm(n_samples, dim, rng))
+                x = np.arange(n_samples, dtype=float)
+                for method in est:
+                    est[method].append(profile_dimension(x, h, method=method).dimension)
+            rows.append({"profile": family, "exact": dim, "samples": n_samples,
+                         "realisations": realisations,
+                         **{m: {"mean": float(np.mean(v)), "sd": float(np.std(v, ddof=1)),
+                                "bias": float(np.mean(v) - dim)} for m, v in est.items()}})
+    return rows
+
+
+def plot(results, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    sets = results["sets"]
+    names = [r["set"] for r in sets]
+    y = np.arange(len(names))
+    fig, ax = plt.subplots(figsize=(8, 0.42 * len(names) + 1.5))
+    ax.axvspan(-0.01, 0.01, color="0.9", label="±0.01")
+    ax.scatter([r["D"] - r["exact"] for r in sets], y, marker="o", label="this project",
+               zorder=3)
+    ax.scatter([r["naive_2k_D"] - r["exact"] for r in sets], y, marker="x",
+               label="naive 2^k, one grid")
+    if all("porespy_D" in r for r in sets):
+        ax.scatter([r["porespy_D"] - r["exact"] for r in sets], y, marker="^",
+                   label="porespy 3.2.0 default (OLS)")
+    ax.set_yticks(y, names, fontsize=8)
+    ax.invert_yaxis()
+    ax.axvline(0, color="k", lw=0.8)
+    ax.set_xlim(-0.15, 0.15)
+    ax.set_xlabel("D estimated - D exact (points beyond ±0.15 are off the axis)")
+    ax.set_title("Box-counting dimension at %d px (%s)" % (results["canvas_px"],
+                                                          results["date"][:10]), fontsize=10)
+    ax.legend(fontsize=8, loc="lower right")
+    fig.tight_layout()
+    tmp = path + ".tmp.png"
+    fig.savefig(tmp, dpi=110)
+    os.replace(tmp, path)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="1024-px sets, 4096-sample profiles")
+    ap.add_argument("--no-porespy", action="store_true", help="skip the porespy comparison")
+    args = ap.parse_args(argv)
+    n = 1024 if args.quick else 4096
+    sets = exact_sets(n)
+    # the naive count and porespy see the image we count: the drawn contour for contour rows
+    counted = {name: image if kind == "set" else
+               draw_contours(image.shape, find_contours(image), inside=image)
+               for name, _, kind, image in sets}
+    measured = []
+    for name, exact, kind, image in sets:
+        fn = ((lambda im=image: box_count_dimension(im)) if kind == "set"
+              else (lambda im=image: contour_dimension(im)))
+        fit, dt = timed(fn, 3)
+        measured.append({"set": name, "exact": exact, "of": kind, "D": fit.dimension,
+                         "abs_error": abs(fit.dimension - exact), "ci95": list(fit.ci95),
+                         "offset_sd": fit.offset_sd, "fit_range": fit.to_dict()["fit_range"],
+                         "time_s": dt, "naive_2k_D": naive_dimension(counted[name])})
+        print("%-36s %.4f  D %.4f  |err| %.4f  %.3f s" % (name, exact, fit.dimension,
+                                                            abs(fit.dimension - exact), dt),
+              flush=True)
+    if not args.no_porespy:
+        ps = run_porespy(counted)
+        if ps is not None:
+            for row in measured:
+                r = ps[row["set"]]
+                row["porespy_D"] = ols_dimension(r["sizes"], r["counts"])
+                row["porespy_time_s"] = r["time_s"]
+                row["speedup_vs_porespy"] = r["time_s"] / row["time_s"]
+    results = {
+        "command": "benchmarks/fractal_accuracy.py" + (" --quick" if args.quick else ""),
+        "machine": "%s, %d cores, %s" % (platform.platform(), os.cpu_count(),
+                                        platform.python_version()),
+        "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+        "canvas_px": n,
+        "sets": measured,
+        "profiles": profile_rows(4096 if args.quick else 16384, 5),
+    }
+    print()
+    print("| set | exact | D | abs err | time s | naive 2^k D (err) | porespy D (err) | "
+          "porespy s | speed-up |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for r in measured:
+        ps = ("%.4f (%.3f) | %.2f | %.0fx" % (r["porespy_D"], abs(r["porespy_D"] - r["exact"]),
+                                              r["porespy_time_s"], r["speedup_vs_porespy"])
+              if "porespy_D" in r else "- | - | -")
+        print("| %s | %.4f | %.4f | %.4f | %.3f | %.4f (%.3f) | %s |"
+              % (r["set"], r["exact"], r["D"], r["abs_error"], r["time_s"], r["naive_2k_D"],
+                 abs(r["naive_2k_D"] - r["exact"]), ps))
+    print()
+    print("| profile | exact | boxcount mean (bias) | higuchi mean (bias) |")
+    print("|---|---|---|---|")
+    for r in results["profiles"]:
+        print("| %s | %.1f | %.4f (%+.4f) | %.4f (%+.4f) |"
+              % (r["profile"], r["exact"], r["boxcount"]["mean"], r["boxcount"]["bias"],
+                 r["higuchi"]["mean"], r["higuchi"]["bias"]))
+    docs = os.path.join(ROOT, "docs")
+    os.makedirs(docs, exist_ok=True)
+    suffix = "-quick" if args.quick else ""
+    out = os.path.join(docs, "fractal-accuracy%s.json" % suffix)
+    with open(out + ".tmp", "w") as f:
+        json.dump(results, f, indent=1)
+    os.replace(out + ".tmp", out)
+    plot(results, os.path.join(docs, "fractal-accuracy%s.png" % suffix))
+    print("\nwrote %s and its .png" % out)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
