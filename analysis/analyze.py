@@ -13,9 +13,10 @@
 
 Quantities measured on every plane are reported as the mean over the planes with the per-plane
 values (a plane that cuts no sphere, or no deposit within the analysed width, is skipped and
-listed with the reason); a fractal dimension is reported as the full fit of the middle plane (``to_dict`` of the
-FractalFit: dimension, ci95, fit range, counts) with the other planes' dimensions beside it. A
-plane whose region has no pores reports that instead of a pore-contour dimension.
+listed with the reason); a fractal dimension is reported as the full fit of the middle plane
+(``to_dict`` of the FractalFit: dimension, ci95, fit range, counts) with the other planes'
+dimensions beside it. A plane whose region has no pores reports that instead of a pore-contour
+dimension.
 
 Everything is written under temporary names and renamed at the end, so a failed analysis leaves
 no half-written files.
@@ -38,7 +39,8 @@ N_BULK_SECTIONS = 16
 # width): the deposit there feels the end of the feed.
 END_MARGIN_DMAX = 3.0
 # The bulk sections use pixels this much coarser than the analysis planes: porosity is an area
-# fraction, whose pixel error is far smaller than the plane-to-plane scatter (tests measure it).
+# fraction, little changed by the pixel (20 000-sphere ballistic deposits: bulk porosity moved
+# by 1e-5 on a plate, 1.4e-4 on a tube from px to 2 px, against plane-to-plane sd ~0.006).
 BULK_PX_FACTOR = 2.0
 # Relative tolerance of a contact: distance <= (r_i + r_j)(1 + tol).
 CONTACT_REL_TOL = 1e-3

@@ -133,17 +133,26 @@ def pool_profiles(profiles, bin_m):
 def section_region(centres_m, radii_m, target, axis, value_m, window_m, px_m, s_range_m=None):
     """Image, wall coordinates and deposit region of one section (see ``deposit_region``).
 
+    The envelope is taken per pixel-wide bin of s: image columns for a plate; for a tube, wedges
+    one pixel wide at the deposit's outer edge (a pixel wide at the wall, they would span
+    (R + H) / R pixels at the top, H the deposit's thickness, and coarsen the envelope there).
+
     Returns
     -------
     dict with ``solid``, ``region`` (bool images), ``s_m``, ``d_m`` (float32 images),
-    ``envelope_m``, ``s0_m``, ``disk_centres_m``, ``disk_radii_m``.
+    ``envelope_m``, ``s0_m``, ``bin_m`` (bin width in s), ``disk_centres_m``, ``disk_radii_m``.
     """
     disk_c, disk_r, _ = section_disks(centres_m, radii_m, axis, value_m)
     solid = rasterise_disks(disk_c, disk_r, window_m, px_m)
     s, d = section_wall_coordinates(target, axis, value_m, window_m, px_m, solid.shape)
-    region, envelope, s0 = deposit_region(solid, s, d, px_m, s_range_m)
+    bin_m = px_m
+    if target["type"] == "tube":
+        _, d_c = wall_coordinates(target, axis, value_m, disk_c[:, 0], disk_c[:, 1])
+        outer = max(0.0, float(np.max(d_c + disk_r)))
+        bin_m = px_m * target["radius"] / (target["radius"] + outer)
+    region, envelope, s0 = deposit_region(solid, s, d, bin_m, s_range_m)
     return {"solid": solid, "region": region, "s_m": s, "d_m": d, "envelope_m": envelope,
-            "s0_m": s0, "disk_centres_m": disk_c, "disk_radii_m": disk_r}
+            "s0_m": s0, "bin_m": bin_m, "disk_centres_m": disk_c, "disk_radii_m": disk_r}
 
 
 def bulk_porosity(centres_m, radii_m, target, axis, values_m, window_m, px_m, s_range_m=None):

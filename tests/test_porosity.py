@@ -8,7 +8,7 @@ import pytest
 from analysis.packing import lattice_packing
 from analysis.porosity import (box_porosity, bulk_porosity, deposit_region, lens_volumes,
                                pool_profiles, porosity_profile, region_porosity,
-                               section_wall_coordinates)
+                               section_region, section_wall_coordinates)
 from analysis.surface import check_target
 
 A = 1e-4  # lattice cell edge used below, m
@@ -93,6 +93,45 @@ def test_tube_region_of_a_solid_ring_is_the_ring_and_the_gap_below_it():
     band = 2 * math.pi * 1.3 * math.sqrt(2) * px
     phi = region_porosity(solid, region)
     assert gap / (gap + ring) - 0.02 < phi < gap / (gap + ring - band) + 0.02
+
+
+def test_tube_envelope_is_resolved_at_the_deposits_outer_edge():
+    # 24 teeth round a thin tube (R = 0.1), alternately reaching d = 1.1 and d = 0.3. The region
+    # is the area under the teeth; its pixel error lies within a pixel diagonal of its boundary
+    # (wall circle, teeth's outer arcs, 24 radial steps). Wedges a pixel wide at the wall would
+    # be 12 px wide at d = 1.1 and swell the short teeth's regions along every step.
+    radius, px, n_teeth, long, short = 0.1, 0.005, 24, 1.1, 0.3
+    target = check_target({"type": "tube", "axis_point": [0, 0, 0], "axis_dir": [1, 0, 0],
+                           "radius": radius, "x_range": [0, 1]})
+    s, d = section_wall_coordinates(target, "x", 0.5, (-1.25, 1.25, -1.25, 1.25), px, (500, 500))
+    tooth = np.floor((s / radius + np.pi) / (2 * np.pi / n_teeth)).astype(int) % 2
+    solid = (d >= 0.2) & (d <= np.where(tooth == 0, long, short))
+    # The wedge width section_region chooses: a pixel at the outer edge (checked below).
+    region, _, _ = deposit_region(solid, s, d, px * radius / (radius + long))
+    wedge = 2 * np.pi / n_teeth
+    exact = n_teeth / 2 * wedge / 2 * (((radius + long) ** 2 - radius ** 2)
+                                       + ((radius + short) ** 2 - radius ** 2))
+    boundary = (2 * np.pi * radius + n_teeth / 2 * wedge * (2 * radius + long + short)
+                + n_teeth * (long - short))
+    assert abs(np.count_nonzero(region) * px * px - exact) <= math.sqrt(2) * px * boundary
+    coarse, _, _ = deposit_region(solid, s, d, px)
+    assert np.count_nonzero(coarse) * px * px - exact > math.sqrt(2) * px * boundary
+
+
+def test_section_region_of_a_tube_uses_wedges_a_pixel_wide_at_the_outer_edge():
+    target = check_target({"type": "tube", "axis_point": [0, 0, 0], "axis_dir": [1, 0, 0],
+                           "radius": 0.2, "x_range": [0, 1]})
+    # Spokes of touching spheres (r = 0.02) from the wall, the longest reaching d = 1.0.
+    spokes = []
+    for k, top in enumerate([1.0, 0.5] * 6):
+        theta = 2 * np.pi * k / 12
+        for rho in np.arange(0.22, 0.2 + top, 0.04):
+            spokes.append([0.5, rho * np.sin(theta), rho * np.cos(theta)])
+    centres = np.array(spokes)
+    radii = np.full(len(centres), 0.02)
+    sec = section_region(centres, radii, target, "x", 0.5, (-1.3, 1.3, -1.3, 1.3), 0.005)
+    outer = max(np.hypot(centres[:, 1], centres[:, 2]) + 0.02) - 0.2
+    assert sec["bin_m"] == pytest.approx(0.005 * 0.2 / (0.2 + outer), rel=1e-12)
 
 
 @pytest.mark.parametrize("kind, exact", [
