@@ -184,20 +184,25 @@ def _dilations(image, sizes):
             made.pop(s, None)
 
 
-def _popcount(p, n_rows, n_cols):
-    """Set bits of packed ``p`` in rows [0, n_rows) and columns [0, n_cols)."""
-    rows = p[:n_rows]
-    q, r = divmod(n_cols, 64)
-    total = int(np.bitwise_count(rows[:, :q]).sum(dtype=np.int64))
-    if r:
-        total += int(np.bitwise_count(rows[:, q] & np.uint64((1 << r) - 1)).sum(dtype=np.int64))
-    return total
+def _popcount(p, rows, cols):
+    """Set bits of packed ``p`` in rows [rows[0], rows[1]) and columns [cols[0], cols[1])."""
+    block = p[rows[0]:rows[1]]
+
+    def below(n_cols):
+        q, r = divmod(n_cols, 64)
+        total = int(np.bitwise_count(block[:, :q]).sum(dtype=np.int64))
+        if r:
+            last = block[:, q] & np.uint64((1 << r) - 1)
+            total += int(np.bitwise_count(last).sum(dtype=np.int64))
+        return total
+
+    return below(cols[1]) - (below(cols[0]) if cols[0] else 0)
 
 
-def _lattice_counts(p, s, offsets, first, n_rows, n_cols, unset=False):
-    """Count set (or, with ``unset``, unset) bits of packed ``p`` within rows [0, n_rows) and
-    columns [0, n_cols) on the lattices first + round(f s) + s Z^2, one per fractional offset
-    f = (fy, fx); ``first`` (row, col) is where image pixel 0 sits in ``p``."""
+def _lattice_counts(p, s, offsets, first, rows, cols, unset=False):
+    """Count set (or, with ``unset``, unset) bits of packed ``p`` within rows [rows[0],
+    rows[1]) and columns [cols[0], cols[1]) on the lattices first + round(f s) + s Z^2, one per
+    fractional offset f = (fy, fx); ``first`` (row, col) is where image pixel 0 sits in ``p``."""
     counts = []
     columns = np.arange(p.shape[1] * 64)
     lattice_rows, lattice_columns = {}, {}
@@ -205,12 +210,14 @@ def _lattice_counts(p, s, offsets, first, n_rows, n_cols, unset=False):
         oy = (first[0] + int(round(fy * s))) % s
         ox = (first[1] + int(round(fx * s))) % s
         if oy not in lattice_rows:
-            lattice_rows[oy] = p[oy:n_rows:s]
+            lattice_rows[oy] = p[rows[0] + (oy - rows[0]) % s:rows[1]:s]
         if ox not in lattice_columns:
-            # the lattice's columns below n_cols, as a row of bits
-            lattice_columns[ox] = _pack(((columns % s == ox) & (columns < n_cols))[None, :])[0]
-        hits = int(np.bitwise_count(lattice_rows[oy] & lattice_columns[ox]).sum(dtype=np.int64))
-        size = len(range(oy, n_rows, s)) * len(range(ox, n_cols, s))
+            # the lattice's columns inside cols, as a row of bits, and how many there are
+            on = (columns % s == ox) & (columns >= cols[0]) & (columns < cols[1])
+            lattice_columns[ox] = _pack(on[None, :])[0], int(on.sum())
+        bits, n_on = lattice_columns[ox]
+        hits = int(np.bitwise_count(lattice_rows[oy] & bits).sum(dtype=np.int64))
+        size = len(lattice_rows[oy]) * n_on
         counts.append(size - hits if unset else hits)
     return counts
 
@@ -238,7 +245,7 @@ def pyramid_level(size, min_box=PYRAMID_MIN_BOX):
     return j
 
 
-def dilation_counts(mask, sizes, offsets=(), offset_sizes=None):
+def dilation_counts(mask, sizes, offsets=(), offset_sizes=None, window="object"):
     """Box counts of ``mask`` at each size, averaged over grid placements.
 
     A size s = t 2**j (see ``pyramid_level``) is counted on the 2 x 2 pooling pyramid's level
@@ -258,6 +265,11 @@ def dilation_counts(mask, sizes, offsets=(), offset_sizes=None):
         every size the same fractions.
     offset_sizes : collection of int, optional
         The sizes at which ``offsets`` are counted (default: all; elsewhere their counts are 0).
+    window : {"object", "frame"}
+        "object": count every box that touches the set. "frame": the image is a window cut out
+        of a larger set; count only boxes whose first pixel lies in the image, so that each
+        placement has on average the (h/s)(w/s) boxes of the image, the partial boxes over its
+        far edges standing for those over its near edges (no excess of boxes along the cut).
 
     Returns
     -------
@@ -295,10 +307,14 @@ def dilation_counts(mask, sizes, offsets=(), offset_sizes=None):
         work = np.zeros((h + pad, packed.shape[1] + pad_words), dtype=np.uint64)
         work[pad:, pad_words:] = packed
         first = (pad, 64 * pad_words)
+        # "object": every box that touches the set; "frame": boxes whose first pixel lies in
+        # the image (per placement the image's own (h/s)(w/s) boxes, on average)
+        rows = (0 if window == "object" else first[0], h + first[0])
+        cols = (0 if window == "object" else first[1], w + first[1])
         for i, (t, d) in zip(idx, _dilations(work, boxes)):
-            touching[i] = _popcount(d, h + pad, w + first[1]) / float(t * t)
+            touching[i] = _popcount(d, rows, cols) / float(t * t)
             if sizes[i] in offset_sizes:
-                touching_at[:, i] = _lattice_counts(d, t, offsets, first, h + pad, w + first[1])
+                touching_at[:, i] = _lattice_counts(d, t, offsets, first, rows, cols)
         if not any_full:
             continue
         # a box lies wholly in the set when it lies in the image and holds no background pixel
@@ -307,10 +323,10 @@ def dilation_counts(mask, sizes, offsets=(), offset_sizes=None):
             if n_rows <= 0 or n_cols <= 0:
                 any_full = False
                 break
-            full[i] = (n_rows * n_cols - _popcount(d, n_rows, n_cols)) / float(t * t)
+            full[i] = (n_rows * n_cols - _popcount(d, (0, n_rows), (0, n_cols))) / float(t * t)
             if sizes[i] in offset_sizes:
-                full_at[:, i] = _lattice_counts(d, t, offsets, (0, 0), n_rows, n_cols,
-                                                unset=True)
+                full_at[:, i] = _lattice_counts(d, t, offsets, (0, 0), (0, n_rows),
+                                                (0, n_cols), unset=True)
             if full[i] == 0:
                 any_full = False
                 break
@@ -335,7 +351,7 @@ def _placement_fractions(n_per_axis):
 
 
 def box_count_dimension(mask, sizes=None, s_min=4, fit_stop=16, placement="mean",
-                        n_offsets=4):
+                        n_offsets=4, window="object"):
     """Box-counting dimension of the True pixels of a 2-D image.
 
     Parameters
@@ -363,6 +379,12 @@ def box_count_dimension(mask, sizes=None, s_min=4, fit_stop=16, placement="mean"
     n_offsets : int
         ``offset_sd`` is measured over an n x n lattice of fractional grid origins, the same
         fractions at every size; 0 skips it ("mean" only).
+    window : {"object", "frame"}
+        "object" (default): the set is whole and counted on its bounding box, every box that
+        touches it counts, and the extent is the bounding box's larger side. "frame": the
+        image is a window cut out of a larger set (a section of a packing): only boxes whose
+        first pixel lies in the image count (see ``dilation_counts``), and the extent is the
+        image's larger side.
 
     Returns
     -------
@@ -371,7 +393,12 @@ def box_count_dimension(mask, sizes=None, s_min=4, fit_stop=16, placement="mean"
     mask = _check_mask(mask)
     if placement not in ("mean", "grid"):
         raise ValueError("placement must be 'mean' or 'grid', got %r" % (placement,))
-    r0, r1, c0, c1 = _bounding_box(mask)
+    if window not in ("object", "frame"):
+        raise ValueError("window must be 'object' or 'frame', got %r" % (window,))
+    if window == "object":
+        r0, r1, c0, c1 = _bounding_box(mask)
+    else:
+        r0, r1, c0, c1 = 0, mask.shape[0], 0, mask.shape[1]
     extent = max(r1 - r0, c1 - c0)
     if sizes is None:
         sizes = default_sizes(extent, 4)
@@ -386,21 +413,24 @@ def box_count_dimension(mask, sizes=None, s_min=4, fit_stop=16, placement="mean"
                          "fit needs at least 3 box sizes from %g px to extent/%g"
                          % (extent, s_min, fit_stop))
     if placement == "grid":
-        touching, _, touching_at, _ = dilation_counts(mask, sizes, [(0.0, 0.0)])
+        touching, _, touching_at, _ = dilation_counts(mask, sizes, [(0.0, 0.0)],
+                                                      window=window)
         counts, spread = touching_at[0].astype(float), 0.0
         method = "box counting, one grid at the image origin"
     else:
         offsets = _placement_fractions(n_offsets) if n_offsets else []
         # the mean over all placements does not depend on where the set sits: count its box
         touching, full, touching_at, full_at = dilation_counts(
-            mask[r0:r1, c0:c1], sizes, offsets, offset_sizes=set(sizes[fit_mask].tolist()))
+            mask[r0:r1, c0:c1], sizes, offsets, offset_sizes=set(sizes[fit_mask].tolist()),
+            window=window)
         counts = (touching + full) / 2.0
         spread = 0.0
         if n_offsets > 1:
             dims = [fit_power_law(sizes, row, fit_mask)[0]
                     for row in (touching_at + full_at) / 2.0]
             spread = float(np.std(dims, ddof=1))
-        method = "box counting, mean over all grid placements, partly covered boxes half"
+        method = ("box counting, mean over grid placements, partly covered boxes half, "
+                  "%s window" % window)
     dim, ci, r2 = fit_power_law(sizes, counts, fit_mask)
     return FractalFit(dimension=dim, ci95=ci, r2=r2, sizes=np.asarray(sizes), counts=counts,
                       fit_mask=fit_mask, offset_sd=spread, method=method)

@@ -65,7 +65,8 @@ def _level(size_px, scale):
 
 
 def exact_sets(n):
-    """(name, exact D, kind, image) for every test set drawn in an n x n canvas."""
+    """(name, exact D, kind, image) for every test set drawn in an n x n canvas; kind is "set"
+    (default options), "contour" (contour_dimension), "frame" (window="frame") or "s_min=X"."""
     def curve(verts, size, shift=(0.0, 0.0), angle=0.0, connectivity=4):
         return F.draw_polyline((n, n), F.to_pixels(verts, n, size, shift, angle), connectivity)
 
@@ -77,6 +78,8 @@ def exact_sets(n):
     t_grid = int(round(math.log2(n)))
     rows = [
         ("Sierpinski carpet, grid", F.DIM_CARPET, "set", F.sierpinski_carpet(c_grid)),
+        ("Sierpinski carpet, grid, window='frame'", F.DIM_CARPET, "frame",
+         F.sierpinski_carpet(c_grid)),
         ("Sierpinski carpet, off grid", F.DIM_CARPET, "set", F.sierpinski_carpet(
             _level(0.83 * n, 3), canvas_px=n, size_px=0.83 * n, **off)),
         ("Sierpinski triangle, grid", F.DIM_TRIANGLE, "set", F.sierpinski_triangle(t_grid)),
@@ -93,6 +96,10 @@ def exact_sets(n):
         ("Koch curve, off grid, 8-connected", F.DIM_KOCH, "set",
          curve(F.koch_vertices(_level(0.8 * n, 3)), 0.8 * n, (7.3, 3.1), 13.0, 8)),
         ("quadratic Koch curve, off grid", F.DIM_QUADRATIC_KOCH, "set",
+         curve(F.quadratic_koch_vertices(_level(0.8 * n, 4)), 0.8 * n, (1.3, 4.4), 8.0)),
+        # its segments are 0.8 n / 4**level px (3.2 px at 4096): s_min = 2 x that, by rule
+        ("quadratic Koch curve, off grid, s_min = 2 x segment", F.DIM_QUADRATIC_KOCH,
+         "s_min=%g" % (2 * 0.8 * n / 4 ** _level(0.8 * n, 4)),
          curve(F.quadratic_koch_vertices(_level(0.8 * n, 4)), 0.8 * n, (1.3, 4.4), 8.0)),
         ("Koch snowflake, contour", F.DIM_KOCH, "contour",
          region(F.snowflake_vertices(_level(0.95 * n, 3)), 0.95 * n, (0.3, 0.7), 7.0)),
@@ -228,13 +235,19 @@ def main(argv=None):
     n = 1024 if args.quick else 4096
     sets = exact_sets(n)
     # the naive count and porespy see the image we count: the drawn contour for contour rows
-    counted = {name: image if kind == "set" else
+    counted = {name: image if kind != "contour" else
                draw_contours(image.shape, find_contours(image), inside=image)
                for name, _, kind, image in sets}
     measured = []
     for name, exact, kind, image in sets:
-        fn = ((lambda im=image: box_count_dimension(im)) if kind == "set"
-              else (lambda im=image: contour_dimension(im)))
+        if kind == "contour":
+            fn = (lambda im=image: contour_dimension(im))
+        elif kind == "frame":
+            fn = (lambda im=image: box_count_dimension(im, window="frame"))
+        elif kind.startswith("s_min="):
+            fn = (lambda im=image, k=kind: box_count_dimension(im, s_min=float(k[6:])))
+        else:
+            fn = (lambda im=image: box_count_dimension(im))
         fit, dt = timed(fn, 3)
         measured.append({"set": name, "exact": exact, "of": kind, "D": fit.dimension,
                          "abs_error": abs(fit.dimension - exact), "ci95": list(fit.ci95),

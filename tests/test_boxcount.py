@@ -106,6 +106,25 @@ def test_off_grid_sets_within_their_measured_tolerance(name, make, exact, tol):
     assert 0.0 < fit.offset_sd < 0.05
 
 
+@pytest.mark.parametrize("s", [2, 3, 6, 16, 24])
+def test_frame_window_counts_the_image_own_boxes(s):
+    # every box whose first pixel is in the image touches the set (one pixel is background):
+    # per placement, on average exactly the image's h w / s**2 boxes
+    image = np.ones((200, 150), bool)
+    image[77, 33] = False
+    touching, _, _, _ = dilation_counts(image, [s], window="frame")
+    assert touching[0] == pytest.approx(200 * 150 / s ** 2, rel=1e-12)
+
+
+def test_frame_window_takes_the_cut_edges_out_of_a_set_that_fills_its_frame():
+    carpet = fractals.sierpinski_carpet(6)
+    whole = box_count_dimension(carpet).dimension
+    window = box_count_dimension(carpet, window="frame").dimension
+    # "object" counts the boxes over the outline as well (a rim ~ 4 L / s, D low by 0.04 at
+    # 729 px); in the frame window what is left is the carpet's own texture (measured 0.008)
+    assert abs(window - fractals.DIM_CARPET) <= 0.01 < abs(whole - fractals.DIM_CARPET)
+
+
 def test_fit_result_is_json_safe_and_plottable():
     fit = box_count_dimension(fractals.sierpinski_carpet(5))
     d = json.loads(json.dumps(fit.to_dict()))
@@ -132,5 +151,7 @@ def test_bad_options_are_refused():
     carpet = fractals.sierpinski_carpet(5)
     with pytest.raises(ValueError, match="placement"):
         box_count_dimension(carpet, placement="min")
+    with pytest.raises(ValueError, match="window"):
+        box_count_dimension(carpet, window="torus")
     with pytest.raises(ValueError, match="sizes"):
         box_count_dimension(carpet, sizes=[0, 3, 9])
