@@ -110,15 +110,7 @@ def read_liggghts_dump(path):
     """Read the last snapshot of a LIGGGHTS/LAMMPS dump with ``ITEM: ATOMS ... x y z ... radius``.
 
     Unscaled coordinates ``x y z`` and a ``radius`` column (or ``diameter``) are required; ``id``
-    is used when present.
-
-    Parameters
-    ----------
-    path : str or os.PathLike
-
-    Returns
-    -------
-    Packing
+    is used when present. Returns a ``Packing`` of the snapshot's atoms in file order.
     """
     with open(path) as fh:
         lines = fh.read().splitlines()
