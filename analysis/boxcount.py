@@ -222,17 +222,27 @@ def _lattice_counts(p, s, offsets, first, rows, cols, unset=False):
     return counts
 
 
-def _pool(image, op):
-    """2 x 2 pooling, ``op`` "or" (any pixel) or "and" (every pixel), padding odd sides with
-    False; bool (ceil(h / 2), ceil(w / 2))."""
-    h, w = image.shape
-    if h % 2 or w % 2 or not image.flags.c_contiguous:
-        padded = np.zeros((h + h % 2, w + w % 2), dtype=bool)
-        padded[:h, :w] = image
-        image = padded
-    # two horizontally adjacent bools read as one uint16: nonzero = either, 0x0101 = both
-    pairs = image.view(np.uint16)
-    cols = pairs != 0 if op == "or" else pairs == 0x0101
+def _pair_table(op):
+    """For each 16-bit value, the 8 bits pooling its bit pairs (2i, 2i+1) with ``op``."""
+    v = np.arange(1 << 16, dtype=np.uint32)
+    out = np.zeros(1 << 16, dtype=np.uint8)
+    for i in range(8):
+        pair = (v >> (2 * i)) & 3
+        out |= (((pair != 0) if op == "or" else (pair == 3)).astype(np.uint8) << i)
+    return out
+
+
+_PAIR_TABLES = {"or": _pair_table("or"), "and": _pair_table("and")}
+
+
+def _pool(p, op):
+    """2 x 2 pooling of packed rows (see ``_pack``), ``op`` "or" (any pixel) or "and" (every
+    pixel); pixels beyond the image count as False. Returns packed rows of half the size."""
+    half = _PAIR_TABLES[op][p.view("<u2")]  # column pairs -> one bit each, 8 per byte
+    n_words = -(-half.shape[1] // 8)
+    cols = np.zeros((p.shape[0] + p.shape[0] % 2, n_words * 8), dtype=np.uint8)
+    cols[:p.shape[0], :half.shape[1]] = half
+    cols = cols.view("<u8")
     return (cols[0::2] | cols[1::2]) if op == "or" else (cols[0::2] & cols[1::2])
 
 
@@ -287,25 +297,25 @@ def dilation_counts(mask, sizes, offsets=(), offset_sizes=None, window="object")
     full = np.zeros(len(sizes))
     touching_at = np.zeros((len(offsets), len(sizes)), dtype=np.int64)
     full_at = np.zeros_like(touching_at)
-    any_image, all_image = mask, mask
+    any_image = all_image = _pack(mask)
+    h, w = mask.shape
     any_full = True  # once no box fits wholly in the set, no larger one does
     for j in range(max(levels) + 1):
         if j:
             any_image = _pool(any_image, "or")
             if any_full:
                 all_image = _pool(all_image, "and")
+            h, w = -(-h // 2), -(-w // 2)
         idx = [i for i, lv in enumerate(levels) if lv == j]
         if not idx:
             continue
         boxes = [sizes[i] >> j for i in idx]
-        h, w = any_image.shape
         pad = max(boxes) - 1
         # boxes that touch the image may start up to t - 1 pooled px before its first pixel:
         # pad above by that many rows, on the left by whole 64-px words (more zeros are fine)
         pad_words = -(-pad // 64)
-        packed = _pack(any_image)
-        work = np.zeros((h + pad, packed.shape[1] + pad_words), dtype=np.uint64)
-        work[pad:, pad_words:] = packed
+        work = np.zeros((h + pad, any_image.shape[1] + pad_words), dtype=np.uint64)
+        work[pad:, pad_words:] = any_image[:h]
         first = (pad, 64 * pad_words)
         # "object": every box that touches the set; "frame": boxes whose first pixel lies in
         # the image (per placement the image's own (h/s)(w/s) boxes, on average)
@@ -318,7 +328,8 @@ def dilation_counts(mask, sizes, offsets=(), offset_sizes=None, window="object")
         if not any_full:
             continue
         # a box lies wholly in the set when it lies in the image and holds no background pixel
-        for i, (t, d) in zip(idx, _dilations(~all_image, boxes)):
+        # (bits beyond the image's width turn 1 here; no box counted below reads them)
+        for i, (t, d) in zip(idx, _dilations(~all_image[:h], boxes)):
             n_rows, n_cols = h - t + 1, w - t + 1
             if n_rows <= 0 or n_cols <= 0:
                 any_full = False
