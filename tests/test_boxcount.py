@@ -83,20 +83,22 @@ def test_mean_placement_does_not_depend_on_where_the_set_sits(shift):
 
 
 # Off-grid exact sets at 1024 px. The tolerance is the bias measured at this size plus a
-# margin: five to six octaves between the 4-px start and extent/16 leave the outline of the
-# set inside the fit (see docs/fractal-dimension.md; the 4096-px figures are the benchmark's).
+# margin (measured: circle +0.0003, disk -0.0010, square -0.0027, Koch -0.0115, carpet
+# -0.054): five octaves between the 4-px start and extent/16, and the carpet's outline adds
+# boxes across the whole fit (docs/fractal-dimension.md; the 4096-px figures are the
+# benchmark's).
 @pytest.mark.parametrize("name, make, exact, tol", [
     ("circle edge", lambda: fractals.draw_polyline((1024, 1024), fractals.to_pixels(
-        fractals.circle_vertices(8192), 1024, 900, (0.3, 0.2))), 1.0, 0.02),
+        fractals.circle_vertices(8192), 1024, 900, (0.3, 0.2))), 1.0, 0.01),
     ("filled disk", lambda: fractals.fill_polygon((1024, 1024), fractals.to_pixels(
         fractals.circle_vertices(8192), 1024, 900, (0.3, 0.2))), 2.0, 0.01),
     ("rotated square", lambda: fractals.fill_polygon((1024, 1024), fractals.to_pixels(
         fractals.square_vertices(), 1024, 600, (0.3, 0.2), 27)), 2.0, 0.01),
     ("koch curve, rotated", lambda: fractals.draw_polyline((1024, 1024), fractals.to_pixels(
-        fractals.koch_vertices(6), 1024, 820, (7.3, 3.1), 13)), fractals.DIM_KOCH, 0.03),
+        fractals.koch_vertices(6), 1024, 820, (7.3, 3.1), 13)), fractals.DIM_KOCH, 0.02),
     ("carpet, rotated", lambda: fractals.sierpinski_carpet(
         6, canvas_px=1024, size_px=850, shift_px=(3.3, -7.1), angle_deg=17),
-     fractals.DIM_CARPET, 0.07),
+     fractals.DIM_CARPET, 0.065),
 ])
 def test_off_grid_sets_within_their_measured_tolerance(name, make, exact, tol):
     fit = box_count_dimension(make())
