@@ -85,6 +85,7 @@ def yade_summary(result):
 
     The contact start and end are interpolated between the steps around the zero crossings of
     the geometric overlap; the maxima of overlap and force through a parabola on three steps.
+    A sphere captured by adhesion has contact time inf and restitution 0.
     """
     s = result["series"]
     t = np.asarray(s["t"])
@@ -93,10 +94,13 @@ def yade_summary(result):
     start, end = inside[0] - 1, inside[-1]
     vel1, vel2 = np.asarray(s["vel1"]), np.asarray(s["vel2"])
     spin1, spin2 = np.asarray(s["angvel1"])[:, 1], np.asarray(s["angvel2"])[:, 1]
-    out = {"contact_time": _crossing(t, overlap, end) - _crossing(t, overlap, start),
+    captured = result["stop"] == "captured"
+    out = {"contact_time": math.inf if captured
+           else _crossing(t, overlap, end) - _crossing(t, overlap, start),
            "max_overlap": _peak(t, overlap), "max_force": _peak(t, np.asarray(s["fn"])),
-           "restitution": -(vel1[-1, 2] - vel2[-1, 2]) / (vel1[0, 2] - vel2[0, 2]),
-           "vt1": vel1[-1, 0], "spin1": spin1[-1]}
+           "restitution": 0.0 if captured
+           else -(vel1[-1, 2] - vel2[-1, 2]) / (vel1[0, 2] - vel2[0, 2]),
+           "captured": captured, "vt1": vel1[-1, 0], "spin1": spin1[-1]}
     if result["contact"]["case"] == "sphere-sphere":
         out.update(vt2=vel2[-1, 0], spin2=spin2[-1])
     return out
@@ -121,7 +125,7 @@ def references(contact, geometry="model"):
     model, y0 = integrator.from_case(contact, model_beta(contact), geometry)
     ref = integrator.integrate(model, y0)
     elastic_normal = (contact["angle_deg"] == 0 and contact["spin"] == 0
-                      and model_beta(contact) == 0)
+                      and model_beta(contact) == 0 and contact["surface_energy"] == 0)
     hz = None
     if elastic_normal:
         hz = hertz.impact(contact["speed"], model.e_star, model.r_star, model.m_star)
@@ -131,7 +135,10 @@ def references(contact, geometry="model"):
 
 
 def rel_error(value, reference):
-    """(value - reference) / |reference|; for a zero reference the absolute difference."""
+    """(value - reference) / |reference|; for a zero reference the absolute difference; 0 when
+    both are inf (both captured), inf when one is."""
+    if math.isinf(reference) or math.isinf(value):
+        return 0.0 if value == reference else math.inf
     if reference == 0:
         return float(value)
     return float((value - reference) / abs(reference))
@@ -159,8 +166,9 @@ def evaluate(contact, yade_result):
     """Compare one YADE impact with its references.
 
     The reference is Hertz theory for elastic normal impacts (restitution 1 exactly), the
-    integrator of the model otherwise. Oblique cases also carry the integrator with YADE's lever
-    arms and slip branches (``model_yade_geometry``), which isolates that difference.
+    integrator of the model otherwise. Oblique cases and cases with adhesion also carry the
+    integrator with YADE's lever arms, slip branches and adhesive force (``model_yade_geometry``),
+    which isolates those differences.
 
     Returns
     -------
@@ -182,7 +190,7 @@ def evaluate(contact, yade_result):
         table[name] = {"yade": float(ys[name]), "reference": float(reference), "rel_error": err,
                        "target": tol, "ok": None if tol is None else abs(err) <= tol}
     geometry = None
-    if is_oblique(contact):
+    if is_oblique(contact) or contact["surface_energy"] > 0:
         geometry = _plain(references(contact, geometry="yade")[0])
     s = yade_result["series"]
     inside = [k for k, d in enumerate(s["overlap"]) if d > 0]
@@ -325,6 +333,16 @@ SUITE = [
                                                      radius=100e-6, radius2=10e-6,
                                                      angle_deg=40.0))]},
 ]
+SUITE.append(
+    {"id": "T9", "title": "Normal sphere-wall impact with DMT adhesion (the deposits' gamma = 1 "
+                         "J/m^2, e = 0.1): restitution and capture against impact speed",
+     "kind": "adhesion",
+     "variants": [("fly ash e=0.1 gamma=1 v=%g" % v, dict(FLY_ASH, case="sphere-wall",
+                                                         restitution=0.1, surface_energy=1.0,
+                                                         speed=v))
+                  for v in (0.5, 1.0, 1.5, 2.0, 3.0, 5.0, 10.0)]})
+
+
 COMPARE_QUANTITIES = NORMAL_QUANTITIES + OBLIQUE_QUANTITIES + ("vt2", "spin2")
 
 

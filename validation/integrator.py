@@ -4,6 +4,10 @@ The model (SI units, 2-D motion in the x-z incidence plane, spins about y):
 
 - normal: Fn = max(0, kn d^1.5 + eta_n d'), kn = 4/3 E* sqrt(R*), eta_n = 2 beta sqrt(m* kn
   sqrt(d)) (damping on the secant stiffness kn sqrt(d)); d the overlap, positive in contact;
+  with DMT adhesion (surface energy gamma) Fn = max(0, kn d^1.5 + eta_n d') - 4 pi gamma R*,
+  for normal impacts only (YADE's Coulomb limit with adhesion is not the model's, see
+  docs/contact-validation.md); a sphere whose normal energy falls below what leaving needs is
+  captured;
 - tangential: a Mindlin spring, dFt/dt = -kt vs with kt = 8 G* sqrt(R* d), G* Mindlin's
   [(2 - nu1)/G1 + (2 - nu2)/G2]^-1, vs the slip velocity of the contact point (branch lengths
   R1, R2); no tangential dashpot;
@@ -14,7 +18,9 @@ The model (SI units, 2-D motion in the x-z incidence plane, spins about y):
 ``geometry="yade"`` replaces the sphere radius R in the torque's lever arm and in the slip
 velocity's branch by what YADE 2023.02a uses (measured, see docs/contact-validation.md): for a
 wall the lever is R - d (the force acts on the plane), the branch R; for a facet both R - d/2;
-for two spheres the lever is R - d/2 and the branch R.
+for two spheres the lever is R - d/2 and the branch R. With adhesion it also takes YADE's normal
+force: where the model's force is attractive, YADE drops the dashpot and subtracts the pull-off
+force twice, Fn = kn d^1.5 - 2 * 4 pi gamma R* (measured).
 
 A wall or facet is an infinite, fixed half-space: R2 = m2 = inf, its material in E* and G*.
 
@@ -47,7 +53,7 @@ class Contact:
     """Parameters of one two-body impact, in SI units (built by ``from_case``)."""
 
     def __init__(self, r1, m1, r2, m2, e_star, g_star, beta, mu, lever_shift=0.0,
-                 branch_shift=0.0):
+                 branch_shift=0.0, adhesion=0.0, yade_adhesion=False):
         self.r1, self.m1, self.r2, self.m2 = r1, m1, r2, m2
         self.plane = math.isinf(r2)
         self.i1 = 0.4 * m1 * r1 ** 2
@@ -59,6 +65,8 @@ class Contact:
         self.e_star, self.g_star = e_star, g_star
         self.c = 2.0 * beta * math.sqrt(self.m_star * self.kn)
         self.mu = mu
+        self.adhesion = adhesion  # DMT pull-off force 4 pi gamma R* (N)
+        self.yade_adhesion = yade_adhesion
         # lever arm and slip branch of each sphere: R - shift * d
         self.lever_shift, self.branch_shift = lever_shift, branch_shift
 
@@ -79,14 +87,23 @@ class Contact:
         return d, -(v @ n), n, t, v, vs, dist
 
     def normal_force_raw(self, d, d_rate):
-        """Elastic plus dashpot normal force (N) before clipping at zero."""
+        """Normal force (N): elastic plus dashpot (to be clipped at zero by the caller); with
+        adhesion, clipped here and minus the pull-off force (or YADE's law, see the module)."""
         d = max(d, 0.0)
-        return self.kn * d ** 1.5 + self.c * d ** 0.25 * d_rate
+        force = self.kn * d ** 1.5 + self.c * d ** 0.25 * d_rate
+        if not self.adhesion:
+            return force
+        if self.yade_adhesion:
+            return (force - self.adhesion if force >= self.adhesion
+                    else self.kn * d ** 1.5 - 2.0 * self.adhesion)
+        return max(0.0, force) - self.adhesion
 
     def forces(self, y, mode, sign):
         """(Fn, Ft) on body 1 in N."""
         d, d_rate, *_ = self.kinematics(y)
-        fn = max(0.0, self.normal_force_raw(d, d_rate))
+        fn = self.normal_force_raw(d, d_rate)
+        if not self.adhesion:
+            fn = max(0.0, fn)
         if mode == _STICK:
             return fn, y[10]
         if mode == _SLIDE:
@@ -149,14 +166,32 @@ class Contact:
 
         found = {_STICK: [end, clip, stick_to_slide], _SLIDE: [end, clip, slide_to_stick],
                  _FRICTIONLESS: [end, clip], _CLIPPED: [end]}[mode]
+        if self.adhesion:
+            # no clipping (from_case allows adhesion for normal impacts only); captured once the
+            # energy is below what leaving needs
+            found = [end, self.captured_event()]
         for ev in found:
             ev.terminal, ev.direction = True, -1
         return found
 
+    def captured_event(self):
+        """Event: the normal energy 1/2 m* d'^2 + 2/5 kn d^2.5 - Fa d (zero at separation at
+        rest) falls below zero. The model's dashpot only dissipates, so the sphere can never leave:
+        it is captured. With YADE's adhesive force (Fa doubled where its force pulls, dashpot
+        off) the same test with 2 Fa is a good, not a strict, criterion."""
+        pull = 2.0 * self.adhesion if self.yade_adhesion else self.adhesion
+
+        def captured(_, y):
+            d, d_rate, *_ = self.kinematics(y)
+            d = max(d, 0.0)
+            return 0.5 * self.m_star * d_rate ** 2 + 0.4 * self.kn * d ** 2.5 - pull * d
+        captured.terminal, captured.direction = True, -1
+        return captured
+
     def initial_mode(self, y):
         """Mode at first touch (d = 0), from the limits of Ft / (mu Fn) as d -> 0."""
         _, d_rate, _, _, _, vs, _ = self.kinematics(y)
-        if self.mu == 0.0 or self.kt_coef == 0.0:
+        if self.mu == 0.0 or self.kt_coef == 0.0 or self.adhesion:
             return _FRICTIONLESS, 0.0
         if self.c > 0 or vs == 0.0:
             return _STICK, 0.0  # the dashpot's d^0.25 dominates the spring's d^1.5 at first
@@ -200,10 +235,15 @@ def from_case(contact, beta, geometry="model"):
         young2, poisson2 = contact["wall_young"], contact["wall_poisson"]
     if geometry not in ("model", "yade"):
         raise ValueError("geometry=%r: allowed model|yade" % geometry)
+    if contact["surface_energy"] > 0 and (contact["angle_deg"] > 0 or contact["spin"] != 0):
+        raise ValueError("surface_energy > 0 has a reference for normal impacts only (angle_deg=0, "
+                         "spin=0): YADE's Coulomb limit with adhesion differs from the model's")
     shifts = YADE_GEOMETRY[contact["case"]] if geometry == "yade" else (0.0, 0.0)
     args = (contact["young"], contact["poisson"], young2, poisson2)
     model = Contact(r1, m1, r2, m2, hertz.effective_modulus(*args),
-                    hertz.effective_shear_modulus(*args), beta, contact["friction"], *shifts)
+                    hertz.effective_shear_modulus(*args), beta, contact["friction"], *shifts,
+                    adhesion=4.0 * math.pi * contact["surface_energy"] * hertz.effective(r1, r2),
+                    yade_adhesion=geometry == "yade")
     angle = math.radians(contact["angle_deg"])
     vn, vt = contact["speed"] * math.cos(angle), contact["speed"] * math.sin(angle)
     y0 = np.zeros(11)
@@ -222,8 +262,9 @@ def integrate(model, y0, rtol=RTOL):
     Returns
     -------
     dict
-        ``contact_time`` (s), ``max_overlap`` (m), ``max_force`` (N, normal), ``restitution``
-        (normal, along z, the normal at first touch), ``vt1``, ``vt2`` (m/s, final x velocities),
+        ``contact_time`` (s, inf when captured), ``max_overlap`` (m), ``max_force`` (N,
+        normal), ``captured`` (bool), ``restitution`` (normal, along z, the normal at first
+        touch; 0 when captured), ``vt1``, ``vt2`` (m/s, final x velocities),
         ``spin1``, ``spin2`` (rad/s, final), ``switches`` (list of (time s, new mode)) and
         ``series``: dict of arrays ``t`` (s), ``overlap`` (m), ``fn``, ``ft`` (N) of shape
         (samples,).
@@ -245,6 +286,10 @@ def integrate(model, y0, rtol=RTOL):
         sol = solve_ivp(model.rhs(mode, sign), (t0, t0 + span), y, method="DOP853", rtol=rtol,
                         atol=atol, events=model.events(mode, sign), dense_output=True,
                         max_step=max_step)
+        if model.adhesion and sol.status == 1 and len(sol.t_events[1]):
+            pieces.append((sol, mode, sign))
+            return _summary(model, y0, sol.y_events[1][0], sol.t_events[1][0], pieces, switches,
+                            captured=True)
         if sol.status != 1:
             raise RuntimeError("contact did not end within %g s (solver: %s)" % (span, sol.message))
         pieces.append((sol, mode, sign))
@@ -266,7 +311,7 @@ def integrate(model, y0, rtol=RTOL):
     return _summary(model, y0, y, t0, pieces, switches)
 
 
-def _summary(model, y0, y_end, t_end, pieces, switches):
+def _summary(model, y0, y_end, t_end, pieces, switches, captured=False):
     def evaluate(t):
         for sol, mode, sign in pieces:
             if t <= sol.t[-1]:
@@ -286,8 +331,9 @@ def _summary(model, y0, y_end, t_end, pieces, switches):
     lo, hi = times[max(k - 1, 0)], times[min(k + 1, SAMPLES - 1)]
     max_overlap = -minimize_scalar(lambda t: -evaluate(t)[0], bounds=(lo, hi), method="bounded",
                                    options={"xatol": 1e-9 * t_end}).fun
-    return {"contact_time": t_end, "max_overlap": max_overlap, "max_force": max_force,
-            "restitution": -(y_end[3] - y_end[8]) / (y0[3] - y0[8]),
+    return {"contact_time": math.inf if captured else t_end, "max_overlap": max_overlap,
+            "max_force": max_force, "captured": captured,
+            "restitution": 0.0 if captured else -(y_end[3] - y_end[8]) / (y0[3] - y0[8]),
             "vt1": y_end[2], "vt2": y_end[7], "spin1": y_end[4], "spin2": y_end[9],
             "switches": switches,
             "series": {"t": times, "overlap": values[:, 0], "fn": values[:, 1],

@@ -8,6 +8,7 @@ same axes, another code's values too when ``compare`` is given) into ``out_dir``
 import json
 import math
 import os
+import textwrap
 
 import matplotlib
 
@@ -16,7 +17,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from fouling import schema  # noqa: E402
-from validation import integrator  # noqa: E402
+from validation import contact_suite, integrator  # noqa: E402
 
 UNITS = {"contact_time": "s", "max_overlap": "m", "max_force": "N", "restitution": "-",
          "vt1": "m/s", "spin1": "rad/s", "vt2": "m/s", "spin2": "rad/s"}
@@ -25,6 +26,11 @@ UNITS = {"contact_time": "s", "max_overlap": "m", "max_force": "N", "restitution
 def _figure(n_axes):
     fig, axes = plt.subplots(1, n_axes, figsize=(5.2 * n_axes, 4.0), squeeze=False)
     return fig, list(axes[0])
+
+
+def _title(ax, test):
+    ax.set_title("\n".join(textwrap.wrap("%s: %s" % (test["id"], test["title"]), 60)),
+                 fontsize=9)
 
 
 def _save(fig, out_dir, name):
@@ -52,7 +58,7 @@ def plot_force_overlap(test, out_dir, compare=None):
                     label="%s: %s" % (compare["name"], rec["label"]))
     ax.set_xlabel("overlap / Hertz max overlap")
     ax.set_ylabel("normal force / Hertz max force")
-    ax.set_title("%s: %s" % (test["id"], test["title"]), fontsize=9)
+    _title(ax, test)
     ax.legend(fontsize=7)
     return _save(fig, out_dir, "%s_force_overlap.png" % test["id"])
 
@@ -87,7 +93,7 @@ def plot_damping(test, out_dir, compare=None):
     ax.set_ylabel("normal restitution e_n")
     ax_err.set_xlabel("model damping ratio beta (secant form)")
     ax_err.set_ylabel("YADE e_n relative error vs model (%)")
-    ax.set_title("%s: %s" % (test["id"], test["title"]), fontsize=9)
+    _title(ax, test)
     for a in (ax, ax_err):
         a.legend(fontsize=7)
     return _save(fig, out_dir, "%s_restitution.png" % test["id"])
@@ -147,11 +153,40 @@ def plot_oblique(test, out_dir, compare=None):
         ax.set_xlabel(xlabel)
         ax.axhline(0.0, color="0.8", lw=0.8)
         ax.legend(fontsize=6)
-    ax_v.set_title("%s: %s" % (test["id"], test["title"]), fontsize=9)
+    _title(ax_v, test)
     return _save(fig, out_dir, "%s_oblique.png" % test["id"])
 
 
-PLOTS = {"elastic": plot_force_overlap, "damping": plot_damping, "oblique": plot_oblique}
+def plot_adhesion(test, out_dir, compare=None):
+    """Restitution against impact speed with adhesion (0 = captured): the model, the model with
+    YADE's adhesive force, and YADE."""
+    fig, (ax,) = _figure(1)
+    base = test["variants"][0]["contact"]
+    speeds = np.geomspace(min(r["contact"]["speed"] for r in test["variants"]),
+                          max(r["contact"]["speed"] for r in test["variants"]), 30)
+    beta = contact_suite.model_beta(base)
+    for geometry, style, name in (("model", "k-", "model"),
+                                  ("yade", "k:", "model with YADE's adhesive force")):
+        e = [integrator.integrate(*integrator.from_case(dict(base, speed=v), beta, geometry))
+             ["restitution"] for v in speeds]
+        ax.plot(speeds, e, style, lw=1.2, label=name)
+    recs = test["variants"]
+    v = [r["contact"]["speed"] for r in recs]
+    ax.plot(v, [r["yade"]["restitution"] for r in recs], "o", mfc="none", color="C0",
+            label="YADE")
+    other = _other_values(compare, test["id"], recs, "restitution")
+    if not all(math.isnan(x) for x in other):
+        ax.plot(v, other, "x", color="C1", label=compare["name"])
+    ax.set_xscale("log")
+    ax.set_xlabel("impact speed (m/s)")
+    ax.set_ylabel("normal restitution (0 = captured)")
+    _title(ax, test)
+    ax.legend(fontsize=7)
+    return _save(fig, out_dir, "%s_adhesion.png" % test["id"])
+
+
+PLOTS = {"elastic": plot_force_overlap, "damping": plot_damping, "oblique": plot_oblique,
+         "adhesion": plot_adhesion}
 
 
 def _fmt(x):

@@ -34,10 +34,10 @@ from fouling import schema  # noqa: E402
 START_GAP_STEPS = 3.5
 # Free-flight steps recorded after the contact ends (the rebound velocities are then constant).
 AFTER_STEPS = 3
-# Safety cap on the run length, in Hertz contact times of the elastic impact: damping lengthens
-# the contact only by a few tens of percent, so a contact that is still open after this many is
-# a failure worth reporting, not waiting for.
-MAX_CONTACT_TIMES = 20.0
+# Cap on the run length, in Hertz contact times of the elastic impact: damping lengthens the
+# contact only by a few tens of percent, so a sphere still in contact after this many is
+# captured by adhesion (stop "captured") or, without adhesion, a failure worth reporting.
+MAX_CONTACT_TIMES = 50.0
 # Half-size of the facet triangle's inscribed circle, in sphere radii: the sphere, which slides
 # or rolls a small fraction of its radius during one contact, stays far from the edges.
 FACET_SIZE_RADII = 20.0
@@ -160,6 +160,8 @@ def run(contact):
             if after > AFTER_STEPS:
                 stop = "separated"
                 break
+    if stop == "step limit" and touched and contact["surface_energy"] > 0:
+        stop = "captured"
     return {"contact": contact, "deposit_params": params, "dt": dt, "yade_version":
             yade.config.version, "masses": list(masses), "stop": stop, "phys": phys_seen,
             "series": series}
@@ -180,7 +182,7 @@ def main(argv):
     with open(tmp, "w") as f:
         json.dump(result, f)
     os.replace(tmp, argv[2])
-    return 0 if result["stop"] == "separated" else 1
+    return 0 if result["stop"] in ("separated", "captured") else 1
 
 
 sys.exit(main(sys.argv))
