@@ -437,9 +437,14 @@ def box_count_dimension(mask, sizes=None, s_min=4, fit_stop=16, placement="mean"
         counts = (touching + full) / 2.0
         spread = 0.0
         if n_offsets > 1:
-            dims = [fit_power_law(sizes, row, fit_mask)[0]
-                    for row in (touching_at + full_at) / 2.0]
-            spread = float(np.std(dims, ddof=1))
+            # one least-squares slope per placement, all at once
+            x = -np.log(sizes[fit_mask].astype(float))
+            with np.errstate(divide="ignore"):
+                y = np.log((touching_at + full_at)[:, fit_mask] / 2.0)
+            if np.all(np.isfinite(y)):
+                xc = x - x.mean()
+                dims = (y - y.mean(axis=1, keepdims=True)) @ xc / (xc @ xc)
+                spread = float(np.std(dims, ddof=1))
         method = ("box counting, mean over grid placements, partly covered boxes half, "
                   "%s window" % window)
     dim, ci, r2 = fit_power_law(sizes, counts, fit_mask)

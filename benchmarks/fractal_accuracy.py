@@ -64,6 +64,11 @@ def _level(size_px, scale):
     return int(math.floor(math.log(size_px / FINEST_PX) / math.log(scale)))
 
 
+def _closed(vertices):
+    """The polygon's vertices with the first repeated at the end."""
+    return np.append(vertices, vertices[:1])
+
+
 def exact_sets(n):
     """(name, exact D, kind, image) for every test set drawn in an n x n canvas; kind is "set"
     (default options), "contour" (contour_dimension), "frame" (window="frame") or "s_min=X"."""
@@ -103,6 +108,10 @@ def exact_sets(n):
          curve(F.quadratic_koch_vertices(_level(0.8 * n, 4)), 0.8 * n, (1.3, 4.4), 8.0)),
         ("Koch snowflake, contour", F.DIM_KOCH, "contour",
          region(F.snowflake_vertices(_level(0.95 * n, 3)), 0.95 * n, (0.3, 0.7), 7.0)),
+        # the same outline drawn as a closed polyline, not filled and traced: what the fill
+        # at pixel centres and the tracing lose
+        ("Koch snowflake, outline drawn", F.DIM_KOCH, "set",
+         curve(_closed(F.snowflake_vertices(_level(0.95 * n, 3))), 0.95 * n, (0.3, 0.7), 7.0)),
         ("circle edge", 1.0, "set", curve(F.circle_vertices(8 * n), 0.9 * n, (0.3, 0.2))),
         ("disk, contour", 1.0, "contour",
          region(F.circle_vertices(8 * n), 0.9 * n, (0.3, 0.2))),
