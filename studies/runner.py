@@ -377,16 +377,18 @@ def execute_row(task):
             record["traceback"] = traceback.format_exc()
     record["run_time_s"] = time.monotonic() - start
     finished = record["status"] in (STATUS_OK, STATUS_INCOMPLETE)
+    final = os.path.join(rows_dir(task.out_dir) if finished else failed_dir(task.out_dir),
+                         task.description)
+    record["message"] = record["message"].replace(staging, final)  # where the files will be
     name = "row.json" if finished else "status.json"
     write_atomic(os.path.join(staging, name), json.dumps(record, indent=1, sort_keys=True))
     if finished:
-        if _publish(staging, os.path.join(rows_dir(task.out_dir), task.description)):
+        if _publish(staging, final):
             shutil.rmtree(os.path.join(failed_dir(task.out_dir), task.description),
                           ignore_errors=True)
     else:
-        target = os.path.join(failed_dir(task.out_dir), task.description)
-        shutil.rmtree(target, ignore_errors=True)
-        os.rename(staging, target)
+        shutil.rmtree(final, ignore_errors=True)
+        os.rename(staging, final)
     return {k: record[k] for k in ("description", "status", "message", "run_time_s", "host")}
 
 

@@ -56,7 +56,8 @@ def simulate(params, run_dir, threads):
     with open(os.path.join(run_dir, "scene.json"), "w") as f:
         json.dump(scene, f)
     if stopped:
-        raise UserError("stopped at max_wall_time before rest", exit_code=3)
+        raise UserError("stopped at max_wall_time before rest; files in %s are marked "
+                        "complete=false" % run_dir, exit_code=3)
     return scene
 
 

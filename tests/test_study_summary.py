@@ -61,6 +61,8 @@ def test_summary_has_one_line_per_row_in_table_order_with_status(study):
     assert float(table[0]["fd_pore_contour_ci95_lo"]) == analysis["fd_pore_contour"]["ci95"][0]
     assert table[10]["porosity"] == "" and "stand-in failure" in table[10]["message"]
     assert table[11]["porosity"] != "" and table[11]["stop_reason"] == "wall_time"
+    # the message names where the row's files are now, not the staging folder they were made in
+    assert "files in %s are marked" % os.path.join(out, "rows", "plate_slow") in table[11]["message"]
 
 
 def test_progress_line_per_finished_row_counts_up_to_the_total(study):
