@@ -22,7 +22,7 @@ def _lost(task, exc):
     text = str(exc).strip().splitlines()
     return {"description": task.description, "status": STATUS_FAILED,
             "message": "worker lost: %s" % (text[0] if text else type(exc).__name__),
-            "run_time_s": 0.0, "host": ""}
+            "run_time_s": 0.0, "cpu_time_s": 0.0, "host": ""}
 
 
 def run_local(tasks, jobs=1, scheduler=None):

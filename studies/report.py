@@ -380,13 +380,13 @@ def _rows_table(records, factors):
     cols += [(f, factor_label(f)) for f in factors]
     cols += [("porosity", "porosity"), ("fd_pore_contour", "D pore contour"),
              ("fd_surface_profile", "D surface profile"), ("coordination_number", "coord."),
-             ("run_time_s", "run time"), ("message", "message")]
+             ("run_time_s", "run time"), ("cpu_time_s", "cpu time"), ("message", "message")]
     out = ["<table class='rows'><tr>%s</tr>" % "".join("<th>%s</th>" % html.escape(c[1])
                                                       for c in cols)]
     for r in records:
         cells = []
         for key, _ in cols:
-            if key == "run_time_s":
+            if key in ("run_time_s", "cpu_time_s"):
                 v = format_duration(r[key]) if r.get(key) is not None else ""
             elif key in DERIVED_FACTORS or key in schema.PARAMS:
                 v = _fmt(factor_value(r, key))

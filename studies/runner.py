@@ -27,6 +27,7 @@ import io
 import json
 import os
 import re
+import resource
 import secrets
 import shutil
 import socket
@@ -342,6 +343,17 @@ def _publish(staging, final):
     return True
 
 
+def _cpu_seconds():
+    """CPU time (user + system, s) of this process and its finished children (the YADE runs).
+
+    Unlike wall time it does not grow when other work shares the cores, so it is the cost of a
+    row that can be compared between machines and runs.
+    """
+    own, children = (resource.getrusage(w) for w in (resource.RUSAGE_SELF,
+                                                      resource.RUSAGE_CHILDREN))
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
+
+
 def execute_row(task):
     """Run one row end to end: simulate, analyse, publish. Never raises for a row's failure.
 
@@ -349,9 +361,10 @@ def execute_row(task):
     -------
     dict
         ``description``, ``status`` (ok | incomplete | failed | analysis_failed), ``message``,
-        ``run_time_s`` (simulation and analysis, wall clock) and ``host`` (host:pid).
+        ``run_time_s`` (simulation and analysis, wall clock), ``cpu_time_s`` and ``host``
+        (host:pid).
     """
-    start = time.monotonic()
+    start, cpu_start = time.monotonic(), _cpu_seconds()
     staging = os.path.join(staging_dir(task.out_dir), "%s.%d-%s" % (
         task.description, os.getpid(), secrets.token_hex(4)))
     os.makedirs(staging)
@@ -376,6 +389,7 @@ def execute_row(task):
         if not isinstance(exc, (UserError, ValueError)):
             record["traceback"] = traceback.format_exc()
     record["run_time_s"] = time.monotonic() - start
+    record["cpu_time_s"] = _cpu_seconds() - cpu_start
     finished = record["status"] in (STATUS_OK, STATUS_INCOMPLETE)
     final = os.path.join(rows_dir(task.out_dir) if finished else failed_dir(task.out_dir),
                          task.description)
@@ -389,7 +403,8 @@ def execute_row(task):
     else:
         shutil.rmtree(final, ignore_errors=True)
         os.rename(staging, final)
-    return {k: record[k] for k in ("description", "status", "message", "run_time_s", "host")}
+    return {k: record[k] for k in ("description", "status", "message", "run_time_s",
+                                   "cpu_time_s", "host")}
 
 
 # --- the study -----------------------------------------------------------------------------
@@ -417,9 +432,9 @@ def progress_line(done, total, result, elapsed_s, ran_now):
     """
     remaining = total - done
     eta = format_duration(elapsed_s / ran_now * remaining) if ran_now else "?"
-    text = "[%d/%d] %s: %s in %s; ETA %s" % (done, total, result["description"],
-                                            result["status"], format_duration(
-                                                result["run_time_s"]), eta)
+    text = "[%d/%d] %s: %s in %s (cpu %s); ETA %s" % (
+        done, total, result["description"], result["status"],
+        format_duration(result["run_time_s"]), format_duration(result["cpu_time_s"]), eta)
     if result["message"]:
         text += " (%s)" % result["message"]
     return text
@@ -444,7 +459,8 @@ def row_record(out_dir, row):
         scene_path = os.path.join(base, "scene.json")
         scene = read_json(scene_path) if os.path.isfile(scene_path) else {}
         record.update(status=info["status"], message=info.get("message", ""),
-                      run_time_s=info.get("run_time_s"), run_dir=base)
+                      run_time_s=info.get("run_time_s"), cpu_time_s=info.get("cpu_time_s"),
+                      run_dir=base)
         for key in SUMMARY_FITS:
             fit = analysis.get(key)
             record[key] = _metric(analysis, key)
@@ -475,7 +491,7 @@ def summary_columns():
     fits = [c for key in SUMMARY_FITS for c in (key, key + "_ci95_lo", key + "_ci95_hi")]
     return (["description", "line", "status"] + ["porosity"] + fits
             + list(SUMMARY_VALUES[1:]) + ["deposited"] + list(SUMMARY_SCENE)
-            + ["run_time_s", "message"] + list(schema.PARAMS))
+            + ["run_time_s", "cpu_time_s", "message"] + list(schema.PARAMS))
 
 
 def summary_csv(records):

@@ -74,9 +74,11 @@ def test_progress_line_per_finished_row_counts_up_to_the_total(study):
 
 
 def test_progress_line_extrapolates_the_pace_of_this_run():
-    result = {"description": "a", "status": "ok", "message": "", "run_time_s": 30.0}
+    result = {"description": "a", "status": "ok", "message": "", "run_time_s": 30.0,
+              "cpu_time_s": 12.4}
     # 2 rows done in 60 s, 4 left: 120 s
-    assert runner.progress_line(3, 7, result, 60.0, 2) == "[3/7] a: ok in 0:00:30; ETA 0:02:00"
+    assert runner.progress_line(3, 7, result, 60.0, 2) == \
+        "[3/7] a: ok in 0:00:30 (cpu 0:00:12); ETA 0:02:00"
 
 
 def test_report_embeds_only_figures_that_exist_as_png(study):
