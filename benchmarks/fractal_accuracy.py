@@ -11,7 +11,8 @@ at the image origin, box sizes 2**k from 2 px to extent/8, OLS); and porespy 3.2
 ``metrics.boxcount`` with its default sizes, its counts fitted by OLS over all its sizes with a
 nonzero count (porespy returns local slopes, not a fitted D). porespy runs in its own venv, built
 from benchmarks/requirements-porespy.lock on first use, on the same images (saved as .npy), and
-its call alone is timed. Profiles (Weierstrass-Mandelbrot and fBm, 16384 samples, 5 realisations)
+its call alone is timed; the speed-up is its time over our box count of the same image (best of
+3 calls). Profiles (Weierstrass-Mandelbrot and fBm, 16384 samples, 5 realisations)
 go through both profile estimators.
 
 Writes docs/fractal-accuracy.json and docs/fractal-accuracy.png and prints the table.
@@ -258,10 +259,14 @@ def main(argv=None):
         else:
             fn = (lambda im=image: box_count_dimension(im))
         fit, dt = timed(fn, 3)
+        # the box count alone on the image porespy gets (for contour rows: without tracing)
+        count_dt = dt if kind != "contour" else timed(
+            lambda im=counted[name]: box_count_dimension(im), 3)[1]
         measured.append({"set": name, "exact": exact, "of": kind, "D": fit.dimension,
                          "abs_error": abs(fit.dimension - exact), "ci95": list(fit.ci95),
                          "offset_sd": fit.offset_sd, "fit_range": fit.to_dict()["fit_range"],
-                         "time_s": dt, "naive_2k_D": naive_dimension(counted[name])})
+                         "time_s": dt, "count_time_s": count_dt,
+                         "naive_2k_D": naive_dimension(counted[name])})
         print("%-36s %.4f  D %.4f  |err| %.4f  %.3f s" % (name, exact, fit.dimension,
                                                             abs(fit.dimension - exact), dt),
               flush=True)
@@ -272,7 +277,7 @@ def main(argv=None):
                 r = ps[row["set"]]
                 row["porespy_D"] = ols_dimension(r["sizes"], r["counts"])
                 row["porespy_time_s"] = r["time_s"]
-                row["speedup_vs_porespy"] = r["time_s"] / row["time_s"]
+                row["speedup_vs_porespy"] = r["time_s"] / row["count_time_s"]
     results = {
         "command": "benchmarks/fractal_accuracy.py" + (" --quick" if args.quick else ""),
         "machine": "%s, %d cores, %s" % (platform.platform(), os.cpu_count(),
@@ -283,16 +288,16 @@ def main(argv=None):
         "profiles": profile_rows(4096 if args.quick else 16384, 5),
     }
     print()
-    print("| set | exact | D | abs err | time s | naive 2^k D (err) | porespy D (err) | "
-          "porespy s | speed-up |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| set | exact | D | abs err | time s | count s | naive 2^k D (err) | "
+          "porespy D (err) | porespy s | speed-up |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for r in measured:
         ps = ("%.4f (%.3f) | %.2f | %.0fx" % (r["porespy_D"], abs(r["porespy_D"] - r["exact"]),
                                               r["porespy_time_s"], r["speedup_vs_porespy"])
               if "porespy_D" in r else "- | - | -")
-        print("| %s | %.4f | %.4f | %.4f | %.3f | %.4f (%.3f) | %s |"
-              % (r["set"], r["exact"], r["D"], r["abs_error"], r["time_s"], r["naive_2k_D"],
-                 abs(r["naive_2k_D"] - r["exact"]), ps))
+        print("| %s | %.4f | %.4f | %.4f | %.3f | %.3f | %.4f (%.3f) | %s |"
+              % (r["set"], r["exact"], r["D"], r["abs_error"], r["time_s"], r["count_time_s"],
+                 r["naive_2k_D"], abs(r["naive_2k_D"] - r["exact"]), ps))
     print()
     print("| profile | exact | boxcount mean (bias) | higuchi mean (bias) |")
     print("|---|---|---|---|")
