@@ -395,7 +395,7 @@ def box_count_dimension(mask, sizes=None, s_min=4, fit_stop=16, placement="mean"
         touches it counts, and the extent is the bounding box's larger side. "frame": the
         image is a window cut out of a larger set (a section of a packing): only boxes whose
         first pixel lies in the image count (see ``dilation_counts``), and the extent is the
-        image's larger side.
+        image's smaller side.
 
     Returns
     -------
@@ -408,9 +408,10 @@ def box_count_dimension(mask, sizes=None, s_min=4, fit_stop=16, placement="mean"
         raise ValueError("window must be 'object' or 'frame', got %r" % (window,))
     if window == "object":
         r0, r1, c0, c1 = _bounding_box(mask)
+        extent = max(r1 - r0, c1 - c0)
     else:
         r0, r1, c0, c1 = 0, mask.shape[0], 0, mask.shape[1]
-    extent = max(r1 - r0, c1 - c0)
+        extent = min(mask.shape)  # a window's boxes must fit in it both ways
     if sizes is None:
         sizes = default_sizes(extent, 4)
         fit_mask = fit_range_mask(sizes, extent, s_min, fit_stop)
