@@ -10,7 +10,8 @@ shifted ORs (a box of side s is the union of two overlapping boxes of side c, in
 y). Boxes of 16 px and more are counted the same way on a 2 x 2 OR-pooling pyramid, as boxes
 of 8 or 12 pooled pixels: there the mean runs over the 64 or 144 placements whose origin is
 a multiple of the pooling (the same fractions of the box at every size), and each size costs
-a few passes over an image 4**j times smaller.
+a few passes over an image 4**j times smaller. Rows are packed 64 pixels to a word, so each
+pass is a handful of word shifts, ORs and popcounts.
 
 Boxes wholly inside the set are counted the same way on the background's dilation, and the
 default count weighs partly covered boxes by one half (see ``box_count_dimension``).
@@ -31,7 +32,7 @@ from scipy import stats
 # steps of 1.5 and 4/3 (close to geometric, about 2.4 sizes per octave) whose every size s has
 # ceil(s / 2) on the ladder too, so each dilation is built from one already made.
 _LADDER = sorted({b << k for b in (1, 3) for k in range(31)})
-# Boxes of 8 px or more are counted on a 2 x 2 OR-pooling pyramid as boxes of 8 or 12 pooled
+# Boxes of 16 px or more are counted on a 2 x 2 OR-pooling pyramid as boxes of 8 or 12 pooled
 # pixels: 64 or 144 grid placements per size (the same fractions of the box at every size)
 # instead of all s**2, for a cost that no longer grows with s.
 PYRAMID_MIN_BOX = 8
@@ -349,7 +350,7 @@ def default_sizes(extent_px, s_max_factor=2):
     return np.array([s for s in _LADDER if s <= extent_px / s_max_factor], dtype=np.int64)
 
 
-def fit_range_mask(sizes, extent_px, s_min=4, fit_stop=8):
+def fit_range_mask(sizes, extent_px, s_min=4, fit_stop=16):
     """Sizes that enter the fit: s_min <= s <= extent_px / fit_stop (bool ndarray)."""
     sizes = np.asarray(sizes, dtype=float)
     return (sizes >= s_min) & (sizes <= extent_px / fit_stop)
