@@ -157,3 +157,15 @@ def test_bad_options_are_refused():
         box_count_dimension(carpet, window="torus")
     with pytest.raises(ValueError, match="sizes"):
         box_count_dimension(carpet, sizes=[0, 3, 9])
+
+
+def test_test_curves_are_drawn_four_connected_around_their_dda_line():
+    xy = fractals.to_pixels(fractals.koch_vertices(4), 300, 250, (0.4, 0.3), 13)
+    four = fractals.draw_polyline((300, 300), xy)
+    eight = fractals.draw_polyline((300, 300), xy, connectivity=8)
+    assert np.all(eight <= four) and four.sum() > eight.sum()
+    # every pixel of the open curve has an edge neighbour on it
+    padded = np.pad(four, 1)
+    edge = (padded[:-2, 1:-1].astype(int) + padded[2:, 1:-1] + padded[1:-1, :-2]
+            + padded[1:-1, 2:])
+    assert np.all(edge[four] >= 1)

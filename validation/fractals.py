@@ -1,4 +1,4 @@
-"""Exact fractal test sets and profiles of known dimension, drawn with numpy.
+"""Exact fractal test sets and profiles of known dimension, drawn with numpy only.
 
 Every set is drawn into a square canvas of ``canvas_px`` x ``canvas_px`` pixels. Pixel (row r,
 column c) covers [c, c+1) x [r, r+1) in pixel coordinates (x to the right, y down). A set is
@@ -19,8 +19,6 @@ synthesis), whose graphs have dimension D = 2 - H.
 import math
 
 import numpy as np
-
-from analysis.contours import four_connected
 
 # Exact dimensions of the sets below.
 DIM_CARPET = math.log(8) / math.log(3)
@@ -166,8 +164,9 @@ def draw_polyline(shape, xy, connectivity=4):
 
     A DDA samples each segment once per pixel step along its major axis, rounded to pixel
     indices (an 8-connected line); with ``connectivity=4`` the corner pixel of every diagonal
-    step is added (``analysis.contours.four_connected``), the digital curve that covers like
-    the continuous one under box counting.
+    step is added, the digital curve that covers like the continuous one under box counting
+    (the same rule as ``analysis.contours.four_connected``, written apart so that the test
+    sets do not depend on the code they test).
 
     ``xy`` : float (n, 2) of (x, y) in pixel coordinates (pixel (r, c) spans [c, c+1) x [r, r+1)).
     Points outside the canvas are dropped.
@@ -184,7 +183,10 @@ def draw_polyline(shape, xy, connectivity=4):
     pts = np.vstack([pts, xy[-1:]])
     pix = np.rint(pts).astype(np.int64)
     if connectivity == 4:
-        pix = four_connected(pix)
+        # the corner (x1, y0) of each diagonal step joins the two pixels by an edge
+        step = np.diff(pix, axis=0)
+        diagonal = (step[:, 0] != 0) & (step[:, 1] != 0)
+        pix = np.vstack([pix, np.column_stack([pix[1:][diagonal, 0], pix[:-1][diagonal, 1]])])
     col, row = pix[:, 0], pix[:, 1]
     ok = (row >= 0) & (row < shape[0]) & (col >= 0) & (col < shape[1])
     out = np.zeros(shape, dtype=bool)
