@@ -29,6 +29,8 @@ REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 IMPACT_SCRIPT = os.path.join(REPO, "yade_scripts", "impact.py")
 NORMAL_QUANTITIES = ("contact_time", "max_overlap", "max_force", "restitution")
 OBLIQUE_QUANTITIES = ("vt1", "spin1")
+# Steps of a YADE impact kept for the force-overlap figures (a captured sphere runs thousands).
+SERIES_POINTS = 100
 # YADE writes its banner and a localhost console port per process; a run of a few hundred steps
 # takes about a second, so a minute means it hangs.
 YADE_TIMEOUT_S = 120.0
@@ -194,16 +196,17 @@ def evaluate(contact, yade_result):
         geometry = _plain(references(contact, geometry="yade")[0])
     s = yade_result["series"]
     inside = [k for k, d in enumerate(s["overlap"]) if d > 0]
+    shown = inside[::max(1, len(inside) // SERIES_POINTS)]
     phys = yade_result["phys"]
     return {"contact": contact, "table": table, "yade": ys, "model": _plain(ref), "hertz": hz,
             "model_yade_geometry": geometry, "model_constants": constants, "phys": phys,
             "beta_model": model_beta(contact),
             "beta_yade": phys["betan"] * math.sqrt(1.5), "dt": yade_result["dt"],
             "steps_in_contact": len(inside), "yade_version": yade_result["yade_version"],
-            "series": {"yade_overlap": [s["overlap"][k] for k in inside],
-                       "yade_fn": [s["fn"][k] for k in inside],
-                       "model_overlap": ref["series"]["overlap"][::10].tolist(),
-                       "model_fn": ref["series"]["fn"][::10].tolist()}}
+            "series": {"yade_overlap": [s["overlap"][k] for k in shown],
+                       "yade_fn": [s["fn"][k] for k in shown],
+                       "model_overlap": ref["series"]["overlap"][::20].tolist(),
+                       "model_fn": ref["series"]["fn"][::20].tolist()}}
 
 
 def run_case(values, workdir=None):

@@ -147,7 +147,8 @@ def plot_oblique(test, out_dir, compare=None):
             other = np.array(_other_values(compare, test["id"], recs, key))
             if not np.all(np.isnan(other)):
                 ax.plot(xs, other / scale, "x", color="C%d" % k, label=compare["name"])
-    ax_v.set_ylabel("tangential restitution vt1 / vt1 before (normal speed if that is 0)")
+    ax_v.set_ylabel("tangential restitution: vt1 after / before\n(over the normal speed if "
+                    "vt1 before = 0)")
     ax_w.set_ylabel("rebound spin * R / impact speed")
     for ax in (ax_v, ax_w):
         ax.set_xlabel(xlabel)
@@ -272,7 +273,9 @@ def write_report(results, out_dir, header, compare=None):
         "integrator of the model (validation/integrator.py). Oblique figures also show the "
         "integrator with YADE's lever arm and slip branch (dotted), which isolates that "
         "difference. Restitution is the normal one along the normal at first touch; rebound "
-        "velocities and spins are those of sphere 1 (the impacting sphere).", ""]
+        "velocities and spins are those of sphere 1 (the impacting sphere). Where the reference is 0 "
+        "(a captured sphere's restitution) the rel. error column holds the absolute "
+        "difference; a captured sphere's contact time is inf.", ""]
     written = []
     for test in results:
         lines += ["## %s: %s" % (test["id"], test["title"]), ""]
@@ -294,5 +297,5 @@ def write_report(results, out_dir, header, compare=None):
     with open(os.path.join(out_dir, "report.md"), "w") as f:
         f.write("\n".join(lines) + "\n")
     with open(os.path.join(out_dir, "results.json"), "w") as f:
-        json.dump({"header": header, "tests": results}, f, indent=1, default=float)
+        json.dump({"header": header, "tests": results}, f, default=float)
     return written + ["report.md", "results.json"]

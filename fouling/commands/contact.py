@@ -1,6 +1,7 @@
 """``fouling contact``: one two-body impact in YADE, compared with Hertz theory / the model."""
 
 import json
+import math
 
 from fouling import schema
 from fouling.errors import UserError
@@ -39,12 +40,14 @@ def run(args):
     from validation import contact_suite
     record = contact_suite.evaluate(contact, contact_suite.run_yade(contact))
     reference = "hertz" if record["hertz"] else "model"
-    table = {OUTPUT_NAMES.get(q, q): {"yade": row["yade"], "reference": row["reference"],
-                                      "rel_error": row["rel_error"]}
+    table = {OUTPUT_NAMES.get(q, q): {k: _finite(row[k]) for k in ("yade", "reference",
+                                                                    "rel_error")}
              for q, row in record["table"].items()}
     if args.json:
         print(json.dumps({"case": contact["case"], "parameters": contact,
                           "reference_source": reference, "dt": record["dt"],
+                          "captured": {"yade": record["yade"]["captured"],
+                                       "reference": record["model"]["captured"]},
                           "steps_in_contact": record["steps_in_contact"], **table}, indent=1))
         return 0
     print("%s: %s; reference: %s; dt %.4g s, %d steps in contact" % (
@@ -53,6 +56,17 @@ def run(args):
         record["steps_in_contact"]))
     print("%-29s %14s %14s %11s" % ("quantity", "YADE", "reference", "rel. error"))
     for name, row in table.items():
-        print("%-29s %14.7g %14.7g %+10.4f%%" % (name, row["yade"], row["reference"],
-                                                 100 * row["rel_error"]))
+        print("%-29s %14s %14s %11s" % (name, _text(row["yade"]), _text(row["reference"]),
+                                        _text(row["rel_error"], percent=True)))
     return 0
+
+
+def _finite(x):
+    """x, or None for inf (a captured sphere has no contact time); JSON has no inf."""
+    return x if math.isfinite(x) else None
+
+
+def _text(x, percent=False):
+    if x is None:
+        return "captured" if not percent else "-"
+    return "%+.4f%%" % (100 * x) if percent else "%.7g" % x
