@@ -223,8 +223,8 @@ def _legend_or_note(ax):
     if ax.get_legend_handles_labels()[0]:
         ax.legend(fontsize=8)
     else:
-        ax.text(0.5, 0.5, "no row has a value here", transform=ax.transAxes, ha="center",
-                color="0.4")
+        ax.text(0.5, 0.5, "no row has a value here\n(the notes under the rows table say why)",
+                transform=ax.transAxes, ha="center", color="0.4")
 
 
 def _scatter_mean(ax, xs, ys, color, marker, label):
@@ -380,8 +380,8 @@ def _rows_table(records, factors):
     cols += [(f, factor_label(f)) for f in factors]
     cols += [("porosity", "porosity"), ("fd_pore_contour", "D pore contour"),
              ("fd_surface_profile", "D surface profile"), ("coordination_number", "coord."),
-             ("run_time_s", "run time"), ("cpu_time_s", "cpu time"), ("message", "message")]
-    out = ["<table class='rows'><tr>%s</tr>" % "".join("<th>%s</th>" % html.escape(c[1])
+             ("run_time_s", "run time"), ("cpu_time_s", "cpu time")]
+    out = ["<div class='wide'><table class='rows'><tr>%s</tr>" % "".join("<th>%s</th>" % html.escape(c[1])
                                                       for c in cols)]
     for r in records:
         cells = []
@@ -394,7 +394,17 @@ def _rows_table(records, factors):
                 v = _fmt(r.get(key))
             cells.append("<td>%s</td>" % v)
         out.append('<tr class="%s">%s</tr>' % (r["status"], "".join(cells)))
-    out.append("</table>")
+    out.append("</table></div>")
+    notes = []
+    for r in records:
+        texts = [r["message"]] if r.get("message") else []
+        texts += ["no %s: %s" % (DIMENSION_LABEL[k], r[k + "_note"]) for k in CLAIMED_SIGN
+                  if r.get(k + "_note")]
+        if texts:
+            notes.append("<li><b>%s</b>: %s</li>" % (html.escape(r["description"]),
+                                                     html.escape("; ".join(texts))))
+    if notes:
+        out.append("<p>What the runs and the analysis said:</p><ul>%s</ul>" % "".join(notes))
     return "\n".join(out)
 
 
@@ -406,7 +416,7 @@ img{max-width:100%;border:1px solid #eee}figcaption{font-size:.9em;color:#555}
 .confirmed{color:#070;font-weight:bold}.contradicted{color:#b00;font-weight:bold}
 .not-resolved{color:#a60;font-weight:bold}tr.failed,tr.analysis_failed,tr.not_run{background:#fee}
 tr.incomplete{background:#ffd}.gallery{display:flex;flex-wrap:wrap;gap:1em}
-.gallery figure{flex:1 1 45%}"""
+.gallery figure{flex:1 1 45%}.wide{overflow-x:auto}"""
 
 
 def write_report(out_dir, records, title="study"):
@@ -466,22 +476,24 @@ def write_report(out_dir, records, title="study"):
                 os.path.join(fig_dir, "diameter_effect.png")),
                 "Both dimensions against the mean particle diameter and the relative spread of "
                 "diameters (porosity against them is in the figure above)."))
-        parts.append("<h2>Deposits, sections and box counts</h2><div class='gallery'>")
+        parts.append("<h2>Deposits, sections and box counts</h2><p>One row per scene: the "
+                     "first analysed row of the table.</p>")
         for scene, r in examples.items():
+            parts.append("<h3>Row %s (%s)</h3><div class='gallery'>"
+                         % (html.escape(r["description"]), html.escape(scene)))
             parts.append(_img(fig_dir, figure_deposit_3d(
                 r["run_dir"], "%s (%s)" % (scene, r["description"]),
                 os.path.join(fig_dir, "deposit_3d_%s.png" % r["description"])),
-                "3-D view of row %s (%s): spheres to scale, coloured by height."
-                % (r["description"], scene)))
+                "3-D view of the deposit: spheres to scale, coloured by height."))
             # sections first, box counts last (the comparison figure below has them all)
             for name in sorted(os.listdir(r["run_dir"]), key=lambda n: (
                     not n.startswith("section"), n.startswith("boxcount"), n)):
                 if name.endswith(".png"):
                     copy = os.path.join(fig_dir, "%s__%s" % (r["description"], name))
                     shutil.copyfile(os.path.join(r["run_dir"], name), copy)
-                    parts.append(_img(fig_dir, copy, "Row %s: %s (from the row's analysis)."
-                                      % (r["description"], name[:-4].replace("_", " "))))
-        parts.append("</div>")
+                    parts.append(_img(fig_dir, copy, "%s (from the row's analysis)."
+                                      % name[:-4].replace("_", " ").capitalize()))
+            parts.append("</div>")
         parts.append(_img(fig_dir, figure_boxcount_fits(
             examples, os.path.join(fig_dir, "boxcount_fits.png")),
             "Box counts of the example rows: log N(s) against log s; the dimension is minus the "

@@ -466,6 +466,8 @@ def row_record(out_dir, row):
             record[key] = _metric(analysis, key)
             ci = fit.get("ci95") if isinstance(fit, dict) else None
             record[key + "_ci95_lo"], record[key + "_ci95_hi"] = ci if ci else (None, None)
+            # why there is no dimension (e.g. too short a profile), as the analysis says it
+            record[key + "_note"] = fit.get("note") if isinstance(fit, dict) else None
         for key in SUMMARY_VALUES:
             record[key] = _metric(analysis, key)
         record["deposited"] = scene.get("counts", {}).get("deposited")
@@ -488,7 +490,8 @@ SUMMARY_SCENE = ("capture_efficiency", "stop_reason", "wall_time_s", "sim_time_s
 
 def summary_columns():
     """Column order of summary.csv: name, status, results, run time, then every parameter."""
-    fits = [c for key in SUMMARY_FITS for c in (key, key + "_ci95_lo", key + "_ci95_hi")]
+    fits = [c for key in SUMMARY_FITS
+            for c in (key, key + "_ci95_lo", key + "_ci95_hi", key + "_note")]
     return (["description", "line", "status"] + ["porosity"] + fits
             + list(SUMMARY_VALUES[1:]) + ["deposited"] + list(SUMMARY_SCENE)
             + ["run_time_s", "cpu_time_s", "message"] + list(schema.PARAMS))
