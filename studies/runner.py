@@ -9,8 +9,9 @@ A study directory ``DIR`` holds::
                               rename of a complete staging directory
     DIR/summary.csv, DIR/report.html, DIR/figures/*.png
 
-A row is finished exactly when ``DIR/rows/<description>/analysis.json`` exists, so a study stopped
-at any moment (even by SIGKILL) and started again reruns only the rows that had not finished.
+A row is finished exactly when ``DIR/rows/<description>/analysis.json`` (with row.json) exists,
+so a study stopped at any moment (even by SIGKILL) and started again reruns only the rows that
+had not finished.
 
 The table format is yade-batch's (``yade-batch TABLE yade_scripts/deposit.py`` runs the same table):
 ``#`` starts a comment, the first non-empty line names the columns, ``=`` repeats the value of the
@@ -218,8 +219,13 @@ def staging_dir(out_dir):
 
 
 def is_finished(out_dir, description):
-    """True when the row's analysis.json exists: the row's results are complete."""
-    return os.path.isfile(os.path.join(rows_dir(out_dir), description, "analysis.json"))
+    """True when the row's analysis.json (and row.json) exist: the row's results are complete.
+
+    Both are in the staging folder before the one rename that makes ``rows/<description>``.
+    """
+    folder = os.path.join(rows_dir(out_dir), description)
+    return all(os.path.isfile(os.path.join(folder, name))
+               for name in ("analysis.json", "row.json"))
 
 
 def write_atomic(path, text):
@@ -253,7 +259,7 @@ def check_resumable(out_dir, rows):
     """
     for row in rows:
         path = os.path.join(rows_dir(out_dir), row.description, "row.json")
-        if not is_finished(out_dir, row.description) or not os.path.isfile(path):
+        if not is_finished(out_dir, row.description):
             continue
         stored = read_json(path).get("params", {})
         name = _same_params(stored, row.params)
@@ -327,19 +333,19 @@ def _one_line(exc):
 
 
 def _publish(staging, final):
-    """Move a complete staging directory to ``final``; False if another process got there first.
+    """Move a complete staging directory to ``final``; False if another attempt got there first.
 
-    ``os.rename`` of a directory is atomic and refuses a non-empty target, so a row appears
-    complete or not at all, even with two writers racing.
+    ``os.rename`` of a directory is atomic, so a row appears complete or not at all. A folder
+    already at ``final`` without analysis.json is stale (e.g. emptied by hand) and replaced.
     """
-    if os.path.isdir(final):
-        shutil.rmtree(staging)
-        return os.path.isfile(os.path.join(final, "analysis.json"))
     try:
+        if is_finished(os.path.dirname(os.path.dirname(final)), os.path.basename(final)):
+            raise FileExistsError(final)
+        shutil.rmtree(final, ignore_errors=True)
         os.rename(staging, final)
-    except OSError:
+    except OSError:  # finished by another attempt (a worker orphaned by a killed study)
         shutil.rmtree(staging, ignore_errors=True)
-        return os.path.isfile(os.path.join(final, "analysis.json"))
+        return False
     return True
 
 

@@ -154,3 +154,18 @@ def test_second_study_on_the_same_directory_is_refused_while_the_first_runs(tmp_
     records = run_study(make_table(tmp_path, rows=1), str(out), simulate=study_doubles.simulate,
                         analyze=study_doubles.analyze, report=False, log=lambda line: None)
     assert records[0]["status"] == "ok"
+
+
+def test_row_folder_without_analysis_json_is_run_again_and_replaced(tmp_path, monkeypatch):
+    log = str(tmp_path / "exec.log")
+    monkeypatch.setenv("STUDY_TEST_LOG", log)
+    monkeypatch.setenv("STUDY_TEST_RUN", "first")
+    table, out = make_table(tmp_path, rows=2), str(tmp_path / "out")
+    run_study(table, out, simulate=study_doubles.simulate, analyze=study_doubles.analyze,
+              report=False, log=lambda line: None)
+    os.remove(os.path.join(out, "rows", "row1", "analysis.json"))  # e.g. deleted by hand
+    monkeypatch.setenv("STUDY_TEST_RUN", "second")
+    run_study(table, out, simulate=study_doubles.simulate, analyze=study_doubles.analyze,
+              report=False, log=lambda line: None)
+    assert executions(log, "second") == ["row1"]
+    assert finished(out) == {"row0", "row1"}
