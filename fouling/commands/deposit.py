@@ -1,0 +1,38 @@
+"""``fouling deposit``: one DEM deposit on a tube or a plate, run in YADE."""
+
+import sys
+
+from fouling import schema
+from fouling.rundeposit import run_deposit
+
+
+def register(sub):
+    p = sub.add_parser("deposit", help="simulate one deposit in YADE",
+                       description="Simulate one fly-ash deposit in YADE and write packing.csv, "
+                                   "scene.json and VTK files into DIR.")
+    p.add_argument("--scene", choices=schema.PARAMS["scene"].choices,
+                   help="target (default %s)" % schema.PARAMS["scene"].default)
+    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                   help="set a parameter (fouling params lists them); repeatable")
+    p.add_argument("--out", required=True, metavar="DIR", help="output directory (created)")
+    p.add_argument("--threads", type=int, default=1,
+                   help="OpenMP threads of YADE (default 1: byte-reproducible packings)")
+    p.add_argument("--force", action="store_true", help="replace a non-empty DIR")
+    p.set_defaults(func=run)
+
+
+def run(args):
+    given = dict(schema.parse_assignment(a) for a in args.set)
+    if args.scene:
+        if given.get("scene", args.scene) != args.scene:
+            raise schema.ParamError("--scene %s contradicts --set scene=%s"
+                                    % (args.scene, given["scene"]))
+        given["scene"] = args.scene
+    params = schema.resolve(given)  # fails here, before anything starts, on a bad value
+    scene = run_deposit(params, args.out, threads=args.threads, force=args.force,
+                        progress=lambda line: print(line, file=sys.stderr, flush=True))
+    counts = scene["counts"]
+    print("deposit complete: %d particles at rest on the %s; %d fed, capture efficiency %.3f; "
+          "%s" % (counts["deposited"], params["scene"], counts["fed"],
+                  scene["capture_efficiency"], args.out))
+    return 0

@@ -1,0 +1,467 @@
+"""Fly-ash deposit on a facet tube or a plate: Hertz-Mindlin DEM in YADE.
+
+Particles of one material enter from a seeded feed spread uniformly over the inlet, fly without
+gas along their parabola, hit the target (tube or plate) or the deposit, bounce, slide, roll and
+come to rest or leave the domain. Contacts: Hertz normal force with viscous damping, Mindlin
+tangential spring, Coulomb slip (yade_scripts/physics.py). No numerical damping.
+
+The same script runs three ways:
+    yade -n -x yade_scripts/deposit.py [--out DIR] [NAME=VALUE ...]
+    yade-batch studies/demo.table yade_scripts/deposit.py      (one row = one deposit)
+    fouling deposit --scene tube --out DIR [--set NAME=VALUE ...]
+It writes DIR/packing.csv (id,x,y,z,r; SI; %.17g), DIR/scene.json and DIR/deposit.vtk,
+DIR/target.vtk, into a temporary directory renamed to DIR when complete.
+Exit codes: 0 deposit complete and at rest; 2 bad parameters; 3 stopped at a time or feed limit
+(files written, scene.json says complete=false and why); 4 numerically unstable (nothing written).
+"""
+
+import os
+import sys
+
+HERE = os.path.dirname(os.path.abspath(sys.argv[0]))
+sys.path[:0] = [HERE, os.path.dirname(HERE)]
+
+import math  # noqa: E402
+import random  # noqa: E402
+import shutil  # noqa: E402
+import time  # noqa: E402
+
+import numpy as np  # noqa: E402
+from yade import (O, Bo1_Facet_Aabb, Bo1_Sphere_Aabb, ForceResetter,  # noqa: E402
+                  InsertionSortCollider, InteractionLoop, NewtonIntegrator, utils)
+from yade.config import version  # noqa: E402
+
+import export  # noqa: E402
+import feed  # noqa: E402
+import physics  # noqa: E402
+import targets  # noqa: E402
+from fouling import schema  # noqa: E402
+
+EXIT_BAD_INPUT, EXIT_INCOMPLETE, EXIT_UNSTABLE = 2, 3, 4
+PROGRESS_EVERY_S = 15.0
+# A contact overlap beyond this fraction of the sphere radius means the integration blew up
+# (Hertz overlaps at 100 m/s and E/1000 stay below ~0.15 r).
+UNSTABLE_OVERLAP = 0.3
+# Lean feed: the next particle enters once the kinetic energy has fallen below this fraction of
+# one inlet particle's: the previous impact is over.
+FEED_KE_FRACTION = 0.01
+# A particle slower than this fraction of the inlet speed is at rest for the fast-forward test.
+MOVING_FRACTION = 1e-3
+# Chord sag of the parabola casts, of r_min: a particle enters ~3 sags before its contact.
+SAG_FRACTION = 0.01
+# Longest free flight followed (s); a particle still flying after it has left for good.
+MAX_FLIGHT_S = 10.0
+
+
+class Unstable(Exception):
+    """The integration left the physical regime (NaN, huge overlap, through the wall)."""
+
+
+def fail(message, code):
+    print("deposit.py: error: %s" % message, flush=True)
+    sys.exit(code)
+
+
+def read_arguments(argv):
+    """Output directory and parameter values from the command line, or the yade-batch table."""
+    out, given = None, {}
+    args = list(argv[1:])
+    while args:
+        arg = args.pop(0)
+        if arg == "--out":
+            if not args:
+                raise schema.ParamError("--out needs a directory")
+            out = args.pop(0)
+        elif arg.startswith("--out="):
+            out = arg[len("--out="):]
+        else:
+            name, value = schema.parse_assignment(arg)
+            given[name] = value
+    if utils.runningInBatch():
+        utils.readParamsFromTable(noTableOk=True, unknownOk=False, **schema.defaults())
+        from yade.params import table
+        given.update({name: getattr(table, name) for name in schema.PARAMS})
+        if out is None:
+            stem = os.path.splitext(os.path.basename(os.environ["YADE_BATCH"].split(":")[0]))[0]
+            out = os.path.join("runs", stem, O.tags["description"])
+    params = schema.resolve(given)
+    if out is None:
+        out = "deposit-%s-seed%d" % (params["scene"], params["seed"])
+    return params, out
+
+
+class Deposit:
+    """One deposit run: the scene, the feed, the domain, the stop criteria."""
+
+    def __init__(self, params):
+        self.p = params
+        self.rng = random.Random(params["seed"])
+        self.r_min = 0.5 * params["d_min"]
+        self.r_max = 0.5 * params["d_max"]
+        self.ke_in = 0.5 * feed.mean_particle_mass(params) * params["inlet_speed"] ** 2
+        self.counts = {"fed": 0, "inserted": 0, "skipped_missing": 0, "removed_rebound": 0,
+                       "removed_missed": 0, "fast_forwarded": 0}
+        self.born = {}  # body id -> iteration it entered at
+        self.ids = []  # sphere body ids in the domain, in insertion order
+        self.next_feed_time = 0.0
+        self.build()
+
+    # --- the scene -------------------------------------------------------------------------
+    def build(self):
+        p = self.p
+        O.reset()
+        self.particle_mat, self.target_mat = physics.make_materials(p)
+        O.materials.append(self.particle_mat)
+        O.materials.append(self.target_mat)
+        self.inlet = feed.Inlet(p, self.far_distance())
+        if p["scene"] == "tube":
+            self.target, self.facet_ids = targets.build_tube(
+                p, self.target_mat, self.r_min, self.inlet.flow, sector_only=p["lean"])
+        else:
+            self.target, self.facet_ids = targets.build_plate(
+                p, self.target_mat, self.inlet.flow, self.inlet.cross)
+        # Upstream coordinates (along -flow, 0 at the target centre) of the domain's downstream
+        # plane and of the target's front.
+        if p["scene"] == "tube":
+            self.low_s, self.target_front = 0.0, self.target["radius"]
+        else:
+            self.low_s, self.target_front = -p["d_max"], 0.0
+        ig2, ip2, law2 = physics.contact_functors(p, self.particle_mat, self.target_mat)
+        O.engines = [
+            ForceResetter(),
+            InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Facet_Aabb()],
+                                  verletDist=0.2 * self.r_min),
+            InteractionLoop(ig2, ip2, law2),
+            NewtonIntegrator(damping=0.0, gravity=tuple(self.inlet.gravity)),
+        ]
+        O.dt = physics.time_step(p, self.r_min)
+        # A chunk of steps between feed/removal checks: at most one feed interval, the time a
+        # particle needs to fly one smallest radius, and two Hertz contact times of a mean
+        # particle, so a check follows each impact closely.
+        chunk_time = min(1.0 / p["feed_rate"], self.r_min / p["inlet_speed"],
+                         2.0 * physics.hertz_contact_time(p))
+        self.chunk_steps = max(1, int(round(chunk_time / O.dt)))
+
+    def far_distance(self):
+        """Distance of the inlet plane upstream of the target centre (m): beyond the target and
+        a generous estimate of the deposit's thickness (solid fraction 0.4 over half the inlet)."""
+        p = self.p
+        volume = p["n_particles"] * feed.mean_particle_mass(p) / p["density"]
+        if p["scene"] == "tube":
+            reach, width = 0.5 * p["tube_diameter"], 0.5 * p["tube_diameter"]
+        else:
+            reach, width = 0.0, p["plate_width"]
+        thickness = volume / (0.4 * width * p["section_length"])
+        return reach + thickness + 10.0 * p["d_max"]
+
+    # --- feed --------------------------------------------------------------------------------
+    def positions(self):
+        """Centres (n, 3), velocities (n, 3), radii (n,) of the spheres in the domain."""
+        n = len(self.ids)
+        pos, vel, rad = np.empty((n, 3)), np.empty((n, 3)), np.empty(n)
+        for k, i in enumerate(self.ids):
+            b = O.bodies[i]
+            pos[k] = b.state.pos
+            vel[k] = b.state.vel
+            rad[k] = b.shape.radius
+        return pos, vel, rad
+
+    def chord_hit(self, centres, radii):
+        """Function (point, unit direction, reach) -> distance to the first obstacle: the given
+        spheres or the target."""
+        t = self.target
+
+        def hit(point, direction, reach):
+            d = feed.ray_hit_spheres(point, direction, reach, centres, radii)
+            if t["type"] == "tube":
+                return min(d, feed.ray_hit_tube(point, direction, reach, t["radius"], t["x_range"]))
+            return min(d, feed.ray_hit_plate(point, direction, reach, np.array(t["point"]),
+                                             np.array(t["normal"]), np.array(t["in_plane_axes"]),
+                                             t["half_extents"]))
+        return hit
+
+    def flight_time_left(self, pos, vel):
+        """Time (s) until a free particle crosses the downstream plane of the domain, at most
+        MAX_FLIGHT_S."""
+        inlet = self.inlet
+        c = float(inlet.upstream(pos[None, :])[0]) - self.low_s  # height above the plane
+        b = -float(vel @ inlet.flow)                             # upstream speed
+        a = 0.5 * float(inlet.gravity @ -inlet.flow)             # half upstream acceleration
+        if a < 0.0:
+            t = (-b - math.sqrt(b * b - 4.0 * a * c)) / (2.0 * a)
+        elif a == 0.0 and b < 0.0:
+            t = -c / b
+        else:  # nothing brings it back downstream
+            t = math.inf
+        return min(t, MAX_FLIGHT_S)
+
+    def safe_flight_time(self, pos, vel, radius, centres, radii):
+        """Time (s) the particle can fly freely on its parabola and stay clear of every obstacle;
+        inf if it leaves the domain without touching anything."""
+        front = self.target_front
+        if len(radii):
+            front = max(front, float(np.max(self.inlet.upstream(centres) + radii)))
+        return feed.parabola_first_hit(
+            np.asarray(pos, dtype=float), np.asarray(vel, dtype=float), self.inlet.gravity, radius,
+            self.chord_hit(centres, radii), front, -self.inlet.flow,
+            self.flight_time_left(np.asarray(pos, dtype=float), np.asarray(vel, dtype=float)),
+            sag_m=SAG_FRACTION * self.r_min)
+
+    def add_sphere(self, pos, vel, radius, ang_vel=(0.0, 0.0, 0.0)):
+        body = utils.sphere(tuple(pos), radius, material=self.particle_mat)
+        body.state.vel = tuple(vel)
+        body.state.angVel = tuple(ang_vel)
+        self.ids.append(O.bodies.append(body))
+        self.born[self.ids[-1]] = O.iter
+
+    def feed(self, centres, radii, quiet):
+        """Insert the particles due now, as long as fewer than n_particles are present.
+
+        Straightforward scene: at the feed rate, on the inlet plane. Lean: one particle as soon
+        as the previous impacts have died out (``quiet``) or the feed interval has passed, placed
+        on its exact parabola just before its first possible contact (impacts of a dilute flow
+        are isolated, so their order, not their timing, is what the deposit remembers).
+        """
+        p, inlet = self.p, self.inlet
+        due = O.time >= self.next_feed_time or (p["lean"] and quiet)
+        while due and len(self.ids) < p["n_particles"]:
+            state = self.rng.getstate()
+            radius = 0.5 * feed.sample_diameters(self.rng, p, 1)[0]
+            p0 = inlet.start_point(self.rng)
+            v0 = inlet.speed * inlet.flow
+            t = 0.0
+            if p["lean"]:
+                t = self.safe_flight_time(p0, v0, radius, centres, radii)
+                if t == math.inf:  # flies past everything: never integrated
+                    self.counts["fed"] += 1
+                    self.counts["skipped_missing"] += 1
+                    continue
+                if t == 0.0:
+                    raise Unstable("the deposit has grown up to the inlet plane "
+                                   "(%.3g m upstream of the target)" % inlet.far_distance)
+            pos, vel = inlet.state_at(p0, t)
+            if feed.overlaps(pos, radius, centres, radii):
+                self.rng.setstate(state)  # the same particle tries again after the next chunk
+                return
+            self.add_sphere(pos, vel, radius)
+            centres = np.vstack([centres, pos])
+            radii = np.append(radii, radius)
+            self.counts["fed"] += 1
+            self.counts["inserted"] += 1
+            if p["lean"]:
+                self.next_feed_time = O.time + 1.0 / p["feed_rate"]
+                return
+            self.next_feed_time += 1.0 / p["feed_rate"]
+            due = O.time >= self.next_feed_time
+
+    # --- domain ------------------------------------------------------------------------------
+    def in_contact(self, body_id):
+        return any(i.isReal for i in O.bodies[body_id].intrs())
+
+    def remove(self, k, vel):
+        O.bodies.erase(self.ids[k])
+        rebound = -float(vel[k] @ self.inlet.flow) > 0.0
+        self.counts["removed_rebound" if rebound else "removed_missed"] += 1
+
+    def update_domain(self, pos, vel, rad):
+        """Remove free particles that left the domain; with ``lean``, move every other free
+        particle along its parabola to just before its next possible contact.
+
+        The domain: downstream up to the plane through the tube's axis (the plate's face), across
+        the flow the inlet's width and along x the section, each widened by d_max; upstream it is
+        open (gravity brings a rebounding particle back unless it drifts out sideways).
+        Returns the arrays of the particles kept.
+        """
+        if len(self.ids) == 0:
+            return pos, vel, rad
+        inlet = self.inlet
+        s = inlet.upstream(pos)
+        cross = pos @ inlet.cross
+        outside = (s < self.low_s) | (np.abs(cross) > 0.5 * inlet.width + inlet.margin) | \
+                  (pos[:, 0] < -inlet.margin) | (pos[:, 0] > inlet.length + inlet.margin)
+        moving = np.einsum("ij,ij->i", vel, vel) > (MOVING_FRACTION * inlet.speed) ** 2
+        keep = np.ones(len(self.ids), dtype=bool)
+        moved = []
+        for k in np.flatnonzero(outside | (moving if self.p["lean"] else False)):
+            if self.in_contact(self.ids[k]) or O.iter - self.born[self.ids[k]] < 2 * self.chunk_steps:
+                continue
+            if outside[k]:
+                self.remove(k, vel)
+                keep[k] = False
+                continue
+            others = np.ones(len(self.ids), dtype=bool)
+            others[k] = False
+            others &= keep
+            t = self.safe_flight_time(pos[k], vel[k], rad[k], pos[others], rad[others])
+            if t == math.inf:
+                self.remove(k, vel)
+                keep[k] = False
+            elif t > 2.0 * self.chunk_steps * O.dt:
+                new_pos = pos[k] + vel[k] * t + 0.5 * inlet.gravity * t * t
+                new_vel = vel[k] + inlet.gravity * t
+                ang_vel = O.bodies[self.ids[k]].state.angVel
+                O.bodies.erase(self.ids[k])
+                keep[k] = False
+                moved.append((new_pos, new_vel, rad[k], ang_vel))
+                self.counts["fast_forwarded"] += 1
+        if not keep.all():
+            self.ids = [i for i, k in zip(self.ids, keep) if k]
+            pos, vel, rad = pos[keep], vel[keep], rad[keep]
+        for new_pos, new_vel, radius, ang_vel in moved:
+            self.add_sphere(new_pos, new_vel, radius, ang_vel)
+            pos, vel = np.vstack([pos, new_pos]), np.vstack([vel, new_vel])
+            rad = np.append(rad, radius)
+        return pos, vel, rad
+
+    def check_stable(self, pos, rad):
+        if not np.all(np.isfinite(pos)):
+            raise Unstable("a particle position became NaN/inf at t=%.4g s" % O.time)
+        t = self.target
+        if t["type"] == "tube":
+            inside = np.hypot(pos[:, 1], pos[:, 2]) < t["radius"] - rad
+        else:
+            inside = (pos - np.array(t["point"])) @ np.array(t["normal"]) < -rad
+            inside &= np.all(np.abs((pos - np.array(t["point"])) @ np.array(t["in_plane_axes"]).T)
+                             < np.array(t["half_extents"]), axis=1)
+        if np.any(inside):
+            raise Unstable("%d particle(s) passed through the target wall at t=%.4g s"
+                           % (int(inside.sum()), O.time))
+
+    # --- contacts ----------------------------------------------------------------------------
+    def contact_statistics(self):
+        """Mean coordination number (sphere-sphere contacts only), wall contacts, and the largest
+        overlap as a fraction of the smaller sphere radius."""
+        sphere_ids = set(self.ids)
+        pair_contacts, wall_contacts, worst = 0, 0, 0.0
+        for i in O.interactions:
+            if not i.isReal:
+                continue
+            a, b = i.id1 in sphere_ids, i.id2 in sphere_ids
+            r = min(O.bodies[j].shape.radius for j in (i.id1, i.id2) if j in sphere_ids)
+            worst = max(worst, i.geom.penetrationDepth / r)
+            if a and b:
+                pair_contacts += 1
+            else:
+                wall_contacts += 1
+        n = max(1, len(self.ids))
+        return {"coordination_number": 2.0 * pair_contacts / n, "sphere_contacts": pair_contacts,
+                "wall_contacts": wall_contacts, "max_overlap_over_radius": worst}
+
+    def translational_energy(self, vel):
+        """Kinetic energy of the particles' centres (J). The rest criterion uses it: the rolling
+        spring of YADE's Mindlin law has no damping, so a resting particle keeps a tiny rotational
+        oscillation (amplitude ~ cap / krot, 1e-5 rad) that moves no centre."""
+        masses = np.array([O.bodies[i].state.mass for i in self.ids])
+        return 0.5 * float(np.sum(masses * np.einsum("ij,ij->i", vel, vel))) if len(masses) else 0.0
+
+    # --- the run -----------------------------------------------------------------------------
+    def run(self):
+        p = self.p
+        start = last_print = time.time()
+        pos, vel, rad = self.positions()
+        stop = None
+        while stop is None:
+            kinetic = self.translational_energy(vel)
+            self.feed(pos, rad, quiet=kinetic < FEED_KE_FRACTION * self.ke_in)
+            O.run(self.chunk_steps, True)
+            physics.cap_rolling_moments(p, O.interactions, O.bodies)
+            pos, vel, rad = self.positions()
+            self.check_stable(pos, rad)
+            pos, vel, rad = self.update_domain(pos, vel, rad)
+            if len(self.ids) >= p["n_particles"] and \
+                    self.translational_energy(vel) < \
+                    p["rest_ke_fraction"] * self.ke_in * len(self.ids):
+                stop = "rest"
+            elif self.counts["fed"] >= p["max_feed_factor"] * p["n_particles"]:
+                stop = "feed_limit"
+            elif O.time >= p["max_sim_time"]:
+                stop = "sim_time_limit"
+            elif time.time() - start >= p["max_wall_time"]:
+                stop = "wall_time_limit"
+            now = time.time()
+            if now - last_print >= PROGRESS_EVERY_S:
+                last_print = now
+                self.progress(now - start)
+        stats = self.contact_statistics()
+        if stats["max_overlap_over_radius"] > UNSTABLE_OVERLAP:
+            raise Unstable("largest overlap %.3g of a radius" % stats["max_overlap_over_radius"])
+        return stop, time.time() - start, stats
+
+    def progress(self, wall):
+        done = len(self.ids)
+        rate = done / wall if wall > 0 else 0.0
+        eta = (self.p["n_particles"] - done) / rate if rate > 0 else float("nan")
+        print("[deposit] %d/%d in the domain  fed %d  t_sim %.4g s  wall %.0f s  ETA %.0f s"
+              % (done, self.p["n_particles"], self.counts["fed"], O.time, wall, eta), flush=True)
+
+    # --- output ------------------------------------------------------------------------------
+    def write(self, out, stop, wall, stats):
+        p = self.p
+        spheres = []
+        for i in self.ids:
+            b = O.bodies[i]
+            x, y, z = b.state.pos
+            spheres.append((x, y, z, b.shape.radius))
+        partial = out.rstrip("/") + ".partial"
+        if os.path.exists(partial):
+            shutil.rmtree(partial)
+        os.makedirs(partial)
+        export.write_packing_csv(os.path.join(partial, "packing.csv"), spheres)
+        if p["vtk"]:
+            export.write_spheres_vtk(os.path.join(partial, "deposit.vtk"), spheres)
+            triangles = [[tuple(O.bodies[f].state.pos + O.bodies[f].state.ori * v)
+                          for v in O.bodies[f].shape.vertices] for f in self.facet_ids]
+            export.write_facets_vtk(os.path.join(partial, "target.vtk"), triangles)
+        counts = dict(self.counts, deposited=len(spheres))
+        scene = {
+            "complete": stop == "rest",
+            "stop_reason": stop,
+            "params": p,
+            "seed": p["seed"],
+            "target": self.target,
+            "counts": counts,
+            "capture_efficiency": len(spheres) / counts["fed"] if counts["fed"] else 0.0,
+            "dt": O.dt,
+            "steps": O.iter,
+            "sim_time_s": O.time,
+            "wall_time_s": wall,
+            "yade_version": version,
+            "model_beta": physics.model_beta(p),
+            "yade_betan": physics.model_beta(p) / math.sqrt(physics.TANGENT_OVER_SECANT),
+            "inlet": {"far_distance_m": self.inlet.far_distance, "width_m": self.inlet.width,
+                      "flow_dir": list(self.inlet.flow), "speed_m_s": p["inlet_speed"]},
+            "contacts": stats,
+            "ke_in_J": self.ke_in,
+            "kinetic_energy_J": utils.kineticEnergy(),
+            "translational_kinetic_energy_J": self.translational_energy(self.positions()[1]),
+            "coordinates": "x tube axis, z up, gravity -z; SI units",
+        }
+        export.write_json(os.path.join(partial, "scene.json"), scene)
+        if os.path.isdir(out) and not os.listdir(out):
+            os.rmdir(out)
+        os.replace(partial, out)
+
+
+def main():
+    try:
+        params, out = read_arguments(sys.argv)
+    except schema.ParamError as exc:
+        fail(str(exc), EXIT_BAD_INPUT)
+    if os.path.exists(out) and (not os.path.isdir(out) or os.listdir(out)):
+        fail("output directory %s exists and is not empty" % out, EXIT_BAD_INPUT)
+    deposit = Deposit(params)
+    print("[deposit] scene=%s n_particles=%d seed=%d dt=%.4g s, %d steps per check"
+          % (params["scene"], params["n_particles"], params["seed"], O.dt, deposit.chunk_steps),
+          flush=True)
+    try:
+        stop, wall, stats = deposit.run()
+    except Unstable as exc:
+        fail("numerically unstable: %s; no packing written" % exc, EXIT_UNSTABLE)
+    deposit.write(out, stop, wall, stats)
+    deposit.progress(wall)
+    print("[deposit] stop: %s; %d deposited of %d fed; wrote %s"
+          % (stop, len(deposit.ids), deposit.counts["fed"], out), flush=True)
+    sys.exit(0 if stop == "rest" else EXIT_INCOMPLETE)
+
+
+main()
