@@ -17,12 +17,13 @@ from fouling.errors import UserError
 # and returns the exit code.
 COMMAND_MODULES = [
     "fouling.commands.params",
+    "fouling.commands.deposit",
     "fouling.commands.study",
     "fouling.commands.slice",
     "fouling.commands.analyze",
+    "fouling.commands.fd",
     "fouling.commands.contact",
     "fouling.commands.validate",
-    "fouling.commands.fd",
 ]
 
 

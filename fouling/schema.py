@@ -12,7 +12,7 @@ import ast
 import math
 from dataclasses import dataclass
 
-DEFAULT_RESTITUTION = 0.5
+DEFAULT_RESTITUTION = 0.1
 
 
 class ParamError(ValueError):
@@ -55,7 +55,7 @@ def _p(name, kind, unit, default, help, group, **limits):
 _PARAMS = [
     # --- scene and run control ---
     _p("scene", str, "-", "tube", "target the particles are fed onto: a horizontal facet tube "
-       "(axis along x) or a horizontal plate facing the flow", "scene", choices=("tube", "plate")),
+       "(axis along x) or a plate facing the flow", "scene", choices=("tube", "plate")),
     _p("n_particles", int, "-", 1000, "particles to deposit (the feed runs until this many rest "
        "on the target)", "scene", lo=1, hi=10_000_000),
     _p("seed", int, "-", 1, "seed of the particle feed (sizes, positions); the same seed gives a "
@@ -86,10 +86,12 @@ _PARAMS = [
        lo=0.0, hi=1.0, lo_open=True),
     _p("beta", float, "-", None, "model damping ratio beta of eta_n = 2 beta sqrt(m* k_n sqrt(delta)) "
        "(secant Hertz stiffness); instead of restitution", "particles", lo=0.0, hi=10.0),
-    _p("surface_energy", float, "J/m^2", 0.0, "DMT adhesion surface energy gamma (0 = no adhesion, "
-       "the model); pull-off force 4 pi gamma R*", "particles", lo=0.0, hi=10.0),
-    _p("rolling_resistance", float, "-", 0.0, "rolling-resistance coefficient: the rolling moment is "
-       "capped at this times R*|Fn| (0 = off, the model)", "particles", lo=0.0, hi=1.0),
+    _p("surface_energy", float, "J/m^2", 1.0, "DMT adhesion surface energy gamma, pull-off force "
+       "4 pi gamma R*; 0 = no adhesion (the original model, which captures almost nothing on a "
+       "tube: docs/deposition.md)", "particles", lo=0.0, hi=10.0),
+    _p("rolling_resistance", float, "-", 0.2, "rolling-resistance coefficient (stands for the "
+       "particles' irregular shape): the rolling moment is capped at this times R* |Fn|; "
+       "0 = perfect spheres", "particles", lo=0.0, hi=1.0),
     _p("stiffness_scale", float, "-", 1.0, "E_simulated / E_real applied to particles and target: "
        "<1 softens contacts for a larger time step (error measured by the benchmarks)",
        "particles", lo=1e-4, hi=1.0, lo_open=False),
@@ -108,23 +110,29 @@ _PARAMS = [
     _p("plate_width", float, "m", 4e-3, "width of the plate across the flow (along y)", "target",
        lo=1e-5, hi=0.2),
     # --- flow ---
-    _p("inlet_speed", float, "m/s", 10.0, "particle speed at the inlet (flue gas 5-15 m/s)",
-       "flow", lo=0.0, hi=200.0, lo_open=True),
+    _p("inlet_speed", float, "m/s", 2.0, "particle speed at the inlet, i.e. the impact speed "
+       "(the gas runs at 5-15 m/s; particles decelerate towards the stagnation point, and above "
+       "~5 m/s almost none stick: docs/deposition.md)", "flow", lo=0.0, hi=200.0, lo_open=True),
     _p("inlet_angle_deg", float, "deg", 0.0, "angle of the flow from straight down, tilted towards "
        "+y (0 = flow along gravity, 90 = horizontal cross-flow)", "flow", lo=0.0, hi=90.0),
     _p("gravity", float, "m/s^2", 9.81, "gravitational acceleration, along -z", "flow",
        lo=0.0, hi=1000.0),
-    _p("feed_rate", float, "1/s", 2.0e5, "particles entering per second of simulated time "
-       "(spread uniformly over the inlet)", "flow", lo=1.0, hi=1e9),
+    _p("feed_rate", float, "1/s", 5.0e6, "particles entering per second of simulated time, spread "
+       "uniformly over the inlet (with lean, also sooner: as soon as the last impact is over)",
+       "flow", lo=1.0, hi=1e9),
     # --- numerics and stop ---
     _p("dt_fraction", float, "-", 0.2, "time step as a fraction of the P-wave step "
        "r_min / sqrt(E_sim / rho) of the smallest particle", "numerics",
        lo=0.0, hi=1.0, lo_open=True, hi_open=True),
-    _p("rest_ke_fraction", float, "-", 1e-4, "rest criterion: the deposit is at rest when the total "
-       "kinetic energy is below this fraction of one mean particle's inlet kinetic energy",
+    _p("rest_ke_fraction", float, "-", 1e-4, "rest criterion: the deposit is at rest when the mean "
+       "translational kinetic energy per particle is below this fraction of a mean particle's "
+       "inlet kinetic energy (1e-4: mean speed ~1% of the inlet speed)",
        "numerics", lo=0.0, hi=1.0, lo_open=True),
     _p("max_sim_time", float, "s", 1.0, "simulated time limit (the run stops and says so)",
        "numerics", lo=0.0, lo_open=True),
+    _p("max_feed_factor", float, "-", 50.0, "feed limit: stop (stop_reason feed_limit) once this "
+       "many times n_particles have been fed, when the target captures too little",
+       "numerics", lo=1.0, hi=1e6),
     _p("max_wall_time", float, "s", 3600.0, "wall-clock limit (the run stops and says so)",
        "numerics", lo=0.0, lo_open=True),
     _p("vtk", bool, "-", True, "write deposit.vtk (spheres) and target.vtk for ParaView", "output"),

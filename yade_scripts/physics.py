@@ -134,6 +134,33 @@ def contact_functors(params, particle_mat, target_mat):
     return ig2, [ip2], [law2]
 
 
+def cap_rolling_moments(params, interactions, bodies):
+    """Set on every contact the model's rolling-moment cap, eta R* times the Hertz normal force.
+
+    YADE's Mindlin law caps the rolling moment at maxBendPl |Fn| with maxBendPl = eta (refR1 +
+    refR2)/2 and Fn the NET normal force. Two things break the model there: with
+    ``hertzian=True`` a facet's reference radius is huge, so on the target the cap never acts,
+    and with adhesion the net force of a resting contact is near zero, so neither does the cap
+    (measured: adhesive particles kept rolling round the tube). Coulomb slip in the same law uses
+    |Fn| + F_adhesion (Thornton 1991); the cap is made to do the same, by rescaling maxBendPl
+    from each contact's current forces. Call it between runs of the engines: the cap then lags
+    the force by at most one check.
+    """
+    eta = params["rolling_resistance"]
+    if eta == 0.0:
+        return
+    for i in interactions:
+        if not i.isReal:
+            continue
+        radii = [bodies[j].shape.radius for j in (i.id1, i.id2)
+                 if hasattr(bodies[j].shape, "radius")]
+        r_star = radii[0] if len(radii) == 1 else radii[0] * radii[1] / (radii[0] + radii[1])
+        net = i.phys.normalForce.norm()
+        adhesion = i.phys.adhesionForce if params["surface_energy"] > 0.0 else 0.0
+        # floor of the net force: a contact exactly at the pull-off point keeps a finite cap
+        i.phys.maxBendPl = eta * r_star * (net + adhesion) / max(net, 1e-3 * adhesion, 1e-300)
+
+
 def rolling_stiffness(params):
     """Rolling stiffness krot (N m/rad) for the elastic part of rolling resistance.
 
@@ -148,6 +175,15 @@ def rolling_stiffness(params):
     m_star = 0.5 * params["density"] * 4.0 / 3.0 * math.pi * r ** 3
     overlap = (1.25 * m_star * params["inlet_speed"] ** 2 / kno) ** 0.4
     return TANGENT_OVER_SECANT * kno * math.sqrt(overlap) * r ** 2
+
+
+def hertz_contact_time(params):
+    """Elastic Hertz contact time (s) of two mean-size particles meeting at the inlet speed:
+    2.87 (m*^2 / (R* E*^2 v))^(1/5)."""
+    r = 0.25 * (params["d_min"] + params["d_max"])
+    e_star = params["young"] * params["stiffness_scale"] / (2.0 * (1.0 - params["poisson"] ** 2))
+    m_star = 0.5 * params["density"] * 4.0 / 3.0 * math.pi * r ** 3
+    return 2.87 * (m_star ** 2 / (0.5 * r * e_star ** 2 * params["inlet_speed"])) ** 0.2
 
 
 def p_wave_time_step(radius_m, young_pa, density):
