@@ -2,6 +2,7 @@
 
 import csv
 import functools
+import json
 import os
 import re
 import subprocess
@@ -9,6 +10,7 @@ import sys
 
 import numpy as np
 import pytest
+from scipy import stats
 
 import study_doubles
 from fouling import cli
@@ -56,7 +58,7 @@ def test_summary_has_one_line_per_row_in_table_order_with_status(study):
     assert [r["status"] for r in table] == STATUSES
     assert table[0]["scene"] == "tube" and table[0]["restitution"] == "0.2"
     with open(os.path.join(out, "rows", "tube_e2_s1", "analysis.json")) as f:
-        analysis = __import__("json").load(f)
+        analysis = json.load(f)
     assert float(table[0]["porosity"]) == analysis["porosity"]  # repr round-trips exactly
     assert float(table[0]["fd_pore_contour_ci95_lo"]) == analysis["fd_pore_contour"]["ci95"][0]
     assert table[10]["porosity"] == "" and "stand-in failure" in table[10]["message"]
@@ -111,7 +113,6 @@ def test_weighted_slope_matches_numpy_polyfit_with_scaled_covariance():
     y = 1.7 - 0.6 * x + rng.normal(0, sigma)
     fit = weighted_slope(x, y, sigma)
     coef, cov = np.polyfit(x, y, 1, w=1 / sigma, cov=True)
-    from scipy import stats
     half = stats.t.ppf(0.975, x.size - 2) * np.sqrt(cov[0, 0])
     # two implementations of the same closed form: equal to rounding
     assert fit["slope"] == pytest.approx(coef[0], rel=1e-10)
@@ -227,7 +228,7 @@ def test_study_with_the_real_analysis_summarises_each_rows_analysis_json(tmp_pat
         table = list(csv.DictReader(f))
     for row in table:
         with open(out / "rows" / row["description"] / "analysis.json") as f:
-            analysis = __import__("json").load(f)
+            analysis = json.load(f)
         assert float(row["porosity"]) == analysis["porosity"]
         assert float(row["fd_pore_contour"]) == analysis["fd_pore_contour"]["dimension"]
         assert float(row["coordination_number"]) == analysis["coordination_number"]
