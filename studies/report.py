@@ -444,6 +444,10 @@ def write_report(out_dir, records, title="study"):
              "<p>%d rows: %s. Each row is one YADE deposit (rows/&lt;row&gt;/), analysed on its "
              "planar sections; numbers are in summary.csv.</p>"
              % (len(records), ", ".join("%d %s" % (n, s) for s, n in statuses.most_common()))]
+    if statuses[STATUS_INCOMPLETE]:
+        parts.append("<p>%d rows stopped at a time or feed limit before the deposit came to rest "
+                     "(status incomplete): what had deposited is analysed and plotted with the "
+                     "others.</p>" % statuses[STATUS_INCOMPLETE])
     if not good:
         parts.append("<p><b>No row has an analysed deposit yet: nothing to plot.</b></p>")
     else:
