@@ -13,9 +13,10 @@ def register(sub):
                     "Started again, it skips the rows already finished. Exit code 0 when every "
                     "row succeeded, 1 otherwise.")
     p.add_argument("table", metavar="TABLE", help="parameter table, e.g. studies/demo.table")
-    p.add_argument("--jobs", "-j", type=int, default=None,
-                   help="local backend: rows run at once, one YADE process of one thread each "
-                        "(default: the number of cores)")
+    p.add_argument("--jobs", "-j", type=int, default=None, metavar="N",
+                   help="local backend: rows run at once, each one YADE process of one thread "
+                        "unless the table's !THREADS column says otherwise (default: the number "
+                        "of cores)")
     p.add_argument("--out", metavar="DIR", default=None,
                    help="study directory (default runs/<table name without extension>)")
     p.add_argument("--backend", choices=("local", "dask"), default="local",
