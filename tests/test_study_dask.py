@@ -27,7 +27,8 @@ def cluster(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("dask")
     scheduler_file, log = str(tmp / "scheduler.json"), str(tmp / "exec.log")
     # the workers import the stand-ins from tests/ and log executions where the test reads them
-    env = dict(os.environ, PYTHONPATH=TESTS, STUDY_TEST_LOG=log, STUDY_TEST_RUN="dask",
+    path = os.pathsep.join([TESTS] + [p for p in [os.environ.get("PYTHONPATH")] if p])
+    env = dict(os.environ, PYTHONPATH=path, STUDY_TEST_LOG=log, STUDY_TEST_RUN="dask",
                STUDY_TEST_SLEEP="0.5")
     common = ["--no-dashboard"]
     procs = [subprocess.Popen([DASK, "scheduler", "--host", "127.0.0.1", "--port", "0",
