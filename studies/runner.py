@@ -349,6 +349,17 @@ def _publish(staging, final):
     return True
 
 
+def _relocate_analysis(staging, final):
+    """Point analysis.json's ``run_dir`` (the folder it analysed) at the row's final folder."""
+    path = os.path.join(staging, "analysis.json")
+    if not os.path.isfile(path):
+        return
+    analysis = read_json(path)
+    if analysis.get("run_dir") == os.path.abspath(staging):
+        analysis["run_dir"] = os.path.abspath(final)
+        write_atomic(path, json.dumps(analysis, indent=1, allow_nan=False) + "\n")
+
+
 def _cpu_seconds():
     """CPU time (user + system, s) of this process and its finished children (the YADE runs).
 
@@ -400,6 +411,7 @@ def execute_row(task):
     final = os.path.join(rows_dir(task.out_dir) if finished else failed_dir(task.out_dir),
                          task.description)
     record["message"] = record["message"].replace(staging, final)  # where the files will be
+    _relocate_analysis(staging, final)
     name = "row.json" if finished else "status.json"
     write_atomic(os.path.join(staging, name), json.dumps(record, indent=1, sort_keys=True))
     if finished:

@@ -232,5 +232,6 @@ def test_study_with_the_real_analysis_summarises_each_rows_analysis_json(tmp_pat
         assert float(row["porosity"]) == analysis["porosity"]
         assert float(row["fd_pore_contour"]) == analysis["fd_pore_contour"]["dimension"]
         assert float(row["coordination_number"]) == analysis["coordination_number"]
+        assert analysis["run_dir"] == str(out / "rows" / row["description"])
     figures = os.listdir(out / "figures")
     assert "deposit_3d_p1.png" in figures and "p1__section.png" in figures
