@@ -363,7 +363,8 @@ class Deposit:
         while stop is None:
             kinetic = self.translational_energy(vel)
             self.feed(pos, rad, quiet=kinetic < FEED_KE_FRACTION * self.ke_in)
-            O.run(self.chunk_steps, True)
+            for _ in range(self.chunk_steps):  # O.run(n, True) polls with ~40 ms sleeps
+                O.step()
             physics.cap_rolling_moments(p, O.interactions, O.bodies)
             pos, vel, rad = self.positions()
             self.check_stable(pos, rad)
