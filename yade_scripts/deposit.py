@@ -83,7 +83,7 @@ def read_arguments(argv):
         given.update({name: getattr(table, name) for name in schema.PARAMS})
         if out is None:
             stem = os.path.splitext(os.path.basename(os.environ["YADE_BATCH"].split(":")[0]))[0]
-            out = os.path.join("runs", stem, O.tags["description"])
+            out = os.path.join("runs", stem, O.tags["description"].strip("'\""))
     params = schema.resolve(given)
     if out is None:
         out = "deposit-%s-seed%d" % (params["scene"], params["seed"])
