@@ -24,7 +24,8 @@ the smaller sphere; the schema caps that fraction below 1, so the critical step 
 contact (several P-wave steps) cannot be reached through the schema and is bracketed by damping
 instead. Writes the records (JSON) and the stability map (PNG). Run:
 
-    .venv/bin/python benchmarks/stability.py [--quick] [--out-dir docs/performance]
+    cd benchmarks && ../.venv/bin/python stability.py [--quick] [--out-dir ../docs/performance]
+    (--replot ../docs/performance/stability.json redraws the map from the results)
 """
 
 import argparse
@@ -37,22 +38,24 @@ import tempfile
 import numpy as np
 
 from deposit_levers import log_axes, machine, save_figure, write_json_atomic
-from fouling.stability import critical_factor, elastic_overlap_ratio
+from fouling.stability import OVERLAP_LIMIT, critical_factor, elastic_overlap_ratio
 from validation.contact_suite import IMPACT_SCRIPT, YADE_TIMEOUT_S
 from validation.integrator import beta_for_restitution, dimensionless_restitution
 
 # Kinetic energy after / before above 1 + this is energy growth: the leapfrog's energy error of
 # an undamped Hertz impact is far smaller at every step tried (measured: max ratio in results).
 ENERGY_GROWTH_TOL = 0.01
-# Largest overlap, as a fraction of the smaller radius, that Hertz theory is used for here:
-# beyond ~5 % the contact radius is ~0.3 R and the half-space assumption fails.
-OVERLAP_LIMIT = 0.05
+# Largest overlap, as a fraction of the smaller radius, that Hertz theory is used for here
+# (fouling.stability.OVERLAP_LIMIT, where the reason is given).
+OVERLAP_LIMIT = OVERLAP_LIMIT
 # Absolute restitution error that counts as a wrong result: a fifth of the deposits' e = 0.1
 # (absolute, because the relative error of a restitution near 0 means nothing for capture).
 RESTITUTION_ABS_TOL = 0.02
 RADIUS_M = 25e-6
-# Restitutions tabulated with their beta for fouling.stability (plus beta = 10, the schema's cap).
-RESTITUTION_ROWS = (0.9, 0.5, 0.2, 0.1, 0.05, 0.02, 0.01, 0.005)
+# The damping rows of the dt-damping sweeps, as restitutions (1 = undamped); with beta = 10,
+# the schema's cap, they become fouling.stability's DAMPING_ROWS.
+RESTITUTION_ROWS = (1.0, 0.9, 0.5, 0.2, 0.1, 0.05, 0.02, 0.01, 0.005)
+MAX_BETA = 10.0
 CLASSES = ("stable", "overlap", "inaccurate", "no_separation", "energy_growth", "through", "nan")
 
 
@@ -124,7 +127,9 @@ def sweeps(quick):
     """The stress cases: (sweep name, contact parameters) pairs."""
     base = {"case": "sphere-wall", "radius": RADIUS_M, "friction": 0.4}
     dts = (0.05, 0.2, 0.5, 0.9) if quick else (0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 0.9, 0.99)
-    betas = (0.0, 1.39, 5.0, 10.0) if quick else (0.0, 0.5, 1.39, 2.5, 4.0, 6.0, 8.0, 10.0)
+    betas = [beta for _, beta in damping_rows()]
+    if quick:
+        betas = betas[::3]  # the last row is MAX_BETA
     cases = []
     for speed in ((2.0,) if quick else (2.0, 100.0)):
         for beta in betas:
@@ -171,11 +176,11 @@ def plot_map(records, rule_c, path):
         eps = wall_overlap_ratio(rows[0]["contact"])
         ax.plot(beta, [rule_c * critical_factor(b) / eps ** 0.25 for b in beta], "k--", lw=1,
                 label="measured onset %.3g" % rule_c)
-        ax.set_ylim(0, 1.05)
+        ax.set_ylim(0, 1.3)  # headroom above dt_fraction 1 for the legend
         ax.set_xlabel("damping ratio beta (model, secant); z = beta/sqrt(1.5)")
         ax.set_ylabel("dt_fraction (of the P-wave step)")
         ax.set_title("sphere-wall, %s m/s, no gravity" % group.split("_")[-1][:-2], fontsize=10)
-        ax.legend(fontsize=7, loc="upper right")
+        ax.legend(fontsize=7, loc="upper center", ncol=3)
     ax = axes[-1]
     rows = [r for r in records if r["sweep"] == "speed_stiffness"]
     for cls in CLASSES:
@@ -207,6 +212,26 @@ def onset_measure(contact):
             / critical_factor(contact["beta"]))
 
 
+def damping_rows():
+    """(restitution, beta) of the dt-damping sweeps, least damped first, ending at MAX_BETA."""
+    rows = [(e, beta_for_restitution(e)) for e in RESTITUTION_ROWS]
+    return rows + [(dimensionless_restitution(MAX_BETA), MAX_BETA)]
+
+
+def overlap_factors(records):
+    """Measured peak overlap over the elastic Hertz estimate, per damping ratio beta.
+
+    Taken at the smallest dt_fraction of each dt-damping sweep; the map holds it for 2 and
+    100 m/s, so a reader sees that it does not depend on speed (the model's impact is
+    dimensionless: Hertz scaling with one damping ratio)."""
+    out = {}
+    for r in records:
+        if r["sweep"].startswith("dt_damping") and r["contact"]["dt_fraction"] == 0.05:
+            out.setdefault(r["contact"]["beta"], []).append(
+                r["max_overlap_over_radius"] / wall_overlap_ratio(r["contact"]))
+    return out
+
+
 def derive_rule(records):
     """The onset of failure in the dt-damping sweeps, in units of ``onset_measure``.
 
@@ -226,7 +251,16 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="a coarser grid (~2 min)")
     parser.add_argument("--out-dir", default="docs/performance")
+    parser.add_argument("--replot", metavar="JSON", help="redraw the map from a results file "
+                        "this benchmark wrote (no runs), into --out-dir")
     args = parser.parse_args()
+    if args.replot:
+        with open(args.replot) as f:
+            done = json.load(f)
+        name = os.path.basename(args.replot).replace("stability", "stability-map")
+        plot_map(done["records"], done["rule"]["onset_min_unstable"],
+                 os.path.join(args.out_dir, name.replace(".json", ".png")))
+        return
     records = []
     with tempfile.TemporaryDirectory(prefix="stability-") as work:
         for sweep, contact in sweeps(args.quick):
@@ -243,8 +277,9 @@ def main():
               "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
               "machine": machine(), "energy_growth_tol": ENERGY_GROWTH_TOL,
               "overlap_limit": OVERLAP_LIMIT, "rule": rule,
-              "restitution_to_beta": [[e, beta_for_restitution(e)] for e in RESTITUTION_ROWS]
-              + [[dimensionless_restitution(10.0), 10.0]],
+              "damping_rows": [[e, beta, max(overlap_factors(records)[beta])]
+                               for e, beta in damping_rows()
+                               if beta in overlap_factors(records)],
               "records": records}
     write_json_atomic(os.path.join(args.out_dir, "stability%s.json" % suffix), result)
     plot_map(records, rule["onset_min_unstable"] or float("nan"),
