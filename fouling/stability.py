@@ -11,10 +11,15 @@ ratio and friction pushed far from the defaults. Two things went wrong there, an
 2. The time step of a strongly damped contact. The dashpot shortens the critical step of the
    contact oscillator by sqrt(1 + z^2) - z (z = YADE's damping ratio beta / sqrt(1.5)), and the
    contact stiffness at the peak overlap sets the undamped step, which in P-wave steps scales as
-   (overlap / R)^(-1/4). Near that step the restitution comes out several times too large.
+   (overlap / R)^(-1/4). Near that step the restitution comes out several times too large, and
+   beyond it the energy grows: 1.24 to 4.3 times the impact's energy at 100 m/s, beta >= 7.7,
+   dt_fraction >= 0.9. The rule is dt_fraction <= SAFETY * ONSET * (sqrt(1+z^2) - z) /
+   (overlap/R)^(1/4), with the overlap of the hardest impact (``worst_elastic_overlap_ratio``).
 
-Undamped and moderately damped contacts never failed: dt_fraction up to 0.99 (the schema's cap,
-``dt_fraction < 1``) kept the energy of an elastic impact within 0.3 % at 2 and 100 m/s.
+Undamped contacts never failed: dt_fraction up to 0.99 (the schema's cap, ``dt_fraction < 1``)
+kept the energy of an elastic impact within 0.3 % at 2 and 100 m/s; size ratios up to 20
+(200 um on 10 um) and friction 0-1 in 45-degree impacts failed nowhere either. Multi-contact
+stiffening in a dense deposit was not measured (SAFETY covers two simultaneous contacts).
 """
 
 import math
@@ -152,6 +157,7 @@ def check_stability(params):
     limit = max_dt_fraction(params)
     if params["dt_fraction"] > limit:
         raise ParamError("dt_fraction=%g is too large for this damping (beta %.3g) at "
-                         "inlet_speed=%g m/s: allowed dt_fraction <= %.3g"
+                         "inlet_speed=%g m/s: allowed dt_fraction <= %.3g (stability map: "
+                         "docs/performance.md)"
                          % (params["dt_fraction"], damping_beta(params), params["inlet_speed"],
                             limit))
