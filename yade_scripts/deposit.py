@@ -49,6 +49,11 @@ FEED_KE_FRACTION = 0.01
 MOVING_FRACTION = 1e-3
 # Chord sag of the parabola casts, of r_min: a particle enters ~3 sags before its contact.
 SAG_FRACTION = 0.01
+# Second rest test: no centre moved more than REST_DISPLACEMENT * r_min over the last
+# REST_WINDOW_CHUNKS checks. It catches deposits whose only motion is the undamped rolling
+# spring of YADE's Mindlin law rocking a particle in place (amplitude ~1e-10 m), which the
+# kinetic-energy test can take milliseconds of simulated time to pass.
+REST_WINDOW_CHUNKS, REST_DISPLACEMENT = 50, 1e-3
 # Longest free flight followed (s); a particle still flying after it has left for good.
 MAX_FLIGHT_S = 10.0
 
@@ -102,6 +107,7 @@ class Deposit:
         self.counts = {"fed": 0, "inserted": 0, "skipped_missing": 0, "removed_rebound": 0,
                        "removed_missed": 0, "fast_forwarded": 0}
         self.born = {}  # body id -> iteration it entered at
+        self.rest_by = None  # which rest test ended the run
         self.ids = []  # sphere body ids in the domain, in insertion order
         self.next_feed_time = 0.0
         self.build()
@@ -359,7 +365,7 @@ class Deposit:
         p = self.p
         start = last_print = time.time()
         pos, vel, rad = self.positions()
-        stop = None
+        stop, chunk, snapshot = None, 0, None
         while stop is None:
             kinetic = self.translational_energy(vel)
             self.feed(pos, rad, quiet=kinetic < FEED_KE_FRACTION * self.ke_in)
@@ -369,10 +375,17 @@ class Deposit:
             pos, vel, rad = self.positions()
             self.check_stable(pos, rad)
             pos, vel, rad = self.update_domain(pos, vel, rad)
+            chunk += 1
             if len(self.ids) >= p["n_particles"] and \
                     self.translational_energy(vel) < \
                     p["rest_ke_fraction"] * self.ke_in * len(self.ids):
-                stop = "rest"
+                stop, self.rest_by = "rest", "kinetic_energy"
+            elif len(self.ids) >= p["n_particles"] and chunk % REST_WINDOW_CHUNKS == 0:
+                if snapshot is not None and snapshot[0] == self.ids and \
+                        np.max(np.linalg.norm(pos - snapshot[1], axis=1)) < \
+                        REST_DISPLACEMENT * self.r_min:
+                    stop, self.rest_by = "rest", "displacement"
+                snapshot = (list(self.ids), pos.copy())
             elif self.counts["fed"] >= p["max_feed_factor"] * p["n_particles"]:
                 stop = "feed_limit"
             elif O.time >= p["max_sim_time"]:
@@ -417,6 +430,7 @@ class Deposit:
         scene = {
             "complete": stop == "rest",
             "stop_reason": stop,
+            "rest_by": self.rest_by,
             "params": p,
             "seed": p["seed"],
             "target": self.target,
