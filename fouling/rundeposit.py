@@ -12,7 +12,7 @@ import sys
 import tempfile
 from collections import deque
 
-from fouling import schema
+from fouling import schema, stability
 from fouling.errors import UserError
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -62,6 +62,7 @@ def run_deposit(params, out_dir, threads=1, force=False, progress=None):
         time or feed limit (its files are then written, scene.json saying complete=false).
     """
     params = schema.resolve(params)
+    stability.check_stability(params)
     if not isinstance(threads, int) or threads < 1:
         raise UserError("--threads=%r: allowed an integer >= 1" % (threads,))
     out_dir = os.path.abspath(out_dir)

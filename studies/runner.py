@@ -36,7 +36,7 @@ import time
 import traceback
 from dataclasses import dataclass
 
-from fouling import schema
+from fouling import schema, stability
 from fouling.errors import UserError
 
 THREAD_COLUMNS = ("!THREADS", "!OMP_NUM_THREADS")
@@ -151,6 +151,7 @@ def _parse_row(path, line, headings, cells):
             raise _table_error(path, line, str(exc), description, column) from None
     try:
         params = schema.resolve(values)
+        stability.check_stability(params)
     except schema.ParamError as exc:
         raise _table_error(path, line, str(exc), description) from None
     return Row(line, description, values, params, threads)

@@ -114,6 +114,9 @@ def test_another_seed_gives_another_packing(deposits):
     (["--set", "restitution=0.3", "--set", "beta=0.2"], "both given"),
     (["--set", "scene=pipe"], "scene="),
     (["--set", "n_particles"], "expected NAME=VALUE"),
+    # outside the measured stable region (fouling.stability): refused before YADE starts
+    (["--set", "dt_fraction=0.95", "--set", "restitution=0.01"], "dt_fraction=0.95 is too large"),
+    (["--set", "stiffness_scale=0.001", "--set", "inlet_speed=100"], "overlaps"),
 ])
 def test_bad_parameters_are_refused_and_nothing_is_written(tmp_path, capsys, argv, message):
     out = tmp_path / "run"

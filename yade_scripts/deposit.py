@@ -35,7 +35,7 @@ import export  # noqa: E402
 import feed  # noqa: E402
 import physics  # noqa: E402
 import targets  # noqa: E402
-from fouling import schema  # noqa: E402
+from fouling import schema, stability  # noqa: E402
 
 EXIT_BAD_INPUT, EXIT_INCOMPLETE, EXIT_UNSTABLE = 2, 3, 4
 PROGRESS_EVERY_S = 15.0
@@ -90,6 +90,7 @@ def read_arguments(argv):
             stem = os.path.splitext(os.path.basename(os.environ["YADE_BATCH"].split(":")[0]))[0]
             out = os.path.join("runs", stem, O.tags["description"].strip("'\""))
     params = schema.resolve(given)
+    stability.check_stability(params)
     if out is None:
         out = "deposit-%s-seed%d" % (params["scene"], params["seed"])
     return params, out

@@ -2,7 +2,7 @@
 
 import sys
 
-from fouling import schema
+from fouling import schema, stability
 from fouling.rundeposit import run_deposit
 
 
@@ -29,6 +29,7 @@ def run(args):
                                     % (args.scene, given["scene"]))
         given["scene"] = args.scene
     params = schema.resolve(given)  # fails here, before anything starts, on a bad value
+    stability.check_stability(params)
     scene = run_deposit(params, args.out, threads=args.threads, force=args.force,
                         progress=lambda line: print(line, file=sys.stderr, flush=True))
     counts = scene["counts"]
