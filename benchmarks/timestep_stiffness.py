@@ -10,8 +10,8 @@ per contact (a deposit's run time is proportional to its steps).
 
 Deposits (small tube deposits, same seeds): stiffness_scale axis at dt_fraction 0.2 and
 dt_fraction axis at stiffness_scale 0.01, each against the most accurate setting run
-(dt_fraction 0.05, stiffness_scale 1): wall time and the difference of porosity and
-coordination number. Writes JSON and a Pareto plot (PNG). Run:
+(dt_fraction 0.05, stiffness_scale 1): steps, CPU and wall time, and the difference of
+porosity and coordination number. Writes JSON and a Pareto plot (PNG). Run:
 
     .venv/bin/python benchmarks/timestep_stiffness.py [--quick] [--out-dir docs/performance]
 """
@@ -19,6 +19,7 @@ coordination number. Writes JSON and a Pareto plot (PNG). Run:
 import argparse
 import datetime
 import os
+import sys
 import tempfile
 
 from deposit_levers import (deposit_record, difference_summary, log_axes, machine, save_figure,
@@ -91,11 +92,11 @@ def plot_pareto(impacts, deposits, path):
     for d in deposits[1:]:
         if d["porosity_diff"] is None:
             continue
-        ax2.scatter(d["wall_time_s"], abs(d["porosity_diff"]) + 1e-4, color="tab:green")
+        ax2.scatter(d["cpu_time_s"], abs(d["porosity_diff"]) + 1e-4, color="tab:green")
         ax2.annotate("dt %g, k %g" % (d["dt_fraction"], d["stiffness_scale"]),
-                     (d["wall_time_s"], abs(d["porosity_diff"]) + 1e-4), fontsize=7,
+                     (d["cpu_time_s"], abs(d["porosity_diff"]) + 1e-4), fontsize=7,
                      xytext=(3, 3), textcoords="offset points")
-    log_axes(ax2, "deposit wall time, mean over seeds (s)",
+    log_axes(ax2, "deposit CPU time, mean over seeds (s)",
              "|porosity - reference| + 1e-4 (mean over seeds)",
              "tube deposits vs dt 0.05, stiffness 1")
     save_figure(fig, path)
@@ -104,11 +105,14 @@ def plot_pareto(impacts, deposits, path):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer settings, 10 particles")
-    parser.add_argument("--seeds", type=int, default=None, help="deposit seeds (2, quick 1)")
+    parser.add_argument("--seeds", type=int, default=1, help="deposit seeds")
+    parser.add_argument("--max-wall", type=float, default=150.0,
+                        help="wall-time limit of each deposit, s (a run still settling then is "
+                        "recorded as stopped, without statistics)")
     parser.add_argument("--particles", type=int, default=None, help="deposit size (20, quick 10)")
     parser.add_argument("--out-dir", default="docs/performance")
     args = parser.parse_args()
-    seeds = args.seeds or (1 if args.quick else 2)
+    seeds = args.seeds
     n = args.particles or (10 if args.quick else 20)
     impacts = []
     with tempfile.TemporaryDirectory(prefix="dtk-") as work:
@@ -128,35 +132,40 @@ def main():
             for seed in range(1, seeds + 1):
                 runs.append(deposit_record({"scene": "tube", "n_particles": n, "seed": seed,
                                             "dt_fraction": dt, "stiffness_scale": scale,
-                                            "vtk": False, "max_wall_time": 900.0}, work))
+                                            "vtk": False, "max_wall_time": args.max_wall}, work))
             deposits.append({"dt_fraction": dt, "stiffness_scale": scale, "runs": runs,
-                             "wall_time_s": value_summary(runs, "wall_time_s")["mean"]})
-            print("deposit dt %g k %g: wall %s s, porosity %s, Z %s" % (
-                dt, scale, [round(r["wall_time_s"], 1) for r in runs],
-                [r["porosity"] for r in runs], [r["coordination_number"] for r in runs]),
-                flush=True)
+                             **{key: value_summary(runs, key)["mean"]
+                                for key in ("wall_time_s", "cpu_time_s", "steps")}})
+            print("deposit dt %g k %g: %s, wall %s s, cpu %s s, steps %s, fed %s, porosity %s, "
+                  "Z %s" % (dt, scale, [r["stop_reason"] for r in runs],
+                            [round(r["wall_time_s"], 1) for r in runs],
+                            [round(r["cpu_time_s"], 1) for r in runs], [r["steps"] for r in runs],
+                            [r["fed"] for r in runs], [r["porosity"] for r in runs],
+                            [r["coordination_number"] for r in runs]), flush=True)
     reference = deposits[0]["runs"]
     for d in deposits:
         diff = difference_summary(d["runs"], reference, ("porosity", "coordination_number"))
         d["minus_reference"] = diff
         d["porosity_diff"] = diff["porosity"]["mean"]
-        d["speedup_vs_reference"] = deposits[0]["wall_time_s"] / d["wall_time_s"]
+        d["speedup_vs_reference"] = {key: deposits[0][key] / d[key]
+                                     for key in ("wall_time_s", "cpu_time_s", "steps")}
     suffix = "-quick" if args.quick else ""
-    result = {"command": "benchmarks/timestep_stiffness.py" + (" --quick" if args.quick else ""),
+    result = {"command": " ".join(["benchmarks/timestep_stiffness.py"] + sys.argv[1:]),
               "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
               "machine": machine(), "impact": IMPACT, "deposit_particles": n, "seeds": seeds,
               "impacts": impacts, "deposits": deposits}
     write_json_atomic(os.path.join(args.out_dir, "timestep-stiffness%s.json" % suffix), result)
     plot_pareto(impacts, deposits, os.path.join(args.out_dir,
                                                  "timestep-stiffness%s.png" % suffix))
-    print("| dt_fraction | stiffness_scale | wall s | speed-up vs ref | porosity - ref | "
-          "Z - ref |")
-    print("|---|---|---|---|---|---|")
+    print("| dt_fraction | stiffness_scale | steps | CPU s | wall s | CPU speed-up vs ref | "
+          "porosity - ref | Z - ref |")
+    print("|---|---|---|---|---|---|---|---|")
     for d in deposits:
         m = d["minus_reference"]
-        print("| %g | %g | %.1f | %.2f | %s | %s |" % (
-            d["dt_fraction"], d["stiffness_scale"], d["wall_time_s"], d["speedup_vs_reference"],
-            m["porosity"]["mean"], m["coordination_number"]["mean"]))
+        print("| %g | %g | %d | %.1f | %.1f | %.2f | %s | %s |" % (
+            d["dt_fraction"], d["stiffness_scale"], d["steps"], d["cpu_time_s"],
+            d["wall_time_s"], d["speedup_vs_reference"]["cpu_time_s"], m["porosity"]["mean"],
+            m["coordination_number"]["mean"]))
 
 
 if __name__ == "__main__":
