@@ -35,7 +35,9 @@ OVERLAP_LIMIT = 0.1
 # dt_fraction (overlap/R)^(1/4) / (sqrt(1+z^2) - z): the smallest value over the failing cases
 # of the map (docs/performance/stability.json "rule").
 ONSET = 0.9736740067024215  # e = 0.2 at 100 m/s and dt_fraction 0.99: e 0.179 instead of 0.200
-# (the largest good value below it, 0.935, is beta 0 at 100 m/s, dt_fraction 0.99)
+# (the largest good value below it is 0.935, beta 5.4 at 100 m/s and dt_fraction 0.2; good cases
+# also lie above it, to 3.34: the two lowest failures (e = 0.2 and 0.1, 100 m/s, dt 0.99) are
+# the step's first-order error; the others, from 3.22 up, the damped critical step)
 # The rule keeps this fraction of the measured onset. Not measured: a particle held by two equal
 # contacts at once has sqrt(2) times the contact frequency, so 1/sqrt(2) ~ 0.7 covers that case.
 SAFETY = 0.7
