@@ -8,7 +8,7 @@ cd "$(dirname "$0")"
 if [ "$(id -u)" -eq 0 ]; then SUDO=""; else SUDO="sudo"; fi
 need=()
 command -v yade >/dev/null 2>&1 || need+=(yade)
-/usr/bin/python3 -c 'import ensurepip' >/dev/null 2>&1 || need+=(python3-venv)
+dpkg -s python3-venv >/dev/null 2>&1 || need+=(python3-venv)
 if [ "${#need[@]}" -gt 0 ]; then
     echo "install.sh: installing Debian packages: ${need[*]}"
     $SUDO apt-get update -qq
