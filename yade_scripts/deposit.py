@@ -108,6 +108,7 @@ class Deposit:
         self.counts = {"fed": 0, "inserted": 0, "skipped_missing": 0, "removed_rebound": 0,
                        "removed_missed": 0, "fast_forwarded": 0}
         self.born = {}  # body id -> iteration it entered at
+        self.mass = {}  # body id -> mass (kg), kept for the kinetic-energy tests
         self.rest_by = None  # which rest test ended the run
         self.ids = []  # sphere body ids in the domain, in insertion order
         self.next_feed_time = 0.0
@@ -220,6 +221,7 @@ class Deposit:
         body.state.angVel = tuple(ang_vel)
         self.ids.append(O.bodies.append(body))
         self.born[self.ids[-1]] = O.iter
+        self.mass[self.ids[-1]] = body.state.mass
 
     def feed(self, centres, radii, quiet):
         """Insert the particles due now, as long as fewer than n_particles are present.
@@ -358,7 +360,7 @@ class Deposit:
         """Kinetic energy of the particles' centres (J). The rest criterion uses it: the rolling
         spring of YADE's Mindlin law has no damping, so a resting particle keeps a tiny rotational
         oscillation (amplitude ~ cap / krot, 1e-5 rad) that moves no centre."""
-        masses = np.array([O.bodies[i].state.mass for i in self.ids])
+        masses = np.array([self.mass[i] for i in self.ids])
         return 0.5 * float(np.sum(masses * np.einsum("ij,ij->i", vel, vel))) if len(masses) else 0.0
 
     # --- the run -----------------------------------------------------------------------------
@@ -367,8 +369,8 @@ class Deposit:
         start = last_print = time.time()
         pos, vel, rad = self.positions()
         stop, chunk, snapshot = None, 0, None
+        kinetic = self.translational_energy(vel)
         while stop is None:
-            kinetic = self.translational_energy(vel)
             self.feed(pos, rad, quiet=kinetic < FEED_KE_FRACTION * self.ke_in)
             for _ in range(self.chunk_steps):  # O.run(n, True) polls with ~40 ms sleeps
                 O.step()
@@ -377,9 +379,9 @@ class Deposit:
             self.check_stable(pos, rad)
             pos, vel, rad = self.update_domain(pos, vel, rad)
             chunk += 1
+            kinetic = self.translational_energy(vel)
             if len(self.ids) >= p["n_particles"] and \
-                    self.translational_energy(vel) < \
-                    p["rest_ke_fraction"] * self.ke_in * len(self.ids):
+                    kinetic < p["rest_ke_fraction"] * self.ke_in * len(self.ids):
                 stop, self.rest_by = "rest", "kinetic_energy"
             elif len(self.ids) >= p["n_particles"] and chunk % REST_WINDOW_CHUNKS == 0:
                 if snapshot is not None and snapshot[0] == self.ids and \

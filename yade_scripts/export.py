@@ -24,8 +24,8 @@ def write_packing_csv(path, spheres):
 
 
 def write_spheres_vtk(path, spheres):
-    """Legacy-VTK polydata of sphere centres with a ``radius`` point array (ParaView: Glyph,
-    sphere, scale by radius, factor 2 for diameter... or 'Point Gaussian' with radius)."""
+    """Legacy-VTK polydata of sphere centres with a ``radius`` point array, metres (in ParaView:
+    Glyph filter, Sphere glyph, scale by ``radius``)."""
     with open(path, "w") as f:
         f.write("# vtk DataFile Version 3.0\nfouling deposit spheres (SI units)\nASCII\n")
         f.write("DATASET POLYDATA\nPOINTS %d double\n" % len(spheres))

@@ -57,24 +57,6 @@ class Inlet:
         v0 = self.speed * self.flow
         return p0 + v0 * t + 0.5 * self.gravity * t * t, v0 + self.gravity * t
 
-    def time_to_advance(self, distance_m):
-        """Time to advance ``distance_m`` along the flow direction from the inlet, seconds."""
-        g_along = float(self.gravity @ self.flow)
-        if g_along == 0.0:
-            return distance_m / self.speed
-        # distance = v t + g_along t^2 / 2: the first positive root
-        disc = self.speed ** 2 + 2.0 * g_along * distance_m
-        if disc < 0.0:
-            return math.inf
-        return (-self.speed + math.sqrt(disc)) / g_along
-
-    def path_deviation(self, distance_m):
-        """Largest distance between the parabola and its initial straight line over
-        ``distance_m`` of travel along the flow (gravity across the flow), metres."""
-        g_perp = self.gravity - (self.gravity @ self.flow) * self.flow
-        t = self.time_to_advance(distance_m)
-        return 0.5 * float(np.linalg.norm(g_perp)) * t * t
-
 
 def sample_diameters(rng, params, n):
     """``n`` particle diameters (m) from the schema's distribution, drawn from ``rng``.

@@ -161,6 +161,14 @@ def cap_rolling_moments(params, interactions, bodies):
         i.phys.maxBendPl = eta * r_star * (net + adhesion) / max(net, 1e-3 * adhesion, 1e-300)
 
 
+def mean_pair(params):
+    """Two mean-size particles meeting head-on: (radius m, R* m, E* Pa, m* kg)."""
+    r = 0.25 * (params["d_min"] + params["d_max"])
+    e_star = params["young"] * params["stiffness_scale"] / (2.0 * (1.0 - params["poisson"] ** 2))
+    m_star = 0.5 * params["density"] * 4.0 / 3.0 * math.pi * r ** 3
+    return r, 0.5 * r, e_star, m_star
+
+
 def rolling_stiffness(params):
     """Rolling stiffness krot (N m/rad) for the elastic part of rolling resistance.
 
@@ -168,11 +176,8 @@ def rolling_stiffness(params):
     k_t the tangent Hertz stiffness of two mean particles at the overlap of a head-on impact at
     the inlet speed, so the rolling moment reaches its cap after a rotation of order mu_r.
     """
-    r = 0.25 * (params["d_min"] + params["d_max"])
-    e_star = params["young"] * params["stiffness_scale"] / (2.0 * (1.0 - params["poisson"] ** 2))
-    r_star = 0.5 * r
+    r, r_star, e_star, m_star = mean_pair(params)
     kno = 4.0 / 3.0 * e_star * math.sqrt(r_star)
-    m_star = 0.5 * params["density"] * 4.0 / 3.0 * math.pi * r ** 3
     overlap = (1.25 * m_star * params["inlet_speed"] ** 2 / kno) ** 0.4
     return TANGENT_OVER_SECANT * kno * math.sqrt(overlap) * r ** 2
 
@@ -180,10 +185,8 @@ def rolling_stiffness(params):
 def hertz_contact_time(params):
     """Elastic Hertz contact time (s) of two mean-size particles meeting at the inlet speed:
     2.87 (m*^2 / (R* E*^2 v))^(1/5)."""
-    r = 0.25 * (params["d_min"] + params["d_max"])
-    e_star = params["young"] * params["stiffness_scale"] / (2.0 * (1.0 - params["poisson"] ** 2))
-    m_star = 0.5 * params["density"] * 4.0 / 3.0 * math.pi * r ** 3
-    return 2.87 * (m_star ** 2 / (0.5 * r * e_star ** 2 * params["inlet_speed"])) ** 0.2
+    _, r_star, e_star, m_star = mean_pair(params)
+    return 2.87 * (m_star ** 2 / (r_star * e_star ** 2 * params["inlet_speed"])) ** 0.2
 
 
 def p_wave_time_step(radius_m, young_pa, density):
