@@ -22,16 +22,19 @@ Everything is written under temporary names and renamed at the end, so a failed 
 no half-written files.
 """
 
+import dataclasses
 import json
+import math
 import os
 
 import numpy as np
 
 from analysis import plots, porosity, stereology, surface
+from analysis.boxcount import FractalFit, default_sizes, fit_power_law
 from analysis.contours import contour_dimension, find_contours
 from analysis.packing import coordination_number, read_packing
 from analysis.profile import profile_dimension
-from analysis.sections import default_px, packing_window, plane_cuts
+from analysis.sections import default_px, packing_window, plane_cuts, section_disks
 
 N_PLANES = 5
 N_BULK_SECTIONS = 16
@@ -45,8 +48,23 @@ BULK_PX_FACTOR = 2.0
 # Relative tolerance of a contact: distance <= (r_i + r_j)(1 + tol).
 CONTACT_REL_TOL = 1e-3
 SECTION_AXIS = "x"
-# Fewest samples of a gap-free outer profile for its dimension to be fitted.
-MIN_PROFILE_SAMPLES = 16
+# Pore-contour box sizes are fitted from CONTOUR_S_MIN_PX (above the 1-2 px of drawn curves and
+# pixel steps, boxcount's own default) to the deposit's mean thickness / THICKNESS_PER_S_MAX:
+# the contours fill a band that thick, and boxes approaching its thickness count the band
+# (D -> 1 along it), not the contours (docs/fractal-dimension.md: stop near L/8 of the set's
+# smaller extent, never fit s >= L/4).
+CONTOUR_S_MIN_PX = 4
+THICKNESS_PER_S_MAX = 8
+# Counted (and shown) beyond the fit: up to 4x its largest size, at least 64 px.
+DISPLAY_SIZE_FACTOR = 4
+DISPLAY_MIN_PX = 64
+# A dimension is reported only from at least a decade of sizes (a slope over less is mostly
+# the bend between regimes) whose log-log points lie on a line: on the synthetic and YADE
+# deposits of docs/analysis.md, accepted fits have R^2 >= 0.995 and the bent ones below 0.99.
+MIN_DECADES = 1.0
+MIN_R2 = 0.99
+# Margin of the section figure round the deposit region, in largest diameters.
+FIGURE_MARGIN_DMAX = 1.0
 FIGURES = ("section.png", "boxcount_pore_contour.png", "surface_profile.png",
            "boxcount_surface_profile.png", "porosity_vs_distance.png")
 
@@ -98,10 +116,11 @@ def section_window(packing, target):
             min(w[2], edges[:, 2].min()), max(w[3], edges[:, 2].max()))
 
 
-def lateral_range(target, margin_m):
-    """Range of s kept in a plate's sections: its width less ``margin`` at each side (m)."""
-    if target["type"] != "plate":
-        return None
+def wall_range(packing, target, margin_m):
+    """The part of the wall analysed, (s_lo, s_hi) in m: a plate's width less ``margin`` at
+    each side; the sector of a tube that holds deposit (``surface.deposit_sector``)."""
+    if target["type"] == "tube":
+        return surface.deposit_sector(target, SECTION_AXIS, packing.centres_m, packing.radii_m)
     edges = surface.plate_edges(target)
     s = surface.wall_coordinates(target, SECTION_AXIS, edges[:, 0], edges[:, 1], edges[:, 2])[0]
     lo, hi = float(min(s)) + margin_m, float(max(s)) - margin_m
@@ -111,8 +130,59 @@ def lateral_range(target, margin_m):
     return lo, hi
 
 
-def _plane(packing, target, x_m, window, px_m, s_range, bin_m):
+def contour_box_sizes(thickness_px):
+    """Box sizes counted on the pore contours and which of them are fitted.
+
+    Parameters
+    ----------
+    thickness_px : float
+        The deposit's mean thickness, px.
+
+    Returns
+    -------
+    sizes : (k,) int
+        Ladder sizes (``boxcount.default_sizes``) up to ``DISPLAY_SIZE_FACTOR`` times the
+        largest fitted size (at least ``DISPLAY_MIN_PX``): the counts around the fit are shown.
+    fit_mask : (k,) bool
+        ``CONTOUR_S_MIN_PX <= s <= thickness / THICKNESS_PER_S_MAX``.
+    """
+    s_max = thickness_px / THICKNESS_PER_S_MAX
+    sizes = default_sizes(max(DISPLAY_SIZE_FACTOR * s_max, DISPLAY_MIN_PX), 1)
+    return sizes, (sizes >= CONTOUR_S_MIN_PX) & (sizes <= s_max)
+
+
+def judge_fit(fit):
+    """("ok", None) when a fit means something, else (status, the one-line reason).
+
+    A dimension is reported only when its fitted sizes span at least ``MIN_DECADES`` decades,
+    the log-log points lie on a line (R^2 >= ``MIN_R2``) and it is at least 1 (the box-counting
+    dimension of a curve or a graph; below it the count sees isolated pieces, not a curve).
+    """
+    fitted = np.asarray(fit.sizes, float)[np.asarray(fit.fit_mask, bool)]
+    decades = math.log10(fitted.max() / fitted.min())
+    if decades < MIN_DECADES - 1e-9:
+        return "too_few_scales", ("the fitted sizes span %.2f decades, fewer than %g"
+                                  % (decades, MIN_DECADES))
+    if fit.r2 < MIN_R2:
+        return "poor_fit", ("the log-log points are not on a line: R^2 = %.4f < %g (D would be "
+                            "%.3f)" % (fit.r2, MIN_R2, fit.dimension))
+    if fit.dimension < 1.0:
+        return "below_one", ("D = %.3f is below 1, the dimension of any curve: the boxes see "
+                             "isolated pieces, not a contour" % fit.dimension)
+    return "ok", None
+
+
+def _plane_disks(packing, x_m, target, s_range, px_m):
+    """The disks of one plane and its outer profile over the analysed wall range."""
+    disk_c, disk_r, _ = section_disks(packing.centres_m, packing.radii_m, SECTION_AXIS, x_m)
+    s, h = surface.envelope_profile(disk_c, disk_r, target, SECTION_AXIS, x_m, px_m, s_range)
+    return {"x_m": float(x_m), "disk_centres_m": disk_c, "disk_radii_m": disk_r,
+            "profile_s_m": s, "profile_h_m": h}
+
+
+def _plane(packing, target, cut, window, px_m, s_range, bin_m, sizes, fit_mask):
     """Everything measured on one plane (and the arrays its figures need)."""
+    x_m = cut["x_m"]
     sec = porosity.section_region(packing.centres_m, packing.radii_m, target, SECTION_AXIS, x_m,
                                   window, px_m, s_range)
     solid, region = sec["solid"], sec["region"]
@@ -121,10 +191,10 @@ def _plane(packing, target, x_m, window, px_m, s_range, bin_m):
     area_m2 = np.count_nonzero(region) * px_m ** 2
     s_c, _ = surface.wall_coordinates(target, SECTION_AXIS, x_m, sec["disk_centres_m"][:, 0],
                                       sec["disk_centres_m"][:, 1])
-    counted = np.ones(len(s_c), bool) if s_range is None else (s_c >= s_range[0]) & (
-        s_c <= s_range[1])
-    out = {"x_m": float(x_m), "porosity": porosity.region_porosity(solid, region),
+    counted = (s_c >= s_range[0]) & (s_c <= s_range[1])
+    out = {"x_m": x_m, "porosity": porosity.region_porosity(solid, region),
            "region_area_m2": float(area_m2),
+           "mean_thickness_m": float(np.mean(cut["profile_h_m"])),
            "porosity_vs_distance": porosity.porosity_profile(solid, region, sec["d_m"], bin_m)}
     out.update(stereology.perimeter_stereology(sec["disk_centres_m"], sec["disk_radii_m"],
                                                counted, area_m2))
@@ -132,26 +202,28 @@ def _plane(packing, target, x_m, window, px_m, s_range, bin_m):
     pores = region & ~solid
     art = {"solid": solid, "region": region, "contours": []}
     if np.count_nonzero(pores):
-        out["fd_pore_contour"] = _fit_or_reason(contour_dimension, pores, region=region)
+        out["fd_pore_contour"] = _contour_fit(pores, region, sizes, fit_mask)
         art["contours"] = find_contours(pores, region=region)
     else:
         out["fd_pore_contour"] = "no pores in the deposit region"
-    s, h = surface.envelope_profile(sec["disk_centres_m"], sec["disk_radii_m"], target,
-                                    SECTION_AXIS, x_m, px_m)
-    lo, hi = 0, len(s)
-    if s_range is not None:
-        lo, hi = np.searchsorted(s, s_range[0]), np.searchsorted(s, s_range[1], side="right")
-    run = surface.longest_covered_run(h, lo, hi)
-    art.update(profile_s=s, profile_h=h, profile_run=run)
-    out["profile_samples"] = run.stop - run.start
+    s, h = cut["profile_s_m"], cut["profile_h_m"]
+    art.update(profile_s=s, profile_h=h)
+    out["profile_samples"] = len(s)
     for key, method in (("fd_surface_profile", "boxcount"),
                         ("fd_surface_profile_higuchi", "higuchi")):
-        if run.stop - run.start < MIN_PROFILE_SAMPLES:
-            out[key] = ("the outer profile's longest gap-free part has %d samples, fewer than %d"
-                        % (run.stop - run.start, MIN_PROFILE_SAMPLES))
-        else:
-            out[key] = _fit_or_reason(profile_dimension, s[run], h[run], method=method)
+        out[key] = _fit_or_reason(profile_dimension, s, h, method=method)
     return out, art
+
+
+def _contour_fit(pores, region, sizes, fit_mask):
+    """The pore contours' counts at ``sizes``, and their fit over ``fit_mask`` (with the spread
+    over grid placements) when it holds at least 3 sizes; or the reason there are none (str)."""
+    counted = _fit_or_reason(contour_dimension, pores, region=region, sizes=sizes, n_offsets=0)
+    if isinstance(counted, str) or fit_mask.sum() < 3:
+        return counted
+    fit = contour_dimension(pores, region=region, sizes=sizes[fit_mask])
+    return dataclasses.replace(fit, sizes=counted.sizes, counts=counted.counts,
+                               fit_mask=fit_mask.copy())
 
 
 def _fit_or_reason(estimator, *args, **options):
@@ -162,19 +234,86 @@ def _fit_or_reason(estimator, *args, **options):
         return str(exc).splitlines()[0] if str(exc) else type(exc).__name__
 
 
-def _fd_summary(planes, key, middle):
-    """The middle plane's fit (to_dict) with every plane's dimension; or why there is none."""
-    fits = [p[key] for p in planes]
-    per_plane = [{"x_m": p["x_m"], "dimension": None, "note": f} if isinstance(f, str) else
-                 {"x_m": p["x_m"], "dimension": float(f.dimension),
-                  "ci95": [float(c) for c in f.ci95]} for p, f in zip(planes, fits)]
-    known = [f.dimension for f in fits if not isinstance(f, str)]
-    fit = fits[middle]
-    if isinstance(fit, str):
-        out = {"dimension": None, "ci95": None, "note": fit + " (middle plane)"}
+def pooled_fit(fits):
+    """One fit of the box counts averaged over planes (the same sizes on every plane).
+
+    The mean count over k sections is the count of the k sections laid side by side, divided
+    by k: the dimension of the sections together, steadier than any one of them.
+
+    Parameters
+    ----------
+    fits : list of FractalFit
+        The planes' fits, with equal ``sizes`` and ``fit_mask``.
+
+    Returns
+    -------
+    FractalFit
+        ``offset_sd`` is the planes' mean (a single plane's count moves that much with the
+        grid; the mean count moves less).
+    """
+    counts = np.mean([f.counts for f in fits], axis=0)
+    mask = np.asarray(fits[0].fit_mask, bool)
+    dim, ci, r2 = fit_power_law(fits[0].sizes, counts, mask)
+    return FractalFit(dimension=dim, ci95=ci, r2=r2, sizes=np.asarray(fits[0].sizes),
+                      counts=counts, fit_mask=mask,
+                      offset_sd=float(np.mean([f.offset_sd for f in fits])),
+                      method="%s; counts averaged over %d planes" % (fits[0].method, len(fits)))
+
+
+def fd_summary(planes, key, too_few_note=None):
+    """The JSON entry of one dimension: the planes' pooled fit, judged, and every plane's.
+
+    Parameters
+    ----------
+    planes : list of dict
+        The planes' results; ``planes[i][key]`` is a FractalFit or the reason there is none.
+    key : str
+    too_few_note : str, optional
+        Why the fit range is too short before any fit (the counts are still kept to be shown).
+
+    Returns
+    -------
+    dict
+        ``status`` ("ok" or why not), ``note`` (None or the reason), ``dimension`` and
+        ``ci95`` (None unless ok), the pooled fit's keys (``FractalFit.to_dict``) at the top
+        level when ok or under ``refused_fit`` when not, ``planes_pooled``, ``per_plane`` and
+        ``dimension_mean``, ``dimension_sd`` over the planes whose own fit is ok.
+    """
+    per_plane, fits = [], []
+    for p in planes:
+        f = p[key]
+        entry = {"x_m": p["x_m"], "dimension": None, "ci95": None}
+        if isinstance(f, str):
+            entry.update(status="no_fit", note=f)
+        elif too_few_note:
+            entry.update(status="too_few_scales", note=too_few_note)
+            fits.append(f)
+        else:
+            status, note = judge_fit(f)
+            entry.update(status=status, note=note, r2=float(f.r2))
+            if status == "ok":
+                entry.update(dimension=float(f.dimension), ci95=[float(c) for c in f.ci95])
+            fits.append(f)
+        per_plane.append(entry)
+    known = [e["dimension"] for e in per_plane if e["dimension"] is not None]
+    out = {"status": "no_fit", "note": None, "dimension": None, "ci95": None}
+    pooled = None
+    if not fits:
+        out["note"] = "no plane has a fit (%s)" % per_plane[0]["note"]
+    elif too_few_note:
+        out.update(status="too_few_scales", note=too_few_note)
+        pooled = {"sizes": [float(s) for s in fits[0].sizes],
+                  "counts": [float(c) for c in np.mean([f.counts for f in fits], axis=0)]}
     else:
-        out = fit.to_dict()
-    out.update(plane_x_m=planes[middle]["x_m"], per_plane=per_plane,
+        fit = pooled_fit(fits)
+        out["status"], out["note"] = judge_fit(fit)
+        pooled = fit.to_dict()
+        if out["status"] == "ok":
+            out.update(pooled)
+            pooled = None
+    if pooled is not None:
+        out["refused_fit"] = pooled
+    out.update(planes_pooled=len(fits), per_plane=per_plane,
                dimension_mean=float(np.mean(known)) if known else None,
                dimension_sd=float(np.std(known, ddof=1)) if len(known) > 1 else None)
     return out
@@ -209,24 +348,40 @@ def analyze_run(run_dir, px_m=None, figures=True):
     planes_x, margin = plane_positions(target["x_range"], d_max, N_PLANES)
     window = section_window(packing, target)
     px = default_px(window, float(radii.min())) if px_m is None else float(px_m)
-    s_range = lateral_range(target, margin)
+    s_range = wall_range(packing, target, margin)
     bin_m = float(np.mean(radii))
 
-    planes, arts, skipped = [], [], []
+    cuts, skipped = [], []
     for x in planes_x:
-        out, art = None, "cuts no sphere"
         if plane_cuts(packing.centres_m, radii, SECTION_AXIS, x):
-            out, art = _plane(packing, target, float(x), window, px, s_range, bin_m)
+            cuts.append(_plane_disks(packing, float(x), target, s_range, px))
+        else:
+            skipped.append({"x_m": float(x), "reason": "cuts no sphere"})
+    # One fit range for every plane, from their mean thickness, so their counts pool.
+    thickness_m = float(np.mean([np.mean(c["profile_h_m"]) for c in cuts])) if cuts else 0.0
+    sizes, fit_mask = contour_box_sizes(thickness_m / px)
+    too_few = None
+    if fit_mask.sum() < 3 or sizes[fit_mask].max() < 10 ** MIN_DECADES * CONTOUR_S_MIN_PX:
+        too_few = ("the deposit's mean thickness %.3g um is %.0f px: box sizes from %d px to "
+                   "thickness/%d = %.1f px span less than %g decade"
+                   % (thickness_m * 1e6, thickness_m / px, CONTOUR_S_MIN_PX,
+                      THICKNESS_PER_S_MAX, thickness_m / px / THICKNESS_PER_S_MAX, MIN_DECADES))
+    planes, arts = [], []
+    for cut in cuts:
+        out, art = _plane(packing, target, cut, window, px, s_range, bin_m, sizes,
+                          np.zeros_like(fit_mask) if too_few else fit_mask)
         if out is None:
-            skipped.append({"x_m": float(x), "reason": art})
+            skipped.append({"x_m": cut["x_m"], "reason": art})
         else:
             planes.append(out)
             arts.append(art)
     if not planes:
+        reason = skipped[0]["reason"] if skipped else "no plane"
         raise ValueError("%s: none of the %d planes x = %s mm has deposit to analyse (%s)"
                          % (packing_path, N_PLANES, ", ".join("%.4g" % (x * 1e3) for x in planes_x),
-                            skipped[0]["reason"]))
-    # Figures and the reported fits come from the analysed plane nearest the middle.
+                            reason))
+    skipped.sort(key=lambda s: s["x_m"])
+    # Figures come from the analysed plane nearest the middle.
     middle = int(np.argmin([abs(p["x_m"] - float(np.mean(planes_x))) for p in planes]))
 
     bulk_x, _ = plane_positions(target["x_range"], d_max, N_BULK_SECTIONS)
@@ -236,9 +391,8 @@ def analyze_run(run_dir, px_m=None, figures=True):
         planes_x[1] - planes_x[0])
     s_c, _ = surface.wall_coordinates(target, SECTION_AXIS, packing.centres_m[:, 0],
                                       packing.centres_m[:, 1], packing.centres_m[:, 2])
-    counted = (packing.centres_m[:, 0] >= x_lo) & (packing.centres_m[:, 0] <= x_hi)
-    if s_range is not None:
-        counted &= (s_c >= s_range[0]) & (s_c <= s_range[1])
+    counted = ((packing.centres_m[:, 0] >= x_lo) & (packing.centres_m[:, 0] <= x_hi)
+               & (s_c >= s_range[0]) & (s_c <= s_range[1]))
 
     result = {
         "run_dir": os.path.abspath(run_dir),
@@ -248,10 +402,15 @@ def analyze_run(run_dir, px_m=None, figures=True):
         "analysed": {"section_axis": SECTION_AXIS, "planes_x_m": [p["x_m"] for p in planes],
                      "planes_skipped": skipped,
                      "end_margin_m": margin, "px_m": px, "window_m": list(window),
-                     "region": ("between the target surface and the deposit's outer envelope"
-                                + ("" if s_range is None else
-                                   ", plate position s in [%g, %g] m" % s_range)),
-                     "lateral_range_m": None if s_range is None else list(s_range),
+                     "region": "between the target surface and the deposit's outer envelope, "
+                               "wall position s in [%g, %g] m" % s_range,
+                     "wall_range_m": list(s_range),
+                     "mean_thickness_m": thickness_m,
+                     "profile_samples": len(cuts[0]["profile_s_m"]),
+                     "mean_thickness_per_plane_m": [p["mean_thickness_m"] for p in planes],
+                     "contour_fit_px": [CONTOUR_S_MIN_PX, thickness_m / px / THICKNESS_PER_S_MAX],
+                     "fit_rules": {"min_decades": MIN_DECADES, "min_r2": MIN_R2,
+                                   "min_dimension": 1.0},
                      "bulk_sections_x_m": [float(x) for x in bulk_x],
                      "bulk_px_m": BULK_PX_FACTOR * px, "distance_bin_m": bin_m},
         "porosity": float(np.mean([p["porosity"] for p in planes])),
@@ -273,9 +432,9 @@ def analyze_run(run_dir, px_m=None, figures=True):
             name: {key: _mean([p["per_direction"][name] for p in planes], key)
                    for key in ("intercepts_per_m", "mean_solid_chord_m", "mean_pore_chord_m")}
             for name in planes[0]["per_direction"]},
-        "fd_pore_contour": _fd_summary(planes, "fd_pore_contour", middle),
-        "fd_surface_profile": _fd_summary(planes, "fd_surface_profile", middle),
-        "fd_surface_profile_higuchi": _fd_summary(planes, "fd_surface_profile_higuchi", middle),
+        "fd_pore_contour": fd_summary(planes, "fd_pore_contour", too_few),
+        "fd_surface_profile": fd_summary(planes, "fd_surface_profile"),
+        "fd_surface_profile_higuchi": fd_summary(planes, "fd_surface_profile_higuchi"),
         "coordination_number": coordination_number(packing.centres_m, radii, CONTACT_REL_TOL,
                                                    counted),
         "coordination": {"rel_tol": CONTACT_REL_TOL, "particles_counted":
@@ -283,18 +442,18 @@ def analyze_run(run_dir, px_m=None, figures=True):
                          "x_range_m": [float(x_lo), float(x_hi)]},
     }
     _write_outputs(run_dir, result, arts[middle] if figures else None, planes[middle], target, px,
-                   window)
+                   window, d_max)
     return result
 
 
-def _write_outputs(run_dir, result, art, plane, target, px, window):
+def _write_outputs(run_dir, result, art, plane, target, px, window, d_max):
     """Write the figures and analysis.json under temporary names, then rename them all."""
     tmp = {}
     try:
         if art is not None:
             tmp = {name: os.path.join(run_dir, ".%s.tmp%d" % (name, os.getpid()))
                    for name in FIGURES}
-            _draw(tmp, art, plane, result, target, px, window)
+            _draw(tmp, art, plane, result, target, px, window, d_max)
         result["figures"] = sorted(tmp)
         tmp["analysis.json"] = os.path.join(run_dir, ".analysis.json.tmp%d" % os.getpid())
         with open(tmp["analysis.json"], "w") as fh:
@@ -309,35 +468,65 @@ def _write_outputs(run_dir, result, art, plane, target, px, window):
         os.replace(path, os.path.join(run_dir, name))
 
 
-def _draw(tmp, art, plane, result, target, px, window):
-    """Draw the middle plane's figures into the paths of ``tmp`` (a name is dropped when its
-    figure has nothing to show)."""
+def figure_view(region, window, px, margin_m):
+    """The part of a section a figure shows: the region's bounding box plus ``margin``, m."""
+    rows, cols = np.flatnonzero(region.any(axis=1)), np.flatnonzero(region.any(axis=0))
+    a0, b0 = window[0], window[2]
+    return (a0 + cols[0] * px - margin_m, a0 + (cols[-1] + 1) * px + margin_m,
+            b0 + rows[0] * px - margin_m, b0 + (rows[-1] + 1) * px + margin_m)
+
+
+def _wall_line(target, x_m):
+    """The wall's trace in the section x = x_m, (k, 2) in-plane points, m, and its name."""
+    if target["type"] == "tube":
+        s = target["radius"] * np.linspace(-math.pi, math.pi, 1441)
+        name = "tube wall"
+    else:
+        edges = surface.plate_edges(target)
+        s = surface.wall_coordinates(target, SECTION_AXIS, edges[:, 0], edges[:, 1],
+                                     edges[:, 2])[0]
+        name = "plate"
+    return surface.wall_points(target, SECTION_AXIS, x_m, s), name
+
+
+def _fd_text(entry):
+    """'D = 1.234' or 'no D (status)' for a figure's title."""
+    if entry["dimension"] is None:
+        return "no D (%s)" % entry["status"]
+    return "D = %.3f" % entry["dimension"]
+
+
+def _draw(tmp, art, plane, result, target, px, window, d_max):
+    """Draw the figures into the paths of ``tmp``: the middle plane's section and profile, the
+    pooled box counts (a name is dropped when its figure has nothing to show)."""
     where = "plane x = %.4g mm" % (plane["x_m"] * 1e3)
+    wall, wall_name = _wall_line(target, plane["x_m"])
     plots.plot_section(art["solid"], art["region"], art["contours"], window, px,
-                       tmp["section.png"], "Section %s, porosity %.3f" % (where,
-                                                                          plane["porosity"]))
+                       tmp["section.png"], "Section %s, porosity %.3f; pore contours %s"
+                       % (where, plane["porosity"], _fd_text(result["fd_pore_contour"])),
+                       wall_m=wall, view_m=figure_view(art["region"], window, px,
+                                                       FIGURE_MARGIN_DMAX * d_max),
+                       key=plots.SECTION_KEY + ", black: " + wall_name)
+    n_planes = len(result["analysed"]["planes_x_m"])
     for key, name, title, unit in (
             ("fd_pore_contour", "boxcount_pore_contour.png", "Pore contours", px),
             ("fd_surface_profile", "boxcount_surface_profile.png", "Outer profile", 1.0)):
-        if isinstance(plane[key], str):
+        entry = result[key]
+        if entry["dimension"] is None and "refused_fit" not in entry:
             del tmp[name]
-        else:
-            plots.plot_boxcount(plane[key], unit, tmp[name], "%s box counting, %s"
-                                % (title, where))
+            continue
+        plots.plot_boxcount(entry if entry["dimension"] is not None else entry["refused_fit"],
+                            unit, tmp[name], "%s box counting, %d planes pooled" % (
+                                title, n_planes), note=entry["note"])
     if target["type"] == "plate":
         labels = ("position along the plate s", "deposit height above the plate")
     else:
         labels = ("arc length along the tube surface s", "radial extent above the wall")
-    dims = ", ".join("%s = %s" % (label, "%.3f" % plane[key].dimension
-                                  if not isinstance(plane[key], str) else "none")
-                     for label, key in (("D_box", "fd_surface_profile"),
-                                        ("D_Higuchi", "fd_surface_profile_higuchi")))
     plots.plot_profile(art["profile_s"], art["profile_h"], tmp["surface_profile.png"],
-                       "Deposit outer profile, %s; %s" % (where, dims), *labels,
-                       fitted=art["profile_run"])
+                       "Deposit outer profile, %s; %d planes pooled: box %s, Higuchi %s" % (
+                           where, n_planes, _fd_text(result["fd_surface_profile"]),
+                           _fd_text(result["fd_surface_profile_higuchi"])), *labels)
     prof = result["porosity_vs_distance"]
     plots.plot_porosity_profile(prof["distance_m"], prof["porosity"],
                                 tmp["porosity_vs_distance.png"],
-                                "Porosity against wall distance, %d planes pooled"
-                                % len(result["analysed"]["planes_x_m"]))
-
+                                "Porosity against wall distance, %d planes pooled" % n_planes)

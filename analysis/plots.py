@@ -5,6 +5,8 @@ Each function draws one figure from arrays and writes it as PNG to ``path`` (the
 the name; ``analyze`` writes to a temporary name and renames). Lengths are shown in um or mm.
 """
 
+import textwrap
+
 import matplotlib
 
 matplotlib.use("Agg")
@@ -29,7 +31,7 @@ SECTION_KEY = "grey: solid, blue: pores in the deposit region, red: pore contour
 
 
 def plot_section(solid, region, contours, window_m, px_m, path, title, axis_names=("y", "z"),
-                 key=SECTION_KEY):
+                 key=SECTION_KEY, wall_m=None, view_m=None):
     """A section: solid, the deposit region's pores, and the pore contours drawn over them.
 
     Parameters
@@ -46,18 +48,27 @@ def plot_section(solid, region, contours, window_m, px_m, path, title, axis_name
         Names of the in-plane axes (a, b).
     key : str
         Second title line saying what the colours are.
+    wall_m : (k, 2) float, optional
+        The target's wall as a polyline of in-plane points (a, b), m, drawn in black.
+    view_m : (4,) floats, optional
+        (a0, a1, b0, b1) shown, m; default the whole image.
     """
     # 0 outside the region (white), 1 pore in the region (pale blue), 2 solid (grey).
     shown = np.where(solid, 2, np.where(region, 1, 0)).astype(np.uint8)
     a0, b0 = window_m[0], window_m[2]
     extent = np.array([a0, a0 + solid.shape[1] * px_m, b0, b0 + solid.shape[0] * px_m]) * _MM
-    height = 7.0 * solid.shape[0] / max(solid.shape[1], 1)
+    view = extent if view_m is None else np.asarray(view_m, float) * _MM
+    height = 7.0 * (view[3] - view[2]) / max(view[1] - view[0], 1e-300)
     fig, ax = plt.subplots(figsize=(8.0, min(max(height, 3.5), 10.0) + 1.0))
     ax.imshow(shown, origin="lower", extent=extent, interpolation="nearest",
               cmap=ListedColormap(["white", "#cfe6f7", "#6b6b6b"]), vmin=0, vmax=2)
     lines = [np.column_stack([a0 + (piece[:, 0] + 0.5) * px_m, b0 + (piece[:, 1] + 0.5) * px_m])
              * _MM for piece in _inner_pieces(contours, region)]
     ax.add_collection(LineCollection(lines, colors="#d62728", linewidths=0.4))
+    if wall_m is not None:
+        ax.plot(wall_m[:, 0] * _MM, wall_m[:, 1] * _MM, "-", color="black", lw=1.2)
+    ax.set_xlim(view[0], view[1])
+    ax.set_ylim(view[2], view[3])
     ax.set_xlabel("%s (mm)" % axis_names[0])
     ax.set_ylabel("%s (mm)" % axis_names[1])
     ax.set_title(title + "\n" + key, fontsize=9)
@@ -77,51 +88,55 @@ def _inner_pieces(contours, region):
     return pieces
 
 
-def plot_boxcount(fit, unit_m, path, title, size_label="box size"):
+def plot_boxcount(fit, unit_m, path, title, size_label="box size", note=None):
     """Log-log box counts N(s) with the fitted sizes marked and the fitted line.
 
     Parameters
     ----------
-    fit : FractalFit
+    fit : dict
+        ``FractalFit.to_dict()``: ``sizes``, ``counts``, and when there is a fit ``fit_range``,
+        ``dimension``, ``ci95``; without them only the counts are drawn.
     unit_m : float
-        Metres per unit of ``fit.sizes`` (the pixel size for images), so s is shown in um.
+        Metres per unit of ``fit["sizes"]`` (the pixel size for images), so s is shown in um.
     path, title : str
     size_label : str
+    note : str, optional
+        Why the fit is not accepted, written under the title.
     """
-    sizes = np.asarray(fit.sizes, float) * unit_m * _UM
-    counts = np.asarray(fit.counts, float)
-    mask = np.asarray(fit.fit_mask, bool)
+    sizes = np.asarray(fit["sizes"], float) * unit_m * _UM
+    counts = np.asarray(fit["counts"], float)
+    mask = np.zeros(len(sizes), bool)
+    if "fit_range" in fit:
+        lo, hi = np.asarray(fit["fit_range"], float) * unit_m * _UM
+        # the range's ends are two of the sizes, scaled alike: a relative slack for rounding
+        mask = (sizes >= lo * (1 - 1e-9)) & (sizes <= hi * (1 + 1e-9))
     fig, ax = plt.subplots(figsize=(6.4, 4.8))
     ax.loglog(sizes[~mask], counts[~mask], "o", mfc="none", color="0.4", label="not fitted")
-    ax.loglog(sizes[mask], counts[mask], "o", color="#1f77b4", label="fitted")
-    # The least-squares line passes through the centroid of the fitted points in log-log.
-    lx, ly = np.log(sizes[mask]), np.log(counts[mask])
-    line_x = np.array([lx.min(), lx.max()])
-    ax.loglog(np.exp(line_x), np.exp(ly.mean() - fit.dimension * (line_x - lx.mean())), "-",
-              color="#d62728", label="D = %.3f [%.3f, %.3f] (95%%)"
-              % (fit.dimension, fit.ci95[0], fit.ci95[1]))
-    ax.axvspan(sizes[mask].min(), sizes[mask].max(), color="#1f77b4", alpha=0.08,
-               label="fitted range")
+    if mask.any():
+        ax.loglog(sizes[mask], counts[mask], "o", color="#1f77b4", label="fitted")
+        # The least-squares line passes through the centroid of the fitted points in log-log.
+        lx, ly = np.log(sizes[mask]), np.log(counts[mask])
+        line_x = np.array([lx.min(), lx.max()])
+        ax.loglog(np.exp(line_x), np.exp(ly.mean() - fit["dimension"] * (line_x - lx.mean())),
+                  "-", color="#d62728", label="D = %.3f [%.3f, %.3f] (95%%), R$^2$ = %.4f"
+                  % (fit["dimension"], fit["ci95"][0], fit["ci95"][1], fit["r2"]))
+        ax.axvspan(sizes[mask].min(), sizes[mask].max(), color="#1f77b4", alpha=0.08,
+                   label="fitted range")
     ax.set_xlabel("%s s (um)" % size_label)
     ax.set_ylabel("N(s)")
-    ax.set_title(title, fontsize=10)
+    if note is not None:
+        title += "\n" + textwrap.fill("not reported: " + note, 90)
+    ax.set_title(title, fontsize=10 if note is None else 8)
     ax.legend(fontsize=8)
     ax.grid(True, which="both", alpha=0.3)
-    fig.subplots_adjust(**_MARGINS)
+    fig.subplots_adjust(**dict(_MARGINS, top=_MARGINS["top"] if note is None else 0.86))
     _save(fig, path)
 
 
-def plot_profile(s_m, h_m, path, title, along_label, height_label, fitted=None):
-    """The deposit's outer boundary: height h (um) against position along the wall s (mm).
-
-    ``fitted`` is an optional slice of the samples used for the profile's dimension, shaded.
-    """
+def plot_profile(s_m, h_m, path, title, along_label, height_label):
+    """The deposit's outer boundary: height h (um) against position along the wall s (mm)."""
     fig, ax = plt.subplots(figsize=(8.0, 3.6))
     ax.plot(np.asarray(s_m) * _MM, np.asarray(h_m) * _UM, "-", lw=0.7, color="#333333")
-    if fitted is not None and fitted.stop > fitted.start:
-        ax.axvspan(s_m[fitted.start] * _MM, s_m[fitted.stop - 1] * _MM, color="#1f77b4",
-                   alpha=0.1, label="analysed part")
-        ax.legend(fontsize=8)
     ax.set_xlabel("%s (mm)" % along_label)
     ax.set_ylabel("%s (um)" % height_label)
     ax.set_title(title, fontsize=10)

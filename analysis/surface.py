@@ -13,8 +13,10 @@ The target is the ``target`` mapping of scene.json: ``{"type": "plate", "point",
 Sections of a tube must be perpendicular to its axis, and the tube's axis horizontal.
 
 The outer boundary (the envelope) at s is the largest d of solid on the ray from the wall at s:
-for a plate the deposit's height above it, for a tube its radial extent above the wall. It is
-computed exactly from the section's disks, sampled every ``step`` along the wall.
+for a plate the deposit's height above it, for a tube its radial extent above the wall, and 0
+where the ray meets no solid (the boundary is the bare wall there). It is computed exactly from
+the section's disks, sampled every ``step`` along the wall over the part of it analysed: a
+plate's width less its edge margins, a tube's sector that holds deposit (``deposit_sector``).
 """
 
 import math
@@ -141,8 +143,74 @@ def wall_coordinates(target, axis, value_m, a_m, b_m):
     return radius * np.arctan2(v, u), np.hypot(u, v) - radius
 
 
-def envelope_profile(disk_centres_m, disk_radii_m, target, axis, value_m, step_m):
-    """The deposit's outer boundary in a section, sampled every ``step`` along the wall.
+def wall_points(target, axis, value_m, s_m):
+    """In-plane points (a, b) of the wall (d = 0) at positions ``s`` of the section, m.
+
+    The inverse of ``wall_coordinates`` on the wall: returns (k, 2) for s of shape (k,).
+    """
+    k = AXES.index(axis)
+    ia, ib = [i for i in range(3) if i != k]
+    origin, e1, e2 = _frame(target, axis)
+    s = np.asarray(s_m, dtype=float)
+    if target["type"] == "plate":
+        u, v = s, np.zeros_like(s)
+    else:
+        u, v = target["radius"] * np.cos(s / target["radius"]), target["radius"] * np.sin(
+            s / target["radius"])
+    rel_k = value_m - origin[k]
+    # (u, v) = rel_k (e1[k], e2[k]) + M (da, db): solve for the in-plane offsets
+    m = np.array([[e1[ia], e1[ib]], [e2[ia], e2[ib]]])
+    rhs = np.stack([u - rel_k * e1[k], v - rel_k * e2[k]])
+    da, db = np.linalg.solve(m, rhs)
+    return np.column_stack([origin[ia] + da, origin[ib] + db])
+
+
+def deposit_sector(target, axis, centres_m, radii_m):
+    """The arc of a tube's wall that holds deposit: (s_lo, s_hi), arc length on the wall, m.
+
+    Each sphere shades the angles theta_c +- asin(r / rho_c) seen from the axis (rho_c: its
+    centre's distance from the axis); the sector is the smallest arc holding every shadow, the
+    complement of the largest angle no sphere shades. Where that arc would cross the bottom of
+    the tube (theta = +-pi, where s wraps), or no angle is free of deposit, the sector is the
+    whole circumference [-pi R, pi R).
+
+    Parameters
+    ----------
+    target : dict
+        Checked tube target.
+    axis : {'x', 'y', 'z'}
+        The section axis (the tube's).
+    centres_m : (n, 3) float
+    radii_m : (n,) float
+
+    Returns
+    -------
+    (float, float)
+    """
+    k = AXES.index(axis)
+    ia, ib = [i for i in range(3) if i != k]
+    s_c, d_c = wall_coordinates(target, axis, centres_m[:, k], centres_m[:, ia], centres_m[:, ib])
+    radius = target["radius"]
+    theta_c = s_c / radius
+    half = np.arcsin(np.clip(radii_m / np.maximum(d_c + radius, radii_m), 0.0, 1.0))
+    lo, hi = theta_c - half, theta_c + half
+    order = np.argsort(lo)
+    lo, hi = lo[order], np.maximum.accumulate(hi[order])
+    # Free angles: between the reach so far and the next shadow's start, and round the back
+    # from the last reach to the first start.
+    gaps = np.append(lo[1:] - hi[:-1], lo[0] + 2.0 * math.pi - hi[-1])
+    best = int(np.argmax(gaps))
+    whole = (-math.pi * radius, math.pi * radius)
+    if gaps[best] <= 0.0 or best < len(gaps) - 1:
+        # no free angle, or the largest one lies inside [-pi, pi): the deposit wraps the bottom
+        return whole
+    if lo[0] < -math.pi or hi[-1] >= math.pi:
+        return whole
+    return float(lo[0] * radius), float(hi[-1] * radius)
+
+
+def envelope_profile(disk_centres_m, disk_radii_m, target, axis, value_m, step_m, s_range_m):
+    """The outer boundary of target and deposit in a section, sampled every ``step`` along s.
 
     Parameters
     ----------
@@ -156,51 +224,48 @@ def envelope_profile(disk_centres_m, disk_radii_m, target, axis, value_m, step_m
         The section plane.
     step_m : float
         Sample spacing along the wall, m (for a tube, arc length on its surface).
+    s_range_m : (2,) floats
+        The part of the wall sampled, m: samples at ``s_lo + (k + 1/2) step`` for k < n,
+        n = floor((s_hi - s_lo) / step). A tube's whole circumference [-pi R, pi R) wraps
+        round, with n = ceil(2 pi R / step) and the step shortened to 2 pi R / n; a sector
+        (``deposit_sector``) does not wrap.
 
     Returns
     -------
     s_m : (n,) float
-        Sample positions along the wall, m: plate, every step over the span of the disks;
-        tube, every step round the whole circumference.
+        Sample positions along the wall, m.
     h_m : (n,) float
-        Envelope: largest distance from the wall of solid on the ray at s, m; NaN where the ray
-        meets no disk.
+        Largest distance from the wall of solid on the ray at s, m; 0 where the ray meets no
+        disk: there the outer boundary is the bare wall.
     """
+    s_lo, s_hi = (float(v) for v in s_range_m)
+    periodic = (target["type"] == "tube"
+                and s_hi - s_lo >= 2.0 * math.pi * target["radius"] - step_m)
+    if periodic:
+        # round the whole tube: n samples exactly a turn apart, so index n wraps to 0
+        n = max(8, int(math.ceil((s_hi - s_lo) / step_m)))
+        step_m = (s_hi - s_lo) / n
+    else:
+        n = int(math.floor((s_hi - s_lo) / step_m + 1e-9))
+    if n < 1:
+        raise ValueError("the wall range [%g, %g] m is shorter than one sample step %g m"
+                         % (s_lo, s_hi, step_m))
     s_c, d_c = wall_coordinates(target, axis, value_m, disk_centres_m[:, 0],
                                 disk_centres_m[:, 1])
     if target["type"] == "plate":
-        start = float(np.min(s_c - disk_radii_m))
-        n = max(1, int(math.ceil((float(np.max(s_c + disk_radii_m)) - start) / step_m)))
-        disk, k, ds = chord_pairs(s_c, disk_radii_m, start, step_m, n)
+        disk, k, ds = chord_pairs(s_c, disk_radii_m, s_lo, step_m, n)
         top = d_c[disk] + np.sqrt(np.maximum(disk_radii_m[disk] ** 2 - ds ** 2, 0.0))
-        s = start + (np.arange(n) + 0.5) * step_m
     else:
         radius = target["radius"]
         rho_c = d_c + radius
-        theta_c = s_c / radius
-        n = max(8, int(math.ceil(2.0 * math.pi * radius / step_m)))
-        dtheta = 2.0 * math.pi / n
         # A ray from the axis at angle theta meets the disk where |rho_c sin(theta - theta_c)|
         # < r; disks lie outside the tube, so rho_c > r and that is |theta - theta_c| < asin(r/rho).
         half = np.arcsin(np.clip(disk_radii_m / np.maximum(rho_c, disk_radii_m), 0.0, 1.0))
-        disk, k, dth = chord_pairs(theta_c, half, -math.pi, dtheta, n, periodic=True)
+        disk, k, dth = chord_pairs(s_c / radius, half, s_lo / radius, step_m / radius, n,
+                                   periodic=periodic)
         across = rho_c[disk] * np.sin(dth)
         top = (rho_c[disk] * np.cos(dth)
                + np.sqrt(np.maximum(disk_radii_m[disk] ** 2 - across ** 2, 0.0)) - radius)
-        s = radius * (-math.pi + (np.arange(n) + 0.5) * dtheta)
-    h = np.full(n, -np.inf)
+    h = np.zeros(n)
     np.maximum.at(h, k, top)
-    h[~np.isfinite(h)] = np.nan
-    return s, h
-
-
-def longest_covered_run(h_m, lo=0, hi=None):
-    """Slice of the longest run of finite samples of ``h_m[lo:hi]`` (indices into ``h_m``)."""
-    hi = len(h_m) if hi is None else hi
-    finite = np.concatenate([[False], np.isfinite(h_m[lo:hi]), [False]])
-    edges = np.flatnonzero(np.diff(finite.astype(np.int8)))
-    if edges.size == 0:
-        return slice(lo, lo)
-    starts, ends = edges[0::2], edges[1::2]
-    best = int(np.argmax(ends - starts))
-    return slice(lo + int(starts[best]), lo + int(ends[best]))
+    return s_lo + (np.arange(n) + 0.5) * step_m, h

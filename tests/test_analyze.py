@@ -1,5 +1,6 @@
 """The analysis pipeline (analyze_run) and the `fouling analyze` / `fouling slice` commands."""
 
+import dataclasses
 import json
 import math
 import os
@@ -7,7 +8,9 @@ import os
 import numpy as np
 import pytest
 
+from analysis import analyze
 from analysis.analyze import analyze_run, plane_positions
+from analysis.boxcount import FractalFit, default_sizes, fit_power_law
 from analysis.packing import Packing, ballistic_deposit, write_csv
 from fouling.cli import main
 from test_porosity import A, sc_bulk_tolerance, sc_on_plate
@@ -16,6 +19,9 @@ PLATE = {"type": "plate", "point": [0.0, 0.0, 0.0], "normal": [0.0, 0.0, 1.0],
          "x_range": [0.0, 6e-4], "y_range": [-4e-4, 4e-4]}
 TUBE = {"type": "tube", "axis_point": [0.0, 0.0, 0.0], "axis_dir": [1.0, 0.0, 0.0],
         "radius": 5e-4, "x_range": [0.0, 6e-4]}
+# 2000 spheres on a 0.4 x 0.4 mm plate: a ballistic deposit ~0.6 mm thick, 630 px at the
+# default pixel, thick enough for a decade of pore-contour box sizes (4 to 64 px).
+THICK_PLATE = dict(PLATE, x_range=[0.0, 4e-4], y_range=[-2e-4, 2e-4])
 
 
 def make_run(directory, packing, target, params=None):
@@ -35,14 +41,25 @@ def deposit_run(request, tmp_path_factory):
     return run, analyze_run(run)
 
 
+@pytest.fixture(scope="module")
+def thick_run(tmp_path_factory):
+    packing = ballistic_deposit(2000, (1e-5, 2e-5), THICK_PLATE, seed=7)
+    run = make_run(tmp_path_factory.mktemp("thick"), packing, THICK_PLATE, {"scene": "plate"})
+    return run, analyze_run(run)
+
+
 def _check_fit(fit):
-    """A dimension is a number in [0, 3] with its interval, or None with the reason."""
+    """A dimension is a number >= 1 with its interval (status ok), or None with the reason."""
     if fit["dimension"] is None:
-        assert fit["note"]
+        assert fit["status"] != "ok" and fit["note"] and fit["ci95"] is None
+        assert "sizes" not in fit   # the refused fit's data is kept apart, under refused_fit
     else:
-        assert 0.0 < fit["dimension"] < 3.0
+        assert fit["status"] == "ok" and fit["note"] is None
+        assert 1.0 <= fit["dimension"] < 2.0 and fit["r2"] >= analyze.MIN_R2
         assert fit["ci95"][0] <= fit["dimension"] <= fit["ci95"][1]
         assert math.isfinite(fit["ci95"][0]) and math.isfinite(fit["ci95"][1])
+        lo, hi = fit["fit_range"]
+        assert math.log10(hi / lo) >= analyze.MIN_DECADES
 
 
 def test_analysis_json_is_what_analyze_run_returns(deposit_run):
@@ -60,7 +77,6 @@ def test_analysis_reports_every_quantity(deposit_run):
     for key in ("fd_pore_contour", "fd_surface_profile", "fd_surface_profile_higuchi"):
         _check_fit(result[key])
         assert len(result[key]["per_plane"]) == 5
-    assert result["fd_pore_contour"]["dimension"] is not None   # a ballistic deposit has pores
     for key in ("specific_surface_per_m", "specific_surface_intercept_per_m",
                 "mean_solid_chord_m", "mean_pore_chord_m"):
         assert result[key] > 0.0
@@ -85,6 +101,89 @@ def test_figures_are_written(deposit_run):
     for name in result["figures"]:
         with open(os.path.join(run, name), "rb") as fh:
             assert fh.read(8) == b"\x89PNG\r\n\x1a\n"
+
+
+def test_thin_deposit_reports_why_there_is_no_pore_contour_dimension(deposit_run):
+    # 1500 spheres over 0.6 x 0.8 mm: a few layers (<= ~0.2 mm), under the 320 px (8 x 4 px x
+    # a decade) of thickness the pore-contour fit needs at px = 1 um.
+    _, result = deposit_run
+    fit, analysed = result["fd_pore_contour"], result["analysed"]
+    thickness_px = analysed["mean_thickness_m"] / analysed["px_m"]
+    assert thickness_px < analyze.THICKNESS_PER_S_MAX * 10 * analyze.CONTOUR_S_MIN_PX
+    assert fit["status"] == "too_few_scales" and fit["dimension"] is None
+    assert "%.0f px" % thickness_px in fit["note"] and "decade" in fit["note"]
+    assert all(p["dimension"] is None for p in fit["per_plane"])
+    assert fit["dimension_mean"] is None
+    # The counts are kept to be looked at: one per ladder size, decreasing.
+    counts = fit["refused_fit"]["counts"]
+    assert len(counts) == len(fit["refused_fit"]["sizes"]) and np.all(np.diff(counts) < 0)
+
+
+def test_thick_deposit_fits_pore_contours_from_4_px_to_an_eighth_of_its_thickness(thick_run):
+    _, result = thick_run
+    fit, analysed = result["fd_pore_contour"], result["analysed"]
+    _check_fit(fit)
+    s_max = analysed["mean_thickness_m"] / analysed["px_m"] / analyze.THICKNESS_PER_S_MAX
+    ladder = default_sizes(10 * s_max, 1)
+    assert fit["fit_range"] == [4.0, float(ladder[ladder <= s_max].max())]
+    assert analysed["contour_fit_px"] == pytest.approx([4.0, s_max], rel=1e-15)
+    # The reported D is the fit of the planes' mean counts over that range, to rounding.
+    sizes, counts = np.array(fit["sizes"]), np.array(fit["counts"])
+    mask = (sizes >= fit["fit_range"][0]) & (sizes <= fit["fit_range"][1])
+    assert fit_power_law(sizes, counts, mask)[0] == pytest.approx(fit["dimension"], rel=1e-12)
+    assert sizes.max() > fit["fit_range"][1]   # counts beyond the fit are shown too
+    dims = [p["dimension"] for p in fit["per_plane"]]
+    assert all(d is not None for d in dims)
+    assert fit["dimension_mean"] == pytest.approx(np.mean(dims), rel=1e-12)
+    assert fit["planes_pooled"] == 5
+
+
+@pytest.mark.parametrize("which", ["deposit", "thick"])
+def test_profile_is_sampled_every_pixel_over_the_analysed_wall(deposit_run, thick_run, which):
+    _, result = deposit_run if which == "deposit" else thick_run
+    analysed = result["analysed"]
+    lo, hi = analysed["wall_range_m"]
+    assert analysed["profile_samples"] == math.floor((hi - lo) / analysed["px_m"] + 1e-9)
+    assert analysed["profile_samples"] >= 64   # what the profile estimators need at least
+
+
+def _fit(sizes, dimension, r2=1.0):
+    sizes = np.asarray(sizes, float)
+    return FractalFit(dimension=dimension, ci95=(dimension, dimension), r2=r2, sizes=sizes,
+                      counts=sizes ** -dimension, fit_mask=np.ones(len(sizes), bool),
+                      offset_sd=0.0, method="test")
+
+
+@pytest.mark.parametrize("fit, status", [
+    (_fit([4, 8, 16, 32, 48], 1.3), "ok"),
+    (_fit([4, 8, 16, 32], 1.3), "too_few_scales"),             # 0.90 decades
+    (_fit([4, 8, 16, 32, 48], 1.3, r2=0.985), "poor_fit"),
+    (_fit([4, 8, 16, 32, 48], 0.7), "below_one"),
+    (_fit([4, 8, 16, 32], 0.7), "too_few_scales"),              # the first rule that fails
+])
+def test_a_dimension_is_judged_by_its_range_line_and_value(fit, status):
+    got, note = analyze.judge_fit(fit)
+    assert got == status
+    assert (note is None) == (status == "ok")
+
+
+def test_pooled_fit_of_power_laws_is_their_dimension():
+    # Counts c s^-D on every plane, with different c: their mean is a power law of exponent D.
+    sizes = np.array([4, 6, 8, 12, 16, 24, 32, 48])
+    fits = [dataclasses.replace(_fit(sizes, 1.25), counts=c * sizes ** -1.25, offset_sd=sd)
+            for c, sd in ((1.0, 0.01), (3.0, 0.03))]
+    pooled = analyze.pooled_fit(fits)
+    assert pooled.dimension == pytest.approx(1.25, rel=1e-12) and pooled.r2 == pytest.approx(1)
+    np.testing.assert_allclose(pooled.counts, 2.0 * sizes ** -1.25, rtol=1e-15)
+    assert pooled.offset_sd == pytest.approx(0.02, rel=1e-15)
+
+
+def test_section_figure_shows_the_region_and_a_margin():
+    region = np.zeros((50, 80), bool)
+    region[10:20, 30:41] = True
+    view = analyze.figure_view(region, (1.0, 9.0, -2.0, 3.0), 0.1, 0.5)
+    assert view == pytest.approx((1.0 + 3.0 - 0.5, 1.0 + 4.1 + 0.5, -2.0 + 1.0 - 0.5,
+                                  -2.0 + 2.0 + 0.5), rel=1e-14)
 
 
 def test_lattice_on_a_plate_bulk_porosity_and_coordination(tmp_path):
@@ -119,12 +218,17 @@ def test_tilted_plate_gives_the_same_analysis(tmp_path):
                        figures=False)
     turned = analyze_run(make_run(tmp_path / "tilted", Packing(
         packing.ids, packing.centres_m @ rot.T, packing.radii_m), tilted), figures=False)
-    assert turned["analysed"]["lateral_range_m"] == pytest.approx(
-        flat["analysed"]["lateral_range_m"], rel=1e-12)
+    assert turned["analysed"]["wall_range_m"] == pytest.approx(
+        flat["analysed"]["wall_range_m"], rel=1e-12)
     # Exact quantities agree to rounding: contacts, and the profile computed from the disks.
     assert turned["coordination_number"] == flat["coordination_number"]
     for key in ("fd_surface_profile", "fd_surface_profile_higuchi"):
-        assert turned[key]["dimension"] == pytest.approx(flat[key]["dimension"], rel=1e-9)
+        assert turned[key]["status"] == flat[key]["status"]
+        for a, b in zip(turned[key]["per_plane"], flat[key]["per_plane"]):
+            assert a["status"] == b["status"] and a.get("r2") == pytest.approx(b.get("r2"))
+        fits = [r[key] if r[key]["status"] == "ok" else r[key]["refused_fit"]
+                for r in (turned, flat)]
+        assert fits[0]["dimension"] == pytest.approx(fits[1]["dimension"], rel=1e-9)
     # Area-based ones differ by pixel errors: a few pixels' band round each disk of r/px ~ 7-13,
     # about 1 % of an area fraction by the lattice sections' bound (measured here: 0.4-0.8 %).
     for key in ("porosity", "bulk_porosity", "specific_surface_per_m",

@@ -230,7 +230,10 @@ def test_study_with_the_real_analysis_summarises_each_rows_analysis_json(tmp_pat
         with open(out / "rows" / row["description"] / "analysis.json") as f:
             analysis = json.load(f)
         assert float(row["porosity"]) == analysis["porosity"]
-        assert float(row["fd_pore_contour"]) == analysis["fd_pore_contour"]["dimension"]
+        # an empty cell where the analysis reports no dimension (and says why in the note)
+        assert (float(row["fd_pore_contour"]) if row["fd_pore_contour"] else None) == \
+            analysis["fd_pore_contour"]["dimension"]
+        assert row["fd_pore_contour_note"] == (analysis["fd_pore_contour"]["note"] or "")
         assert float(row["coordination_number"]) == analysis["coordination_number"]
         assert analysis["run_dir"] == str(out / "rows" / row["description"])
     figures = os.listdir(out / "figures")

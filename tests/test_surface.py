@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from analysis.surface import (check_target, envelope_profile, longest_covered_run, plate_edges,
-                              wall_coordinates)
+from analysis.surface import (check_target, deposit_sector, envelope_profile, plate_edges,
+                              wall_coordinates, wall_points)
 
 PLATE = {"type": "plate", "point": [0.0, 0.0, 1e-4], "normal": [0, 0, 1], "x_range": [0, 1e-3],
          "y_range": [-1e-3, 1e-3]}
@@ -77,21 +77,22 @@ def test_section_parallel_to_the_plate_is_refused():
         wall_coordinates(check_target(PLATE), "z", 0.0, 0.0, 0.0)
 
 
-def test_plate_profile_is_the_top_of_the_disks():
+def test_plate_profile_is_the_top_of_the_disks_and_the_bare_plate_between():
     target = check_target(PLATE)
     centres = np.array([[0.0, 1e-4 + 5e-5], [1.2e-4, 1e-4 + 2e-4]])
     radii = np.array([5e-5, 3e-5])
     step = 1e-6
-    s, h = envelope_profile(centres, radii, target, "x", 0.0, step)
-    assert s[0] == pytest.approx(-5e-5 + 0.5 * step) and np.allclose(np.diff(s), step)
-    top = np.full(s.shape, -np.inf)
+    s, h = envelope_profile(centres, radii, target, "x", 0.0, step, (-1e-4, 2e-4))
+    assert len(s) == 300 and s[0] == pytest.approx(-1e-4 + 0.5 * step, rel=1e-12)
+    np.testing.assert_allclose(np.diff(s), step, rtol=1e-9)
+    top = np.zeros(s.shape)
     for (y, z), r in zip(centres, radii):
         inside = np.abs(s - y) <= r
         top[inside] = np.maximum(top[inside], z - 1e-4 + np.sqrt(r ** 2 - (s[inside] - y) ** 2))
-    covered = np.isfinite(top)
-    np.testing.assert_array_equal(np.isfinite(h), covered)
-    np.testing.assert_allclose(h[covered], top[covered], rtol=1e-12)
-    assert not covered.all()  # there is a gap between the two disks
+    np.testing.assert_allclose(h, top, rtol=1e-12, atol=0)
+    # Between and beside the disks the outer boundary is the plate itself: h is exactly 0.
+    bare = (np.abs(s - 0.0) > 5e-5) & (np.abs(s - 1.2e-4) > 3e-5)
+    assert bare.sum() > 100 and np.all(h[bare] == 0.0)
 
 
 def _ray_exit(theta, centre, r, tube_r):
@@ -100,31 +101,82 @@ def _ray_exit(theta, centre, r, tube_r):
     b = float(u @ centre)
     disc = b * b - (float(centre @ centre) - r * r)
     if disc < 0 or b + math.sqrt(disc) <= 0:  # misses, or lies behind the axis
-        return -np.inf
-    return b + math.sqrt(disc) - tube_r
+        return 0.0
+    return max(b + math.sqrt(disc) - tube_r, 0.0)
 
 
-@pytest.mark.parametrize("theta_c", [0.0, 0.7, -2.0, math.pi - 0.01])
-def test_tube_profile_is_the_radial_exit_of_the_rays(theta_c):
-    target = check_target(TUBE)
+def _tube_disks(theta_c):
     rho_c, r = 1e-3 + 4e-5, 4e-5
     centres = np.array([[rho_c * math.sin(theta_c), rho_c * math.cos(theta_c)],
                         [(rho_c + 6e-5) * math.sin(theta_c + 0.03),
                          (rho_c + 6e-5) * math.cos(theta_c + 0.03)]])
-    radii = np.array([r, 3e-5])
-    s, h = envelope_profile(centres, radii, target, "x", 0.0, 1e-6)
-    theta = s / 1e-3
+    return centres, np.array([r, 3e-5])
+
+
+@pytest.mark.parametrize("theta_c", [0.0, 0.7, -2.0, math.pi - 0.01])
+def test_tube_profile_round_the_tube_is_the_radial_exit_of_the_rays(theta_c):
+    target = check_target(TUBE)
+    centres, radii = _tube_disks(theta_c)
+    s, h = envelope_profile(centres, radii, target, "x", 0.0, 1e-6,
+                            (-math.pi * 1e-3, math.pi * 1e-3))
+    # Round the whole tube the step is shortened so that the samples close the turn.
+    assert len(s) == math.ceil(2 * math.pi * 1e-3 / 1e-6)
+    np.testing.assert_allclose(np.diff(s), 2 * math.pi * 1e-3 / len(s), rtol=1e-9)
     expected = np.array([max(_ray_exit(t, c, rr, 1e-3) for c, rr in zip(centres, radii))
-                         for t in theta])
-    covered = np.isfinite(expected)
-    np.testing.assert_array_equal(np.isfinite(h), covered)
-    np.testing.assert_allclose(h[covered], expected[covered], rtol=1e-9)
+                         for t in s / 1e-3])
+    np.testing.assert_allclose(h, expected, rtol=1e-9, atol=1e-18)
     # The sphere resting on the wall reaches 2 r above it on the ray through its centre.
-    assert np.nanmax(h) >= 2 * r - 1e-12
+    assert h.max() >= 2 * radii[0] - 1e-12
+    assert (h == 0.0).sum() > len(h) // 2   # the bare wall, most of the way round
 
 
-def test_longest_covered_run():
-    h = np.array([np.nan, 1, 2, np.nan, 1, 1, 1, np.nan, 5])
-    assert longest_covered_run(h) == slice(4, 7)
-    assert longest_covered_run(h, 0, 3) == slice(1, 3)
-    assert longest_covered_run(np.full(4, np.nan)) == slice(0, 0)
+def test_tube_profile_over_a_sector_samples_only_the_sector():
+    target = check_target(TUBE)
+    centres, radii = _tube_disks(0.2)
+    sector = deposit_sector(target, "x", np.column_stack([np.zeros(2), centres]), radii)
+    s, h = envelope_profile(centres, radii, target, "x", 0.0, 1e-6, sector)
+    assert s[0] == pytest.approx(sector[0] + 0.5e-6, rel=1e-12) and s[-1] < sector[1]
+    expected = np.array([max(_ray_exit(t, c, rr, 1e-3) for c, rr in zip(centres, radii))
+                         for t in s / 1e-3])
+    np.testing.assert_allclose(h, expected, rtol=1e-9, atol=1e-18)
+
+
+def test_deposit_sector_is_the_arc_the_spheres_shade():
+    target = check_target(TUBE)
+    theta = np.array([0.3, -0.2, 0.1])
+    radii = np.array([2e-5, 3e-5, 1e-5])
+    rho = 1e-3 + np.array([2e-5, 1e-4, 5e-5])
+    centres = np.column_stack([np.full(3, 5e-4), rho * np.sin(theta), rho * np.cos(theta)])
+    lo, hi = deposit_sector(target, "x", centres, radii)
+    half = np.arcsin(radii / rho)
+    assert lo == pytest.approx(1e-3 * (-0.2 - half[1]), rel=1e-12)
+    assert hi == pytest.approx(1e-3 * (0.3 + half[0]), rel=1e-12)
+
+
+@pytest.mark.parametrize("theta", [
+    [0.0, math.pi - 1e-3],                      # one sphere shades the bottom of the tube
+    list(np.linspace(-math.pi, math.pi, 200)),  # spheres all round: no free angle
+    [-2.5, 2.5, 3.0],                           # the deposit's arc runs round the bottom
+])
+def test_deposit_sector_round_the_bottom_is_the_whole_tube(theta):
+    target = check_target(TUBE)
+    theta = np.array(theta)
+    rho = 1e-3 + 3e-5
+    centres = np.column_stack([np.zeros(len(theta)), rho * np.sin(theta), rho * np.cos(theta)])
+    sector = deposit_sector(target, "x", centres, np.full(len(theta), 3e-5))
+    assert sector == (-math.pi * 1e-3, math.pi * 1e-3)
+
+
+@pytest.mark.parametrize("target", [
+    TUBE, PLATE,
+    {"type": "plate", "point": [2e-4, 1e-4, 3e-4], "normal": [0, -0.5, math.sqrt(0.75)],
+     "in_plane_axes": [[1, 0, 0], [0, math.sqrt(0.75), 0.5]], "x_range": [0, 4e-4],
+     "y_range": [-1e-3, 1e-3]},
+])
+def test_wall_points_lie_on_the_wall_at_their_position(target):
+    target = check_target(target)
+    s = np.linspace(-9e-4, 9e-4, 7)
+    points = wall_points(target, "x", 1e-4, s)
+    s_back, d_back = wall_coordinates(target, "x", 1e-4, points[:, 0], points[:, 1])
+    np.testing.assert_allclose(s_back, s, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(d_back, 0.0, rtol=0, atol=1e-15)

@@ -19,9 +19,13 @@ def register(sub):
 
 
 def _dimension(fit):
+    """The pooled D with its interval and the planes' spread, or "none" with the reason."""
     if fit["dimension"] is None:
-        return "none (%s)" % fit["note"]
-    return "%.3f [%.3f, %.3f]" % (fit["dimension"], fit["ci95"][0], fit["ci95"][1])
+        return "none (%s: %s)" % (fit["status"], fit["note"])
+    text = "%.3f [%.3f, %.3f]" % (fit["dimension"], fit["ci95"][0], fit["ci95"][1])
+    if fit["dimension_sd"] is not None:
+        text += " (planes %.3f sd %.3f)" % (fit["dimension_mean"], fit["dimension_sd"])
+    return text
 
 
 def run(args):
