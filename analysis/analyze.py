@@ -58,9 +58,11 @@ THICKNESS_PER_S_MAX = 8
 # Counted (and shown) beyond the fit: up to 4x its largest size, at least 64 px.
 DISPLAY_SIZE_FACTOR = 4
 DISPLAY_MIN_PX = 64
-# A dimension is reported only from at least a decade of sizes (a slope over less is mostly
-# the bend between regimes) whose log-log points lie on a line: on the synthetic and YADE
-# deposits of docs/analysis.md, accepted fits have R^2 >= 0.995 and the bent ones below 0.99.
+# A dimension is reported only from at least a decade of sizes (over less, a slope is mostly
+# the bend between the regimes at either end) whose log-log points lie on a line. Over the
+# 8 ladder sizes of a decade, counts bent at the middle from slope 1.1 to 1.3 give R^2 0.998,
+# 1.0 to 1.4 0.993, 0.9 to 1.5 0.985: below 0.99 the two halves' slopes differ by ~0.45 or
+# more, and no single D describes the range.
 MIN_DECADES = 1.0
 MIN_R2 = 0.99
 # Margin of the section figure round the deposit region, in largest diameters.

@@ -154,8 +154,21 @@ def _fit(sizes, dimension, r2=1.0):
                       offset_sd=0.0, method="test")
 
 
+def _bent(d_small, d_large):
+    """A fit of counts whose slope changes from -d_small to -d_large at the middle size."""
+    sizes = np.array([4, 6, 8, 12, 16, 24, 32, 48], float)
+    x = np.log(sizes) - np.log(sizes).mean()
+    counts = np.exp(-np.where(x < 0, d_small, d_large) * x)
+    mask = np.ones(len(sizes), bool)
+    dim, ci, r2 = fit_power_law(sizes, counts, mask)
+    return FractalFit(dimension=dim, ci95=ci, r2=r2, sizes=sizes, counts=counts, fit_mask=mask,
+                      offset_sd=0.0, method="test")
+
+
 @pytest.mark.parametrize("fit, status", [
     (_fit([4, 8, 16, 32, 48], 1.3), "ok"),
+    (_bent(1.1, 1.3), "ok"),                                    # R^2 0.998
+    (_bent(0.9, 1.5), "poor_fit"),                              # R^2 0.985
     (_fit([4, 8, 16, 32], 1.3), "too_few_scales"),             # 0.90 decades
     (_fit([4, 8, 16, 32, 48], 1.3, r2=0.985), "poor_fit"),
     (_fit([4, 8, 16, 32, 48], 0.7), "below_one"),
