@@ -143,13 +143,15 @@ def contour_box_sizes(thickness_px):
     Returns
     -------
     sizes : (k,) int
-        Ladder sizes (``boxcount.default_sizes``) up to ``DISPLAY_SIZE_FACTOR`` times the
-        largest fitted size (at least ``DISPLAY_MIN_PX``): the counts around the fit are shown.
+        Ladder sizes (``boxcount.default_sizes``) from 2 px up to ``DISPLAY_SIZE_FACTOR`` times
+        the largest fitted size (at least ``DISPLAY_MIN_PX``): the counts around the fit are
+        shown.
     fit_mask : (k,) bool
         ``CONTOUR_S_MIN_PX <= s <= thickness / THICKNESS_PER_S_MAX``.
     """
     s_max = thickness_px / THICKNESS_PER_S_MAX
     sizes = default_sizes(max(DISPLAY_SIZE_FACTOR * s_max, DISPLAY_MIN_PX), 1)
+    sizes = sizes[sizes >= 2]  # 1-px boxes count the curve's pixels, nothing of its shape
     return sizes, (sizes >= CONTOUR_S_MIN_PX) & (sizes <= s_max)
 
 
@@ -204,8 +206,14 @@ def _plane(packing, target, cut, window, px_m, s_range, bin_m, sizes, fit_mask):
     pores = region & ~solid
     art = {"solid": solid, "region": region, "contours": []}
     if np.count_nonzero(pores):
-        out["fd_pore_contour"] = _contour_fit(pores, region, sizes, fit_mask)
+        # None: counted only (too few scales for a fit, fd_summary says so)
+        out["fd_pore_contour"] = (None if fit_mask.sum() < 3 else
+                                  _fit_or_reason(contour_dimension, pores, region=region,
+                                                 sizes=sizes[fit_mask]))
         art["contours"] = find_contours(pores, region=region)
+        rows, cols = np.flatnonzero(region.any(axis=1)), np.flatnonzero(region.any(axis=0))
+        crop = np.s_[rows[0]:rows[-1] + 1, cols[0]:cols[-1] + 1]
+        art["pooled_masks"] = (pores[crop], region[crop])
     else:
         out["fd_pore_contour"] = "no pores in the deposit region"
     s, h = cut["profile_s_m"], cut["profile_h_m"]
@@ -217,15 +225,54 @@ def _plane(packing, target, cut, window, px_m, s_range, bin_m, sizes, fit_mask):
     return out, art
 
 
-def _contour_fit(pores, region, sizes, fit_mask):
-    """The pore contours' counts at ``sizes``, and their fit over ``fit_mask`` (with the spread
-    over grid placements) when it holds at least 3 sizes; or the reason there are none (str)."""
+def side_by_side(images, gap):
+    """2-D bool images laid left to right, ``gap`` empty columns apart, padded at the bottom
+    to the tallest: (max h, sum w + gap (k - 1)) bool."""
+    height = max(im.shape[0] for im in images)
+    out = np.zeros((height, sum(im.shape[1] for im in images) + gap * (len(images) - 1)), bool)
+    col = 0
+    for im in images:
+        out[:im.shape[0], col:col + im.shape[1]] = im
+        col += im.shape[1] + gap
+    return out
+
+
+def pooled_contour_fit(masks, sizes, fit_mask):
+    """Box counts of the planes' pore contours together, and their fit.
+
+    The planes' (pores, region) pairs are laid side by side more than the largest box apart,
+    so no box meets two: the mean count over placements of the whole is the sum of the
+    planes' (the count of the planes together), and box counting fits it as it fits one image.
+
+    Parameters
+    ----------
+    masks : list of ((h, w) bool, (h, w) bool)
+        Each plane's pores and deposit region (cropped to the region).
+    sizes : (k,) int
+        Box sizes to count, px.
+    fit_mask : (k,) bool
+        The fitted ones; fewer than 3: no fit.
+
+    Returns
+    -------
+    FractalFit or str
+        The fit (its counts at every size of ``sizes`` that box counting accepts, ``fit_mask``
+        marking the fitted), or, with no fit, the counts alone (``fit_mask`` all False) or
+        the one-line reason there are none.
+    """
+    gap = int(sizes.max()) + 1
+    pores = side_by_side([m[0] for m in masks], gap)
+    region = side_by_side([m[1] for m in masks], gap)
     counted = _fit_or_reason(contour_dimension, pores, region=region, sizes=sizes, n_offsets=0)
-    if isinstance(counted, str) or fit_mask.sum() < 3:
-        return counted
-    fit = contour_dimension(pores, region=region, sizes=sizes[fit_mask])
+    if fit_mask.sum() < 3:
+        return counted if isinstance(counted, str) else dataclasses.replace(
+            counted, fit_mask=np.zeros(len(sizes), bool))
+    fit = _fit_or_reason(contour_dimension, pores, region=region, sizes=sizes[fit_mask])
+    if isinstance(fit, str) or isinstance(counted, str):
+        return fit  # the counts beyond the fit are shown only when they could be counted
     return dataclasses.replace(fit, sizes=counted.sizes, counts=counted.counts,
-                               fit_mask=fit_mask.copy())
+                               fit_mask=fit_mask.copy(),
+                               method="%s; %d planes side by side" % (fit.method, len(masks)))
 
 
 def _fit_or_reason(estimator, *args, **options):
@@ -262,16 +309,19 @@ def pooled_fit(fits):
                       method="%s; counts averaged over %d planes" % (fits[0].method, len(fits)))
 
 
-def fd_summary(planes, key, too_few_note=None):
+def fd_summary(planes, key, pooled=None, too_few_note=None):
     """The JSON entry of one dimension: the planes' pooled fit, judged, and every plane's.
 
     Parameters
     ----------
     planes : list of dict
-        The planes' results; ``planes[i][key]`` is a FractalFit or the reason there is none.
+        The planes' results; ``planes[i][key]`` is a FractalFit, the reason there is none
+        (str), or None when it was not fitted for ``too_few_note``.
     key : str
+    pooled : FractalFit or str, optional
+        The planes' fit together (``pooled_contour_fit``); default ``pooled_fit`` of theirs.
     too_few_note : str, optional
-        Why the fit range is too short before any fit (the counts are still kept to be shown).
+        Why the fit range is too short to fit at all (``pooled`` then holds counts alone).
 
     Returns
     -------
@@ -285,11 +335,10 @@ def fd_summary(planes, key, too_few_note=None):
     for p in planes:
         f = p[key]
         entry = {"x_m": p["x_m"], "dimension": None, "ci95": None}
-        if isinstance(f, str):
-            entry.update(status="no_fit", note=f)
-        elif too_few_note:
+        if f is None:
             entry.update(status="too_few_scales", note=too_few_note)
-            fits.append(f)
+        elif isinstance(f, str):
+            entry.update(status="no_fit", note=f)
         else:
             status, note = judge_fit(f)
             entry.update(status=status, note=note, r2=float(f.r2))
@@ -297,25 +346,26 @@ def fd_summary(planes, key, too_few_note=None):
                 entry.update(dimension=float(f.dimension), ci95=[float(c) for c in f.ci95])
             fits.append(f)
         per_plane.append(entry)
-    known = [e["dimension"] for e in per_plane if e["dimension"] is not None]
+    if pooled is None:
+        pooled = (_fit_or_reason(pooled_fit, fits) if fits else
+                  "no plane has a fit (%s)" % per_plane[0]["note"])
     out = {"status": "no_fit", "note": None, "dimension": None, "ci95": None}
-    pooled = None
-    if not fits:
-        out["note"] = "no plane has a fit (%s)" % per_plane[0]["note"]
-    elif too_few_note:
+    if too_few_note and any(p[key] is None for p in planes):
         out.update(status="too_few_scales", note=too_few_note)
-        pooled = {"sizes": [float(s) for s in fits[0].sizes],
-                  "counts": [float(c) for c in np.mean([f.counts for f in fits], axis=0)]}
+        if not isinstance(pooled, str):
+            out["refused_fit"] = {"sizes": [float(s) for s in pooled.sizes],
+                                  "counts": [float(c) for c in pooled.counts]}
+    elif isinstance(pooled, str):
+        out["note"] = pooled
     else:
-        fit = pooled_fit(fits)
-        out["status"], out["note"] = judge_fit(fit)
-        pooled = fit.to_dict()
+        out["status"], out["note"] = judge_fit(pooled)
         if out["status"] == "ok":
-            out.update(pooled)
-            pooled = None
-    if pooled is not None:
-        out["refused_fit"] = pooled
-    out.update(planes_pooled=len(fits), per_plane=per_plane,
+            out.update(pooled.to_dict())
+        else:
+            out["refused_fit"] = pooled.to_dict()
+    known = [e["dimension"] for e in per_plane if e["dimension"] is not None]
+    out.update(planes_pooled=sum(e["status"] != "no_fit" for e in per_plane),
+               per_plane=per_plane,
                dimension_mean=float(np.mean(known)) if known else None,
                dimension_sd=float(np.std(known, ddof=1)) if len(known) > 1 else None)
     return out
@@ -383,6 +433,10 @@ def analyze_run(run_dir, px_m=None, figures=True):
                          % (packing_path, N_PLANES, ", ".join("%.4g" % (x * 1e3) for x in planes_x),
                             reason))
     skipped.sort(key=lambda s: s["x_m"])
+    masks = [art["pooled_masks"] for art in arts if "pooled_masks" in art]
+    pooled_contours = (pooled_contour_fit(masks, sizes, np.zeros_like(fit_mask) if too_few
+                                          else fit_mask)
+                       if masks else "no pores in the deposit region of any plane")
     # Figures come from the analysed plane nearest the middle.
     middle = int(np.argmin([abs(p["x_m"] - float(np.mean(planes_x))) for p in planes]))
 
@@ -434,7 +488,7 @@ def analyze_run(run_dir, px_m=None, figures=True):
             name: {key: _mean([p["per_direction"][name] for p in planes], key)
                    for key in ("intercepts_per_m", "mean_solid_chord_m", "mean_pore_chord_m")}
             for name in planes[0]["per_direction"]},
-        "fd_pore_contour": fd_summary(planes, "fd_pore_contour", too_few),
+        "fd_pore_contour": fd_summary(planes, "fd_pore_contour", pooled_contours, too_few),
         "fd_surface_profile": fd_summary(planes, "fd_surface_profile"),
         "fd_surface_profile_higuchi": fd_summary(planes, "fd_surface_profile_higuchi"),
         "coordination_number": coordination_number(packing.centres_m, radii, CONTACT_REL_TOL,

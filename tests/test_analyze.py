@@ -11,6 +11,7 @@ import pytest
 from analysis import analyze
 from analysis.analyze import analyze_run, plane_positions
 from analysis.boxcount import FractalFit, default_sizes, fit_power_law
+from analysis.contours import contour_dimension
 from analysis.packing import Packing, ballistic_deposit, write_csv
 from fouling.cli import main
 from test_porosity import A, sc_bulk_tolerance, sc_on_plate
@@ -127,11 +128,9 @@ def test_thick_deposit_fits_pore_contours_from_4_px_to_an_eighth_of_its_thicknes
     ladder = default_sizes(10 * s_max, 1)
     assert fit["fit_range"] == [4.0, float(ladder[ladder <= s_max].max())]
     assert analysed["contour_fit_px"] == pytest.approx([4.0, s_max], rel=1e-15)
-    # The reported D is the fit of the planes' mean counts over that range, to rounding.
     sizes, counts = np.array(fit["sizes"]), np.array(fit["counts"])
-    mask = (sizes >= fit["fit_range"][0]) & (sizes <= fit["fit_range"][1])
-    assert fit_power_law(sizes, counts, mask)[0] == pytest.approx(fit["dimension"], rel=1e-12)
-    assert sizes.max() > fit["fit_range"][1]   # counts beyond the fit are shown too
+    assert sizes.min() == 2 and sizes.max() > fit["fit_range"][1]   # counts round the fit
+    assert np.all(np.diff(counts) < 0)
     dims = [p["dimension"] for p in fit["per_plane"]]
     assert all(d is not None for d in dims)
     assert fit["dimension_mean"] == pytest.approx(np.mean(dims), rel=1e-12)
@@ -189,6 +188,39 @@ def test_pooled_fit_of_power_laws_is_their_dimension():
     assert pooled.dimension == pytest.approx(1.25, rel=1e-12) and pooled.r2 == pytest.approx(1)
     np.testing.assert_allclose(pooled.counts, 2.0 * sizes ** -1.25, rtol=1e-15)
     assert pooled.offset_sd == pytest.approx(0.02, rel=1e-15)
+
+
+def _rings(shape, centres, radii):
+    """Pores: a region of disks' outsides; (pores, region) bool images."""
+    yy, xx = np.mgrid[:shape[0], :shape[1]]
+    solid = np.zeros(shape, bool)
+    for (cy, cx), r in zip(centres, radii):
+        solid |= (yy - cy) ** 2 + (xx - cx) ** 2 <= r * r
+    region = np.zeros(shape, bool)
+    region[2:-2, 2:-2] = True
+    return region & ~solid, region
+
+
+def test_planes_side_by_side_count_as_the_sum_of_the_planes():
+    masks = [_rings((90, 120), [(30, 40), (60, 85)], [12.5, 20.0]),
+             _rings((70, 60), [(35, 30)], [17.0])]
+    sizes = np.array([2, 3, 4, 6, 8, 12])
+    pooled = analyze.pooled_contour_fit(masks, sizes, sizes >= 3)
+    alone = [contour_dimension(p, region=r, sizes=sizes, n_offsets=0).counts for p, r in masks]
+    # Below 16 px every grid placement is counted: the mean count is the dilation's area over
+    # s^2, additive over pieces that no box reaches both of (exact up to float summation).
+    np.testing.assert_allclose(pooled.counts, alone[0] + alone[1], rtol=1e-12)
+    np.testing.assert_array_equal(pooled.fit_mask, sizes >= 3)
+    assert pooled.dimension == contour_dimension(
+        analyze.side_by_side([m[0] for m in masks], 13), region=analyze.side_by_side(
+            [m[1] for m in masks], 13), sizes=sizes[sizes >= 3]).dimension
+
+
+def test_side_by_side_pads_and_separates():
+    a, b = np.ones((2, 3), bool), np.ones((4, 1), bool)
+    out = analyze.side_by_side([a, b], 2)
+    assert out.shape == (4, 6)
+    assert out.sum() == 10 and not out[:, 3:5].any() and not out[2:, :3].any()
 
 
 def test_section_figure_shows_the_region_and_a_margin():
