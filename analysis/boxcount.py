@@ -16,17 +16,19 @@ pass is a handful of word shifts, ORs and popcounts.
 Boxes wholly inside the set are counted the same way on the background's dilation, and the
 default count weighs partly covered boxes by one half (see ``box_count_dimension``).
 
-The fit is ordinary least squares of ln N against ln(1/s) over a range chosen by rule, not by
-image: from ``s_min`` (above the finest drawn detail, 1-px lines) to ``extent / fit_stop``
-(well below the set's bounding-box extent, where N stops scaling because the whole set fits
-in a few boxes).
+The fit (``fit_dilation_law``) is least squares of the dilation area N s**2 against
+C (s + delta)**(2 - D): the mean count is an area over s**2, and how the pixels were made
+(drawn through, sampled at pixel centres, traced) shifts that area's box size by a constant
+delta of at most a pixel, which a plain power law would read as a slope bias (2 - D) delta / s.
+The fit range is chosen by rule, not by image: from ``s_min`` (above the 1-2 px of drawn lines)
+to ``extent / fit_stop`` (where terms of the set's finite extent are still about 1 % of N).
 """
 
 import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import stats
+from scipy import optimize, stats
 
 # The sizes counted by default: powers of two and three times powers of two, a ladder with
 # steps of 1.5 and 4/3 (close to geometric, about 2.4 sizes per octave) whose every size s has
@@ -36,6 +38,14 @@ _LADDER = sorted({b << k for b in (1, 3) for k in range(31)})
 # pixels: 64 or 144 grid placements per size (the same fractions of the box at every size)
 # instead of all s**2, for a cost that no longer grows with s.
 PYRAMID_MIN_BOX = 8
+# A digital set's s-px dilation is the drawn set's dilation by s + delta, |delta| <= 1 px: how
+# the pixels were made (drawn through, sampled at centres, traced) moves it by at most a pixel.
+PIXEL_OFFSET_MAX = 1.0
+# The fit stops at extent / FIT_STOP. A bounded set's count carries terms of its finite extent
+# (the ends of a curve, the corners of a region: about (s / extent)**D of N, 1.3 % at extent/32
+# for D = 1.26, 3 % at extent/16); they bend ln N at the large sizes, where the pixel offset
+# (which bends it at the small ones) would otherwise absorb them.
+FIT_STOP = 32
 
 
 @dataclass(frozen=True)
@@ -61,6 +71,9 @@ class FractalFit:
         time): how much a single-grid count would move with the grid. 0 where not measured.
     method : str
         How N(s) was obtained.
+    pixel_offset : float
+        delta, px, of the fitted dilation law N s**2 = C (s + delta)**(2 - D) (see
+        ``fit_dilation_law``); 0 for profiles and plain power-law fits.
     """
 
     dimension: float
@@ -71,9 +84,11 @@ class FractalFit:
     fit_mask: np.ndarray
     offset_sd: float
     method: str
+    pixel_offset: float = 0.0
 
     def to_dict(self):
-        """JSON-safe dict: dimension, ci95, r2, sizes, counts, fit_range, offset_sd, method."""
+        """JSON-safe dict: dimension, ci95, r2, sizes, counts, fit_range, offset_sd, method,
+        pixel_offset."""
         fitted = self.sizes[self.fit_mask]
         return {"dimension": float(self.dimension),
                 "ci95": [float(self.ci95[0]), float(self.ci95[1])],
@@ -82,7 +97,8 @@ class FractalFit:
                 "counts": [float(n) for n in self.counts],
                 "fit_range": [float(fitted.min()), float(fitted.max())],
                 "offset_sd": float(self.offset_sd),
-                "method": self.method}
+                "method": self.method,
+                "pixel_offset": float(self.pixel_offset)}
 
 
 def fit_power_law(sizes, counts, fit_mask):
@@ -108,6 +124,89 @@ def fit_power_law(sizes, counts, fit_mask):
     if not math.isfinite(slope):
         raise ValueError("the box counts do not define a slope")
     return slope, (slope - half, slope + half), r2
+
+
+def _shifted_sse(log_area, sizes, offsets):
+    """Residual sum of squares of ln A = c + b ln(s + delta) for each delta of ``offsets``."""
+    x = np.log(sizes[None, :] + np.asarray(offsets, dtype=float)[:, None])
+    xc = x - x.mean(axis=1, keepdims=True)
+    yc = log_area - log_area.mean()
+    b = xc @ yc / np.einsum("ij,ij->i", xc, xc)
+    return np.sum((yc[None, :] - b[:, None] * xc) ** 2, axis=1)
+
+
+def fit_dilation_law(sizes, counts, fit_mask, max_offset_px=PIXEL_OFFSET_MAX):
+    """Fit of the dilation area A(s) = N(s) s**2 as C (s + delta)**(2 - D), delta in px.
+
+    The mean count over placements is the area of the set dilated by an s-px box, over s**2
+    (module docstring). A digital set's s-px dilation is the drawn set's dilation by s + delta,
+    where delta (|delta| <= ``max_offset_px``) depends on how the pixels were made: 0 when a
+    set pixel marks a pixel square the set meets (curves drawn through their pixels), about -1
+    when pixels are set where their centre lies in the set (a box of s pixels then spans s - 1
+    px of centres), in between for contours traced on sampled regions. A plain power law would
+    read the offset as a curvature of ln N worth (2 - D) delta / s in the local slope; fitting
+    delta removes it. delta = 0 is kept when the plain power law fits as well (exact sets).
+
+    Parameters
+    ----------
+    sizes, counts : ndarray, shape (k,)
+        Box sizes (px) and mean counts.
+    fit_mask : ndarray of bool, shape (k,)
+        Sizes that enter the fit (at least 4: three parameters).
+    max_offset_px : float
+        Bound on |delta|; 0 fits the plain power law.
+
+    Returns
+    -------
+    dimension, (lo, hi), r2, offset_px : float, tuple, float, float
+        D, its 95 % t-interval (linearised least squares, n - 3 degrees of freedom while delta
+        is free), R^2 of ln N, and delta.
+    """
+    s = np.asarray(sizes, dtype=float)[fit_mask]
+    n_fit = len(s)
+    n_par = 3 if max_offset_px > 0 else 2
+    if n_fit < n_par + 1:
+        raise ValueError("too few box sizes in the fit range (%d, need at least %d): the image "
+                         "is too small for the fit range" % (n_fit, n_par + 1))
+    with np.errstate(divide="ignore"):
+        y = np.log(np.asarray(counts, dtype=float)[fit_mask])
+    if not np.all(np.isfinite(y)):
+        raise ValueError("a box count in the fit range is zero: the set is empty at that scale")
+    log_area = y + 2.0 * np.log(s)
+    delta = 0.0
+    if n_par == 3:
+        # s + delta stays positive: at most half the smallest size below it
+        grid = np.linspace(-min(max_offset_px, 0.5 * s.min()), max_offset_px, 81)
+        sse = _shifted_sse(log_area, s, grid)
+        i = int(np.argmin(sse))
+        lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]
+        best = optimize.minimize_scalar(lambda d: _shifted_sse(log_area, s, [d])[0],
+                                        bounds=(lo, hi), method="bounded",
+                                        options={"xatol": 1e-6})
+        delta = float(best.x) if best.fun < sse[i] else float(grid[i])
+        # keep the plain law when it fits as well, to rounding (exact sets stay exact)
+        rounding = 1e-20 * max(float(np.sum((log_area - log_area.mean()) ** 2)), 1.0)
+        if (_shifted_sse(log_area, s, [0.0])[0]
+                <= _shifted_sse(log_area, s, [delta])[0] + rounding):
+            delta = 0.0
+    x = np.log(s + delta)
+    xc = x - x.mean()
+    b = float(xc @ (log_area - log_area.mean()) / (xc @ xc))
+    c = float(log_area.mean() - b * x.mean())
+    resid = log_area - (c + b * x)
+    sse = float(resid @ resid)
+    # delta on its bound is not a free parameter of the interval
+    free = n_par == 3 and grid[0] + 1e-9 < delta < grid[-1] - 1e-9
+    jac = np.column_stack([np.ones(n_fit), x] + ([b / (s + delta)] if free else []))
+    dof = n_fit - jac.shape[1]
+    cov = np.linalg.pinv(jac.T @ jac) * (sse / dof)
+    half = float(stats.t.ppf(0.975, dof)) * math.sqrt(max(cov[1, 1], 0.0))
+    dim = 2.0 - b
+    sst = float(np.sum((y - y.mean()) ** 2))
+    r2 = 1.0 - sse / sst if sst > 0 else 1.0
+    if not math.isfinite(dim):
+        raise ValueError("the box counts do not define a slope")
+    return dim, (dim - half, dim + half), r2, delta
 
 
 def _check_mask(mask):
@@ -350,7 +449,7 @@ def default_sizes(extent_px, s_max_factor=2):
     return np.array([s for s in _LADDER if s <= extent_px / s_max_factor], dtype=np.int64)
 
 
-def fit_range_mask(sizes, extent_px, s_min=4, fit_stop=16):
+def fit_range_mask(sizes, extent_px, s_min=4, fit_stop=FIT_STOP):
     """Sizes that enter the fit: s_min <= s <= extent_px / fit_stop (bool ndarray)."""
     sizes = np.asarray(sizes, dtype=float)
     return (sizes >= s_min) & (sizes <= extent_px / fit_stop)
@@ -362,8 +461,8 @@ def _placement_fractions(n_per_axis):
     return [(a, b) for a in f for b in f]
 
 
-def box_count_dimension(mask, sizes=None, s_min=4, fit_stop=16, placement="mean",
-                        n_offsets=4, window="object"):
+def box_count_dimension(mask, sizes=None, s_min=4, fit_stop=FIT_STOP, placement="mean",
+                        n_offsets=4, window="object", max_offset_px=PIXEL_OFFSET_MAX):
     """Box-counting dimension of the True pixels of a 2-D image.
 
     Parameters
@@ -378,7 +477,7 @@ def box_count_dimension(mask, sizes=None, s_min=4, fit_stop=16, placement="mean"
         where a digital curve's counts depend on its rasterisation rather than its shape).
     fit_stop : float
         Largest fitted size is extent / fit_stop, extent = the larger side of the set's bounding
-        box (default 16: boxes beyond that see the set's outline more than its texture).
+        box (default ``FIT_STOP`` = 32, see there).
     placement : {"mean", "grid"}
         "mean" (default): N(s) averaged over all s**2 grid placements, with boxes that lie
         wholly inside the set counting as well as touching it and boxes only partly in it
@@ -421,14 +520,15 @@ def box_count_dimension(mask, sizes=None, s_min=4, fit_stop=16, placement="mean"
         if sizes.size == 0 or sizes.min() < 1:
             raise ValueError("box sizes must be integers >= 1 px")
         fit_mask = np.ones(len(sizes), dtype=bool)
-    if fit_mask.sum() < 3:
+    n_needed = 4 if max_offset_px > 0 else 3
+    if fit_mask.sum() < n_needed:
         raise ValueError("the set is too small for box counting: its extent is %d px, and the "
-                         "fit needs at least 3 box sizes from %g px to extent/%g"
-                         % (extent, s_min, fit_stop))
+                         "fit needs at least %d box sizes from %g px to extent/%g"
+                         % (extent, n_needed, s_min, fit_stop))
     if placement == "grid":
         touching, _, touching_at, _ = dilation_counts(mask, sizes, [(0.0, 0.0)],
                                                       window=window)
-        counts, spread = touching_at[0].astype(float), 0.0
+        counts, per_placement = touching_at[0].astype(float), None
         method = "box counting, one grid at the image origin"
     else:
         offsets = _placement_fractions(n_offsets) if n_offsets else []
@@ -437,18 +537,20 @@ def box_count_dimension(mask, sizes=None, s_min=4, fit_stop=16, placement="mean"
             mask[r0:r1, c0:c1], sizes, offsets, offset_sizes=set(sizes[fit_mask].tolist()),
             window=window)
         counts = (touching + full) / 2.0
-        spread = 0.0
-        if n_offsets > 1:
-            # one least-squares slope per placement, all at once
-            x = -np.log(sizes[fit_mask].astype(float))
-            with np.errstate(divide="ignore"):
-                y = np.log((touching_at + full_at)[:, fit_mask] / 2.0)
-            if np.all(np.isfinite(y)):
-                xc = x - x.mean()
-                dims = (y - y.mean(axis=1, keepdims=True)) @ xc / (xc @ xc)
-                spread = float(np.std(dims, ddof=1))
+        per_placement = (touching_at + full_at)[:, fit_mask] / 2.0 if n_offsets > 1 else None
         method = ("box counting, mean over grid placements, partly covered boxes half, "
                   "%s window" % window)
-    dim, ci, r2 = fit_power_law(sizes, counts, fit_mask)
+    dim, ci, r2, delta = fit_dilation_law(sizes, counts, fit_mask, max_offset_px)
+    if max_offset_px > 0:
+        method += ", fitted as N s^2 = C (s + delta)^(2 - D)"
+    spread = 0.0
+    if per_placement is not None and np.all(per_placement > 0):
+        # the same law, one placement at a time (delta held at the mean's), all at once
+        s_fit = sizes[fit_mask].astype(float)
+        x = np.log(s_fit + delta)
+        y = np.log(per_placement) + 2.0 * np.log(s_fit)
+        xc = x - x.mean()
+        dims = 2.0 - (y - y.mean(axis=1, keepdims=True)) @ xc / (xc @ xc)
+        spread = float(np.std(dims, ddof=1))
     return FractalFit(dimension=dim, ci95=ci, r2=r2, sizes=np.asarray(sizes), counts=counts,
-                      fit_mask=fit_mask, offset_sd=spread, method=method)
+                      fit_mask=fit_mask, offset_sd=spread, method=method, pixel_offset=delta)

@@ -11,27 +11,75 @@ from analysis.boxcount import box_count_dimension, dilation_counts
 from validation import fractals
 
 
-@pytest.mark.parametrize("level", [4, 5, 6])
-def test_grid_aligned_carpet_with_powers_of_three_is_exact(level):
-    fit = box_count_dimension(fractals.sierpinski_carpet(level),
-                              sizes=[3 ** k for k in range(level)], placement="grid")
-    assert fit.counts.tolist() == [8.0 ** (level - k) for k in range(level)]
-    assert abs(fit.dimension - math.log(8) / math.log(3)) < 1e-12
-    assert fit.r2 == pytest.approx(1.0, abs=1e-12)
-
-
-@pytest.mark.parametrize("level", [7, 9, 10])
-def test_pascal_triangle_mod_2_with_powers_of_two_is_exact(level):
-    fit = box_count_dimension(fractals.sierpinski_triangle(level),
-                              sizes=[2 ** k for k in range(level)], placement="grid")
-    assert fit.counts.tolist() == [3.0 ** (level - k) for k in range(level)]
-    assert abs(fit.dimension - math.log(3) / math.log(2)) < 1e-12
-
-
-def test_grid_aligned_vicsek_with_powers_of_three_is_exact():
-    fit = box_count_dimension(fractals.vicsek(6), sizes=[3 ** k for k in range(6)],
+@pytest.mark.parametrize("make, base, ratio, level", [
+    (fractals.sierpinski_carpet, 3, 8, 4), (fractals.sierpinski_carpet, 3, 8, 6),
+    (fractals.sierpinski_triangle, 2, 3, 7), (fractals.sierpinski_triangle, 2, 3, 10),
+    (fractals.vicsek, 3, 5, 6), (fractals.cantor_dust, 3, 4, 6), (fractals.carpet_4, 4, 12, 4),
+])
+def test_grid_aligned_digit_sets_with_their_own_box_sizes_are_exact(make, base, ratio, level):
+    # one grid at the image origin, boxes base**k: exactly ratio**(level - k) boxes are occupied
+    fit = box_count_dimension(make(level), sizes=[base ** k for k in range(level)],
                               placement="grid")
-    assert abs(fit.dimension - math.log(5) / math.log(3)) < 1e-12
+    assert fit.counts.tolist() == [float(ratio) ** (level - k) for k in range(level)]
+    assert abs(fit.dimension - math.log(ratio) / math.log(base)) < 1e-12
+    assert fit.r2 == pytest.approx(1.0, abs=1e-12)
+    assert fit.pixel_offset == 0.0  # a pure power law needs no offset
+
+
+@pytest.mark.parametrize("dim, delta", [(1.26, 0.0), (1.5, -0.6), (1.89, 0.8), (1.0, 0.35)])
+def test_dilation_law_fit_recovers_dimension_and_pixel_offset(dim, delta):
+    sizes = np.array([4, 6, 8, 12, 16, 24, 32, 48, 64])
+    counts = 7.3 * (sizes + delta) ** (2 - dim) / sizes ** 2.0
+    d, ci, r2, offset = boxcount.fit_dilation_law(sizes, counts, np.ones(len(sizes), bool))
+    # exact data: only the optimiser's tolerance on delta (1e-6 px) is left
+    assert d == pytest.approx(dim, abs=1e-6)
+    assert offset == pytest.approx(delta, abs=1e-5)
+    assert ci[0] <= d <= ci[1] and r2 == pytest.approx(1.0, abs=1e-9)
+
+
+# Off-grid exact sets at 1024 px. The tolerance is the bias measured at this size plus a
+# margin (measured: circle +0.0000, disk -0.0004, square -0.0012, Koch -0.0120, triangle
+# -0.0033, carpet -0.057): four octaves between the 4-px start and extent/32, and the
+# carpet's straight outline adds boxes ~ L/s across the whole fit (docs/fractal-dimension.md;
+# the 4096-px figures are the benchmark's). Curves are drawn with segments below a pixel.
+OFF_GRID_1024 = {  # name: (make, exact D, tolerance)
+    "circle edge": (lambda: fractals.draw_polyline((1024, 1024), fractals.to_pixels(
+        fractals.circle_vertices(8192), 1024, 900, (0.3, 0.2))), 1.0, 0.005),
+    "filled disk": (lambda: fractals.fill_polygon((1024, 1024), fractals.to_pixels(
+        fractals.circle_vertices(8192), 1024, 900, (0.3, 0.2))), 2.0, 0.005),
+    "rotated square": (lambda: fractals.fill_polygon((1024, 1024), fractals.to_pixels(
+        fractals.square_vertices(), 1024, 600, (0.3, 0.2), 27)), 2.0, 0.005),
+    "koch curve, rotated": (lambda: fractals.draw_polyline((1024, 1024), fractals.to_pixels(
+        fractals.koch_vertices(7), 1024, 820, (7.3, 3.1), 13)), fractals.DIM_KOCH, 0.02),
+    "triangle, rotated": (lambda: fractals.sierpinski_triangle(
+        9, canvas_px=1024, size_px=820, shift_px=(5.5, 2.25), angle_deg=-23),
+        fractals.DIM_TRIANGLE, 0.01),
+    "carpet, rotated": (lambda: fractals.sierpinski_carpet(
+        6, canvas_px=1024, size_px=850, shift_px=(3.3, -7.1), angle_deg=17),
+        fractals.DIM_CARPET, 0.065),
+}
+
+
+def _thicken(image):
+    """The set dilated by a 2 x 2 box: one pixel more in +x and +y."""
+    out = image.copy()
+    out[1:] |= image[:-1]
+    out[:, 1:] |= out[:, :-1].copy()
+    return out
+
+
+@pytest.mark.parametrize("name", ["circle edge", "triangle, rotated"])
+def test_one_pixel_thickening_moves_the_pixel_offset_not_the_dimension(name):
+    make, exact, _ = OFF_GRID_1024[name]
+    image = make()
+    fit, thick = box_count_dimension(image), box_count_dimension(_thicken(image))
+    plain = box_count_dimension(_thicken(image), max_offset_px=0).dimension
+    # the s-px dilation of the thickened set is the (s+1)-px dilation of the set: the law
+    # absorbs it; a plain power law reads it as a slope (measured at 1024 px: +0.10 on the
+    # circle, +0.04 on the triangle; the fitted law moves by 0.002 and 0.009)
+    assert abs(thick.dimension - fit.dimension) <= 0.015 < abs(plain - fit.dimension), name
+    assert abs(thick.dimension - exact) <= 0.01
+    assert thick.pixel_offset > fit.pixel_offset + 0.9
 
 
 def _brute_force(mask, s, origins):
@@ -82,25 +130,9 @@ def test_mean_placement_does_not_depend_on_where_the_set_sits(shift):
     assert box_count_dimension(moved).dimension == box_count_dimension(koch).dimension
 
 
-# Off-grid exact sets at 1024 px. The tolerance is the bias measured at this size plus a
-# margin (measured: circle +0.0003, disk -0.0010, square -0.0027, Koch -0.0115, carpet
-# -0.054): five octaves between the 4-px start and extent/16, and the carpet's outline adds
-# boxes across the whole fit (docs/fractal-dimension.md; the 4096-px figures are the
-# benchmark's).
-@pytest.mark.parametrize("name, make, exact, tol", [
-    ("circle edge", lambda: fractals.draw_polyline((1024, 1024), fractals.to_pixels(
-        fractals.circle_vertices(8192), 1024, 900, (0.3, 0.2))), 1.0, 0.01),
-    ("filled disk", lambda: fractals.fill_polygon((1024, 1024), fractals.to_pixels(
-        fractals.circle_vertices(8192), 1024, 900, (0.3, 0.2))), 2.0, 0.01),
-    ("rotated square", lambda: fractals.fill_polygon((1024, 1024), fractals.to_pixels(
-        fractals.square_vertices(), 1024, 600, (0.3, 0.2), 27)), 2.0, 0.01),
-    ("koch curve, rotated", lambda: fractals.draw_polyline((1024, 1024), fractals.to_pixels(
-        fractals.koch_vertices(6), 1024, 820, (7.3, 3.1), 13)), fractals.DIM_KOCH, 0.02),
-    ("carpet, rotated", lambda: fractals.sierpinski_carpet(
-        6, canvas_px=1024, size_px=850, shift_px=(3.3, -7.1), angle_deg=17),
-     fractals.DIM_CARPET, 0.065),
-])
-def test_off_grid_sets_within_their_measured_tolerance(name, make, exact, tol):
+@pytest.mark.parametrize("name", sorted(OFF_GRID_1024))
+def test_off_grid_sets_within_their_measured_tolerance(name):
+    make, exact, tol = OFF_GRID_1024[name]
     fit = box_count_dimension(make())
     assert abs(fit.dimension - exact) <= tol, name
     assert fit.ci95[0] < fit.dimension < fit.ci95[1]
@@ -128,10 +160,10 @@ def test_frame_window_takes_the_cut_edges_out_of_a_set_that_fills_its_frame():
 
 
 def test_fit_result_is_json_safe_and_plottable():
-    fit = box_count_dimension(fractals.sierpinski_carpet(5))
+    fit = box_count_dimension(fractals.sierpinski_carpet(6))
     d = json.loads(json.dumps(fit.to_dict()))
     assert set(d) >= {"dimension", "ci95", "r2", "sizes", "counts", "fit_range", "offset_sd",
-                      "method"}
+                      "method", "pixel_offset"}
     assert len(d["sizes"]) == len(d["counts"]) == len(fit.fit_mask)
     assert d["fit_range"] == [fit.sizes[fit.fit_mask].min(), fit.sizes[fit.fit_mask].max()]
     assert np.all(np.diff(fit.counts) < 0)

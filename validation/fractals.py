@@ -26,6 +26,9 @@ DIM_TRIANGLE = math.log(3) / math.log(2)
 DIM_VICSEK = math.log(5) / math.log(3)
 DIM_KOCH = math.log(4) / math.log(3)
 DIM_QUADRATIC_KOCH = 1.5
+DIM_QUADRATIC_KOCH_1 = math.log(5) / math.log(3)
+DIM_CANTOR_DUST = math.log(4) / math.log(3)
+DIM_CARPET_4 = math.log(12) / math.log(4)
 
 
 def _unit_coordinates(canvas_px, size_px, shift_px, angle_deg):
@@ -86,6 +89,22 @@ def vicsek(level, canvas_px=None, size_px=None, shift_px=(0.0, 0.0), angle_deg=0
                       shift_px, angle_deg)
 
 
+def carpet_4(level, canvas_px=None, size_px=None, shift_px=(0.0, 0.0), angle_deg=0.0):
+    """Carpet of base 4 with the central 2 x 2 of every 4 x 4 removed (D = log 12 / log 4),
+    bool (n, n); exact counts 12**k."""
+    canvas_px = 4 ** level if canvas_px is None else canvas_px
+    return _digit_set(4, level, lambda dx, dy: ((dx == 1) | (dx == 2)) & ((dy == 1) | (dy == 2)),
+                      canvas_px, size_px, shift_px, angle_deg)
+
+
+def cantor_dust(level, canvas_px=None, size_px=None, shift_px=(0.0, 0.0), angle_deg=0.0):
+    """Cantor dust, the product of two middle-thirds Cantor sets (D = log 4 / log 3), bool
+    (n, n); exact counts 4**k."""
+    canvas_px = 3 ** level if canvas_px is None else canvas_px
+    return _digit_set(3, level, lambda dx, dy: (dx == 1) | (dy == 1), canvas_px, size_px,
+                      shift_px, angle_deg)
+
+
 def _iterate_polyline(generator, level):
     """Vertices (complex, from 0 to 1) of the curve whose every segment is replaced ``level``
     times by ``generator`` (complex vertices from 0 to 1)."""
@@ -101,6 +120,7 @@ def _iterate_polyline(generator, level):
 
 _KOCH = [0, 1 / 3, 0.5 + 1j * math.sqrt(3) / 6, 2 / 3, 1]
 _QUADRATIC_KOCH = [0, 0.25, 0.25 + 0.25j, 0.5 + 0.25j, 0.5, 0.5 - 0.25j, 0.75 - 0.25j, 0.75, 1]
+_QUADRATIC_KOCH_1 = [0, 1 / 3, 1 / 3 + 1j / 3, 2 / 3 + 1j / 3, 2 / 3, 1]
 
 
 def _centred(pts):
@@ -119,6 +139,39 @@ def quadratic_koch_vertices(level):
     """Quadratic Koch curve, type 2 (D = 1.5), of unit span (complex, 8**level + 1 vertices),
     centred on (0.5, 0.5)."""
     return _centred(_iterate_polyline(_QUADRATIC_KOCH, level))
+
+
+def koch_angle_vertices(level, angle_deg):
+    """Koch curve whose bump rises at ``angle_deg`` (60 is the Koch curve), of unit span,
+    centred on (0.5, 0.5), complex, 4**level + 1 vertices. Its four segments have length
+    r = 1 / (2 + 2 cos angle): D = log 4 / log(1 / r) (self-avoiding below 90 degrees)."""
+    a = math.radians(angle_deg)
+    r = 1.0 / (2.0 + 2.0 * math.cos(a))
+    generator = [0, r, 0.5 + 1j * r * math.sin(a), 1 - r, 1]
+    return _centred(_iterate_polyline(generator, level))
+
+
+def koch_angle_dimension(angle_deg):
+    """D = log 4 / log(2 + 2 cos angle) of ``koch_angle_vertices``."""
+    return math.log(4) / math.log(2.0 + 2.0 * math.cos(math.radians(angle_deg)))
+
+
+def quadratic_koch1_vertices(level):
+    """Quadratic Koch curve, type 1 (D = log 5 / log 3), of unit span (complex, 5**level + 1
+    vertices), centred on (0.5, 0.5); bumps towards +imaginary."""
+    return _centred(_iterate_polyline(_QUADRATIC_KOCH_1, level))
+
+
+def minkowski_island_vertices(level):
+    """Closed Minkowski island: a square whose sides are quadratic Koch curves of type 2
+    (boundary D = 1.5), complex, 4 * 8**level vertices (first not repeated), inside the unit
+    square, centred on (0.5, 0.5)."""
+    corners = np.array([0, 1j, 1 + 1j, 1])  # clockwise in (x, y down): the bumps point out
+    edge = _iterate_polyline(_QUADRATIC_KOCH, level)[:-1]
+    pts = np.concatenate([corners[i] + (corners[(i + 1) % 4] - corners[i]) * edge
+                          for i in range(4)])
+    width = max(np.ptp(pts.real), np.ptp(pts.imag))
+    return _centred(pts / width)
 
 
 def snowflake_vertices(level):

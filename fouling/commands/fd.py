@@ -117,7 +117,7 @@ def run(args):
     print("fitted sizes %g to %g %s (%d of %d counted)"
           % (lo, hi, unit, int(fit.fit_mask.sum()), len(fit.sizes)))
     if args.of != "profile":
-        print("a single grid placement would move D by %.4f (sd over placements)"
-              % fit.offset_sd)
+        print("a single grid placement would move D by %.4f (sd over placements); pixel "
+              "offset of the fitted law %+.2f px" % (fit.offset_sd, fit.pixel_offset))
     print("method: %s" % fit.method)
     return 0
