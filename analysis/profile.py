@@ -9,7 +9,12 @@ Two estimators, both returning :class:`analysis.boxcount.FractalFit`:
   column's segments belong to it). The "+ 1" (one box per column, whatever the roughness) is
   left out: it is the flat graph's D = 1 and makes the count depend on the unit of h against
   x, while the roughness term R / e alone scales as e^-D for any unit (the variation form of
-  box counting, Dubuc et al. 1989).
+  box counting, Dubuc et al. 1989). The samples' range falls short of the profile's own by the
+  extremes that lie between samples, a loss that does not grow with the window (for Brownian
+  motion about 1.17 sigma dx^0.5 at every window of more than a few samples: Asmussen, Glynn
+  & Pitman 1995) and, against R ~ e^(2-D), biases D low by 0.05-0.10 at D 1.5-1.7. The count
+  therefore uses the growth of the mean range from k to 2k samples, R(2k) - R(k), in which
+  that constant cancels and which scales as R does.
 - ``higuchi`` (Higuchi 1988): the curve length L(k) at lag k, mean over the k starting
   samples, scales as k^-D.
 """
@@ -19,7 +24,8 @@ from scipy.ndimage import maximum_filter1d, minimum_filter1d
 
 from analysis.boxcount import FractalFit, fit_power_law
 
-MIN_SAMPLES = 64
+# the box count's default lags, 4 to n/32, need n/32 > 4
+MIN_SAMPLES = 160
 
 
 def _check_profile(x, h):
@@ -56,18 +62,24 @@ def _lags(n_samples, k_min, k_max):
     return k.astype(np.int64)
 
 
+def _mean_range(h, k):
+    """Mean range of h over every window of k + 1 consecutive samples (k segments)."""
+    size = k + 1
+    # centred filters: output j covers samples j - size//2 ... j - size//2 + size - 1
+    first = size // 2
+    return float(np.mean((maximum_filter1d(h, size) - minimum_filter1d(h, size))
+                         [first:len(h) - size + 1 + first]))
+
+
 def _graph_counts(h, lags, step):
-    """Mean box count of the profile's graph (roughness term) at box size e = k * step."""
-    counts = np.zeros(len(lags))
+    """Box count of the profile's graph (roughness term) at box size e = k * step, from the
+    growth of the mean range between k and 2k samples (module docstring)."""
     n = len(h)
+    counts = np.zeros(len(lags))
     for i, k in enumerate(lags):
-        size = k + 1  # the window holds both ends of its k segments
-        # centred filters: output j covers samples j - size//2 ... j - size//2 + size - 1
-        first = size // 2
-        ranges = (maximum_filter1d(h, size) - minimum_filter1d(h, size))[first:n - size + 1
-                                                                           + first]
-        # each horizontal placement has (n - 1) / k columns; average their boxes
-        counts[i] = ((n - 1) / k) * np.mean(ranges) / (k * step)
+        growth = _mean_range(h, 2 * k) - _mean_range(h, k)
+        # each horizontal placement has (n - 1) / k columns of width e
+        counts[i] = ((n - 1) / k) * growth / (k * step)
     return counts
 
 
@@ -96,9 +108,11 @@ def profile_dimension(x, h, method="boxcount", k_min=None, k_max=None):
         Heights (any unit: neither estimator depends on it).
     method : {"boxcount", "higuchi"}
     k_min, k_max : int, optional
-        Fitted lags in samples. Defaults: boxcount 4 to n/16 (above the sample spacing, where
-        a window's range depends on how few samples it holds, and well below the profile's
-        length); higuchi 1 to 10 (Higuchi's kmax = 10, where L(k) follows k^-D closely).
+        Fitted lags in samples. Defaults: boxcount 4 to n/32 (from 4: below it the loss of the
+        extremes between samples is still growing to its constant size; to n/32: the windows
+        read, 2k samples, stay within n/16 of the profile, where a single profile still holds
+        many independent windows); higuchi 1 to 10 (Higuchi's kmax = 10, where L(k) follows
+        k^-D closely).
 
     Returns
     -------
@@ -110,19 +124,22 @@ def profile_dimension(x, h, method="boxcount", k_min=None, k_max=None):
     n = len(x)
     if method == "boxcount":
         k_min = 4 if k_min is None else int(k_min)
-        k_max = n // 16 if k_max is None else int(k_max)
+        k_max = n // 32 if k_max is None else int(k_max)
     elif method == "higuchi":
         k_min = 1 if k_min is None else int(k_min)
         k_max = 10 if k_max is None else int(k_max)
     else:
         raise ValueError("method must be 'boxcount' or 'higuchi', got %r" % (method,))
-    if not 1 <= k_min < k_max <= n // 2:
-        raise ValueError("lags must satisfy 1 <= k_min < k_max <= n/2 = %d, got %d and %d"
-                         % (n // 2, k_min, k_max))
+    # boxcount also reads windows of 2 k_max samples
+    limit, label = (n // 4, "n/4") if method == "boxcount" else (n // 2, "n/2")
+    if not 1 <= k_min < k_max <= limit:
+        raise ValueError("lags must satisfy 1 <= k_min < k_max <= %s = %d, got %d and %d"
+                         % (label, limit, k_min, k_max))
     lags = _lags(n, k_min, k_max)
     if method == "boxcount":
         values = _graph_counts(h, lags, step)
-        label = "profile box counting (variation form), segments, all placements averaged"
+        label = ("profile box counting (variation form, range growth from k to 2k samples), "
+                 "segments, all placements averaged")
     else:
         values = _higuchi_lengths(h, lags)
         label = "Higuchi curve length"

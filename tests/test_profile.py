@@ -24,37 +24,42 @@ def test_height_unit_does_not_change_d(method):
     assert a == pytest.approx(b, abs=1e-9)
 
 
-# Higuchi's L(k) at small lags follows k^-D for both families (bias <= 0.01 measured on
-# 16384 samples); 4096 samples and 3 realisations leave a sampling spread of about 0.01.
+def _mean_dimension(family, dim, method, n_samples=4096, realisations=3):
+    est = []
+    for seed in range(realisations):
+        rng = np.random.default_rng(seed)
+        h = (fractals.weierstrass_mandelbrot(n_samples, dim, rng) if family == "wm"
+             else fractals.fbm(n_samples, dim, rng))
+        est.append(profile_dimension(np.arange(float(n_samples)), h, method=method).dimension)
+    return float(np.mean(est))
+
+
+# Tolerances: the mean of 3 profiles of 4096 samples. Higuchi's L(k) at small lags follows
+# k^-D for both families (bias <= 0.01 measured on 16384 samples; sampling spread about 0.01).
+# The box count's bias is <= 0.03 on 16384 samples; at 4096 samples its spread is 0.01-0.04
+# per profile and its mean bias up to +0.037 at D 1.2 (measured): 0.05. The range of the
+# samples alone (without the growth from k to 2k) was off by -0.10 at D 1.7.
 @pytest.mark.parametrize("family", ["wm", "fbm"])
 @pytest.mark.parametrize("dim", [1.2, 1.5, 1.7])
-def test_higuchi_recovers_known_dimension(family, dim):
-    est = []
-    for seed in range(3):
-        rng = np.random.default_rng(seed)
-        h = (fractals.weierstrass_mandelbrot(4096, dim, rng) if family == "wm"
-             else fractals.fbm(4096, dim, rng))
-        est.append(profile_dimension(np.arange(4096.0), h, method="higuchi").dimension)
-    assert abs(np.mean(est) - dim) <= 0.03
+@pytest.mark.parametrize("method, tol", [("higuchi", 0.03), ("boxcount", 0.05)])
+def test_estimators_recover_known_dimension(family, dim, method, tol):
+    assert abs(_mean_dimension(family, dim, method) - dim) <= tol
 
 
 def test_boxcount_orders_profiles_by_roughness():
-    # the range-based count is biased low for rough profiles (docs/fractal-dimension.md), but
-    # it still ranks them
     x = np.arange(4096.0)
     d = [profile_dimension(x, fractals.fbm(4096, dim, np.random.default_rng(0))).dimension
          for dim in (1.2, 1.4, 1.6, 1.8)]
     assert np.all(np.diff(d) > 0.1)
-    assert abs(d[0] - 1.2) < 0.03
 
 
 @pytest.mark.parametrize("x, h, message", [
     (np.arange(10.0), np.arange(10.0), "at least"),
     (np.arange(100.0), np.r_[np.zeros(50), np.nan, np.zeros(49)], r"h\[50\]"),
-    (np.r_[np.arange(50.0), np.arange(49.0, 99.0)], np.arange(100.0), "increase"),
-    (np.r_[np.arange(50.0), np.arange(51.0, 101.0)], np.arange(100.0), "uniformly"),
-    (np.arange(100.0), np.ones(100), "flat"),
-    (np.arange(100.0), np.ones(99), "one length"),
+    (np.r_[np.arange(100.0), np.arange(99.0, 199.0)], np.arange(200.0), "increase"),
+    (np.r_[np.arange(100.0), np.arange(101.0, 201.0)], np.arange(200.0), "uniformly"),
+    (np.arange(200.0), np.ones(200), "flat"),
+    (np.arange(200.0), np.ones(199), "one length"),
 ])
 def test_bad_profiles_are_refused(x, h, message):
     with pytest.raises(ValueError, match=message):
