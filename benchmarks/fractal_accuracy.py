@@ -11,9 +11,10 @@ at the image origin, box sizes 2**k from 2 px to extent/8, OLS); and porespy 3.2
 ``metrics.boxcount`` with its default sizes, its counts fitted by OLS over all its sizes with a
 nonzero count (porespy returns local slopes, not a fitted D). porespy runs in its own venv, built
 from benchmarks/requirements-porespy.lock on first use, on the same images (saved as .npy), and
-its call alone is timed; the speed-up is its time over our box count of the same image (best of
-3 calls). Profiles (Weierstrass-Mandelbrot and fBm, 16384 samples, 5 realisations)
-go through both profile estimators.
+its call alone is timed; the speed-up is its time (best of PORESPY_REPEAT calls) over our box
+count of the same image (best of OURS_REPEAT calls), and the smallest speed-up over all images
+is reported. Profiles (Weierstrass-Mandelbrot and fBm, 16384 samples, 5 realisations) go
+through both profile estimators.
 
 Writes docs/fractal-accuracy.json and docs/fractal-accuracy.png and prints the table.
 """
@@ -40,8 +41,13 @@ from validation import fractals as F  # noqa: E402
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
 PORESPY_LOCK = os.path.join(ROOT, "benchmarks", "requirements-porespy.lock")
 PORESPY_VENV = os.path.join(os.path.expanduser("~"), ".cache", "fouling", "porespy-venv")
-# the finest drawn detail (a carpet cell, a curve segment) is kept at >= 1.4 px: finer levels
-# are not drawn but aliased
+# Both sides are timed as the best of repeated calls on the same image in the same run, so that
+# a stall of the shared machine in one call does not move the ratio.
+PORESPY_REPEAT = 3
+OURS_REPEAT = 5
+# Digit sets are sampled at pixel centres: their finest cell is kept >= 1.4 px (finer cells
+# are not drawn but aliased). Curves and polygons are drawn with segments below a pixel, so
+# the digital line holds every scale the pixels can show.
 FINEST_PX = 1.4
 
 PORESPY_RUNNER = r"""
@@ -50,11 +56,14 @@ import numpy as np
 import porespy
 porespy.settings.tqdm["disable"] = True
 out = {}
+repeat = int(sys.argv[3])
 for name, path in json.load(open(sys.argv[1])).items():
     im = np.load(path)
-    t = time.perf_counter()
-    r = porespy.metrics.boxcount(im)
-    dt = time.perf_counter() - t
+    dt = float("inf")
+    for _ in range(repeat):
+        t = time.perf_counter()
+        r = porespy.metrics.boxcount(im)
+        dt = min(dt, time.perf_counter() - t)
     out[name] = {"sizes": [int(s) for s in r.size], "counts": [int(c) for c in r.count],
                  "time_s": dt}
 json.dump(out, open(sys.argv[2], "w"))
@@ -62,7 +71,13 @@ json.dump(out, open(sys.argv[2], "w"))
 
 
 def _level(size_px, scale):
+    """Digit-set level whose cells are >= FINEST_PX."""
     return int(math.floor(math.log(size_px / FINEST_PX) / math.log(scale)))
+
+
+def _fine(size_px, scale):
+    """Curve level whose segments (size_px / scale**level) are below a pixel."""
+    return int(math.floor(math.log(size_px) / math.log(scale))) + 1
 
 
 def _closed(vertices):
@@ -72,7 +87,9 @@ def _closed(vertices):
 
 def exact_sets(n):
     """(name, exact D, kind, image) for every test set drawn in an n x n canvas; kind is "set"
-    (default options), "contour" (contour_dimension), "frame" (window="frame") or "s_min=X"."""
+    (default options), "contour" (contour_dimension) or "frame" (window="frame"). Rows marked
+    "new" were added in session 2 with the pixel-offset fit already chosen (their results were
+    seen when the fit's stop was set); "unseen": added after every rule was fixed."""
     def curve(verts, size, shift=(0.0, 0.0), angle=0.0, connectivity=4):
         return F.draw_polyline((n, n), F.to_pixels(verts, n, size, shift, angle), connectivity)
 
@@ -82,6 +99,9 @@ def exact_sets(n):
     off = dict(shift_px=(3.3, -7.1), angle_deg=17.0)
     c_grid = int(math.floor(math.log(n) / math.log(3)))
     t_grid = int(round(math.log2(n)))
+    koch_off = F.koch_vertices(_fine(0.8 * n, 3))
+    snowflake = F.snowflake_vertices(_fine(0.95 * n, 3))
+    island = F.minkowski_island_vertices(_fine(0.7 * n, 4))
     rows = [
         ("Sierpinski carpet, grid", F.DIM_CARPET, "set", F.sierpinski_carpet(c_grid)),
         ("Sierpinski carpet, grid, window='frame'", F.DIM_CARPET, "frame",
@@ -95,24 +115,34 @@ def exact_sets(n):
         ("Vicsek, off grid", F.DIM_VICSEK, "set", F.vicsek(
             _level(0.85 * n, 3), canvas_px=n, size_px=0.85 * n, shift_px=(2.5, 1.7),
             angle_deg=31.0)),
+        ("Cantor dust, off grid (new)", F.DIM_CANTOR_DUST, "set", F.cantor_dust(
+            _level(0.7 * n, 3), canvas_px=n, size_px=0.7 * n, shift_px=(-4.6, 8.2),
+            angle_deg=-11.0)),
+        ("carpet of base 4, off grid (new, unseen)", F.DIM_CARPET_4, "set", F.carpet_4(
+            _level(0.75 * n, 4), canvas_px=n, size_px=0.75 * n, shift_px=(1.9, -3.4),
+            angle_deg=9.0)),
         ("Koch curve", F.DIM_KOCH, "set",
-         curve(F.koch_vertices(_level(0.95 * n, 3)), 0.95 * n)),
-        ("Koch curve, off grid", F.DIM_KOCH, "set",
-         curve(F.koch_vertices(_level(0.8 * n, 3)), 0.8 * n, (7.3, 3.1), 13.0)),
+         curve(F.koch_vertices(_fine(0.95 * n, 3)), 0.95 * n)),
+        ("Koch curve, off grid", F.DIM_KOCH, "set", curve(koch_off, 0.8 * n, (7.3, 3.1), 13.0)),
         ("Koch curve, off grid, 8-connected", F.DIM_KOCH, "set",
-         curve(F.koch_vertices(_level(0.8 * n, 3)), 0.8 * n, (7.3, 3.1), 13.0, 8)),
+         curve(koch_off, 0.8 * n, (7.3, 3.1), 13.0, 8)),
         ("quadratic Koch curve, off grid", F.DIM_QUADRATIC_KOCH, "set",
-         curve(F.quadratic_koch_vertices(_level(0.8 * n, 4)), 0.8 * n, (1.3, 4.4), 8.0)),
-        # its segments are 0.8 n / 4**level px (3.2 px at 4096): s_min = 2 x that, by rule
-        ("quadratic Koch curve, off grid, s_min = 2 x segment", F.DIM_QUADRATIC_KOCH,
-         "s_min=%g" % (2 * 0.8 * n / 4 ** _level(0.8 * n, 4)),
-         curve(F.quadratic_koch_vertices(_level(0.8 * n, 4)), 0.8 * n, (1.3, 4.4), 8.0)),
+         curve(F.quadratic_koch_vertices(_fine(0.8 * n, 4)), 0.8 * n, (1.3, 4.4), 8.0)),
+        ("quadratic Koch curve type 1, off grid (new)", F.DIM_QUADRATIC_KOCH_1, "set",
+         curve(F.quadratic_koch1_vertices(_fine(0.85 * n, 3)), 0.85 * n, (-2.7, 5.3), -19.0)),
+        ("Koch curve of 75 degrees, off grid (new, unseen)", F.koch_angle_dimension(75.0), "set",
+         curve(F.koch_angle_vertices(_fine(0.85 * n, 2.0 + 2.0 * math.cos(math.radians(75.0))),
+                                     75.0), 0.85 * n, (4.1, -6.3), 29.0)),
         ("Koch snowflake, contour", F.DIM_KOCH, "contour",
-         region(F.snowflake_vertices(_level(0.95 * n, 3)), 0.95 * n, (0.3, 0.7), 7.0)),
+         region(snowflake, 0.95 * n, (0.3, 0.7), 7.0)),
         # the same outline drawn as a closed polyline, not filled and traced: what the fill
         # at pixel centres and the tracing lose
         ("Koch snowflake, outline drawn", F.DIM_KOCH, "set",
-         curve(_closed(F.snowflake_vertices(_level(0.95 * n, 3))), 0.95 * n, (0.3, 0.7), 7.0)),
+         curve(_closed(snowflake), 0.95 * n, (0.3, 0.7), 7.0)),
+        ("Minkowski island, contour (new)", F.DIM_QUADRATIC_KOCH, "contour",
+         region(island, 0.7 * n, (6.1, -2.9), 23.0)),
+        ("Minkowski island, outline drawn (new)", F.DIM_QUADRATIC_KOCH, "set",
+         curve(_closed(island), 0.7 * n, (6.1, -2.9), 23.0)),
         ("circle edge", 1.0, "set", curve(F.circle_vertices(8 * n), 0.9 * n, (0.3, 0.2))),
         ("disk, contour", 1.0, "contour",
          region(F.circle_vertices(8 * n), 0.9 * n, (0.3, 0.2))),
@@ -173,7 +203,7 @@ def run_porespy(images):
             json.dump(paths, f)
         with open(runner, "w") as f:
             f.write(PORESPY_RUNNER)
-        subprocess.run([py, runner, index, out], check=True)
+        subprocess.run([py, runner, index, out, str(PORESPY_REPEAT)], check=True)
         with open(out) as f:
             return json.load(f)
 
@@ -254,17 +284,16 @@ def main(argv=None):
             fn = (lambda im=image: contour_dimension(im))
         elif kind == "frame":
             fn = (lambda im=image: box_count_dimension(im, window="frame"))
-        elif kind.startswith("s_min="):
-            fn = (lambda im=image, k=kind: box_count_dimension(im, s_min=float(k[6:])))
         else:
             fn = (lambda im=image: box_count_dimension(im))
-        fit, dt = timed(fn, 3)
+        fit, dt = timed(fn, OURS_REPEAT)
         # the box count alone on the image porespy gets (for contour rows: without tracing)
         count_dt = dt if kind != "contour" else timed(
-            lambda im=counted[name]: box_count_dimension(im), 3)[1]
+            lambda im=counted[name]: box_count_dimension(im), OURS_REPEAT)[1]
         measured.append({"set": name, "exact": exact, "of": kind, "D": fit.dimension,
                          "abs_error": abs(fit.dimension - exact), "ci95": list(fit.ci95),
-                         "offset_sd": fit.offset_sd, "fit_range": fit.to_dict()["fit_range"],
+                         "offset_sd": fit.offset_sd, "pixel_offset": fit.pixel_offset,
+                         "fit_range": fit.to_dict()["fit_range"],
                          "time_s": dt, "count_time_s": count_dt,
                          "naive_2k_D": naive_dimension(counted[name])})
         print("%-36s %.4f  D %.4f  |err| %.4f  %.3f s" % (name, exact, fit.dimension,
@@ -287,6 +316,10 @@ def main(argv=None):
         "sets": measured,
         "profiles": profile_rows(4096 if args.quick else 16384, 5),
     }
+    if all("speedup_vs_porespy" in r for r in measured):
+        slowest = min(measured, key=lambda r: r["speedup_vs_porespy"])
+        results["speedup_min"] = {"set": slowest["set"],
+                                  "speedup": slowest["speedup_vs_porespy"]}
     print()
     print("| set | exact | D | abs err | time s | count s | naive 2^k D (err) | "
           "porespy D (err) | porespy s | speed-up |")
@@ -305,6 +338,11 @@ def main(argv=None):
         print("| %s | %.1f | %.4f (%+.4f) | %.4f (%+.4f) |"
               % (r["profile"], r["exact"], r["boxcount"]["mean"], r["boxcount"]["bias"],
                  r["higuchi"]["mean"], r["higuchi"]["bias"]))
+    if "speedup_min" in results:
+        print("\nsmallest speed-up over porespy: %.1fx (%s); box counts %.3f-%.3f s"
+              % (results["speedup_min"]["speedup"], results["speedup_min"]["set"],
+                 min(r["count_time_s"] for r in measured),
+                 max(r["count_time_s"] for r in measured)))
     docs = os.path.join(ROOT, "docs")
     os.makedirs(docs, exist_ok=True)
     suffix = "-quick" if args.quick else ""
