@@ -65,6 +65,10 @@ DISPLAY_MIN_PX = 64
 # more, and no single D describes the range.
 MIN_DECADES = 1.0
 MIN_R2 = 0.99
+# The outer profile is the deposit's surface only where deposit covers the wall: over the
+# bare stretches (h = 0) it is the wall's straight line, and a profile mostly bare is a row
+# of separate grains whose counts measure the grains' shape and spacing. A tenth bare at most.
+MIN_PROFILE_COVER = 0.9
 # Margin of the section figure round the deposit region, in largest diameters.
 FIGURE_MARGIN_DMAX = 1.0
 FIGURES = ("section.png", "boxcount_pore_contour.png", "surface_profile.png",
@@ -309,19 +313,20 @@ def pooled_fit(fits):
                       method="%s; counts averaged over %d planes" % (fits[0].method, len(fits)))
 
 
-def fd_summary(planes, key, pooled=None, too_few_note=None):
+def fd_summary(planes, key, pooled=None, refused=None):
     """The JSON entry of one dimension: the planes' pooled fit, judged, and every plane's.
 
     Parameters
     ----------
     planes : list of dict
         The planes' results; ``planes[i][key]`` is a FractalFit, the reason there is none
-        (str), or None when it was not fitted for ``too_few_note``.
+        (str), or None when it was counted but not fitted (``refused`` says why).
     key : str
     pooled : FractalFit or str, optional
         The planes' fit together (``pooled_contour_fit``); default ``pooled_fit`` of theirs.
-    too_few_note : str, optional
-        Why the fit range is too short to fit at all (``pooled`` then holds counts alone).
+    refused : (str, str), optional
+        (status, note): the deposit is unfit for this dimension whatever the fit (too thin
+        for a decade of box sizes, too sparse a cover); the fits are kept under refused_fit.
 
     Returns
     -------
@@ -335,10 +340,13 @@ def fd_summary(planes, key, pooled=None, too_few_note=None):
     for p in planes:
         f = p[key]
         entry = {"x_m": p["x_m"], "dimension": None, "ci95": None}
-        if f is None:
-            entry.update(status="too_few_scales", note=too_few_note)
-        elif isinstance(f, str):
+        if isinstance(f, str):
             entry.update(status="no_fit", note=f)
+        elif refused:
+            entry.update(status=refused[0], note=refused[1])
+            if f is not None:
+                entry["r2"] = float(f.r2)
+                fits.append(f)
         else:
             status, note = judge_fit(f)
             entry.update(status=status, note=note, r2=float(f.r2))
@@ -346,26 +354,24 @@ def fd_summary(planes, key, pooled=None, too_few_note=None):
                 entry.update(dimension=float(f.dimension), ci95=[float(c) for c in f.ci95])
             fits.append(f)
         per_plane.append(entry)
+    counted = [e for e in per_plane if e["status"] != "no_fit"]
     if pooled is None:
         pooled = (_fit_or_reason(pooled_fit, fits) if fits else
                   "no plane has a fit (%s)" % per_plane[0]["note"])
-    out = {"status": "no_fit", "note": None, "dimension": None, "ci95": None}
-    if too_few_note and any(p[key] is None for p in planes):
-        out.update(status="too_few_scales", note=too_few_note)
-        if not isinstance(pooled, str):
-            out["refused_fit"] = {"sizes": [float(s) for s in pooled.sizes],
-                                  "counts": [float(c) for c in pooled.counts]}
-    elif isinstance(pooled, str):
-        out["note"] = pooled
-    else:
+    out = {"status": "no_fit", "note": pooled if isinstance(pooled, str) else None,
+           "dimension": None, "ci95": None}
+    if refused and counted:
+        out["status"], out["note"] = refused
+    elif not isinstance(pooled, str):
         out["status"], out["note"] = judge_fit(pooled)
-        if out["status"] == "ok":
-            out.update(pooled.to_dict())
-        else:
-            out["refused_fit"] = pooled.to_dict()
+    if out["status"] == "ok":
+        out.update(pooled.to_dict())
+    elif not isinstance(pooled, str):
+        out["refused_fit"] = (pooled.to_dict() if np.any(pooled.fit_mask) else
+                              {"sizes": [float(s) for s in pooled.sizes],
+                               "counts": [float(c) for c in pooled.counts]})
     known = [e["dimension"] for e in per_plane if e["dimension"] is not None]
-    out.update(planes_pooled=sum(e["status"] != "no_fit" for e in per_plane),
-               per_plane=per_plane,
+    out.update(planes_pooled=len(counted), per_plane=per_plane,
                dimension_mean=float(np.mean(known)) if known else None,
                dimension_sd=float(np.std(known, ddof=1)) if len(known) > 1 else None)
     return out
@@ -412,16 +418,22 @@ def analyze_run(run_dir, px_m=None, figures=True):
     # One fit range for every plane, from their mean thickness, so their counts pool.
     thickness_m = float(np.mean([np.mean(c["profile_h_m"]) for c in cuts])) if cuts else 0.0
     sizes, fit_mask = contour_box_sizes(thickness_m / px)
-    too_few = None
+    thin = None
     if fit_mask.sum() < 3 or sizes[fit_mask].max() < 10 ** MIN_DECADES * CONTOUR_S_MIN_PX:
-        too_few = ("the deposit's mean thickness %.3g um is %.0f px: box sizes from %d px to "
-                   "thickness/%d = %.1f px span less than %g decade"
-                   % (thickness_m * 1e6, thickness_m / px, CONTOUR_S_MIN_PX,
-                      THICKNESS_PER_S_MAX, thickness_m / px / THICKNESS_PER_S_MAX, MIN_DECADES))
+        thin = ("too_few_scales", "the deposit's mean thickness %.3g um is %.0f px: box sizes "
+                "from %d px to thickness/%d = %.1f px span less than %g decade"
+                % (thickness_m * 1e6, thickness_m / px, CONTOUR_S_MIN_PX, THICKNESS_PER_S_MAX,
+                   thickness_m / px / THICKNESS_PER_S_MAX, MIN_DECADES))
+    cover = float(np.mean([np.mean(c["profile_h_m"] > 0.0) for c in cuts])) if cuts else 0.0
+    sparse = None
+    if cover < MIN_PROFILE_COVER:
+        sparse = ("sparse_cover", "the deposit covers %.0f%% of the analysed wall, less than "
+                  "%.0f%%: its outer profile is separate grains on the bare wall, not a deposit "
+                  "surface" % (100 * cover, 100 * MIN_PROFILE_COVER))
     planes, arts = [], []
     for cut in cuts:
         out, art = _plane(packing, target, cut, window, px, s_range, bin_m, sizes,
-                          np.zeros_like(fit_mask) if too_few else fit_mask)
+                          np.zeros_like(fit_mask) if thin else fit_mask)
         if out is None:
             skipped.append({"x_m": cut["x_m"], "reason": art})
         else:
@@ -434,7 +446,7 @@ def analyze_run(run_dir, px_m=None, figures=True):
                             reason))
     skipped.sort(key=lambda s: s["x_m"])
     masks = [art["pooled_masks"] for art in arts if "pooled_masks" in art]
-    pooled_contours = (pooled_contour_fit(masks, sizes, np.zeros_like(fit_mask) if too_few
+    pooled_contours = (pooled_contour_fit(masks, sizes, np.zeros_like(fit_mask) if thin
                                           else fit_mask)
                        if masks else "no pores in the deposit region of any plane")
     # Figures come from the analysed plane nearest the middle.
@@ -463,6 +475,7 @@ def analyze_run(run_dir, px_m=None, figures=True):
                      "wall_range_m": list(s_range),
                      "mean_thickness_m": thickness_m,
                      "profile_samples": len(cuts[0]["profile_s_m"]),
+                     "profile_cover": cover,
                      "mean_thickness_per_plane_m": [p["mean_thickness_m"] for p in planes],
                      "contour_fit_px": [CONTOUR_S_MIN_PX, thickness_m / px / THICKNESS_PER_S_MAX],
                      "fit_rules": {"min_decades": MIN_DECADES, "min_r2": MIN_R2,
@@ -488,9 +501,10 @@ def analyze_run(run_dir, px_m=None, figures=True):
             name: {key: _mean([p["per_direction"][name] for p in planes], key)
                    for key in ("intercepts_per_m", "mean_solid_chord_m", "mean_pore_chord_m")}
             for name in planes[0]["per_direction"]},
-        "fd_pore_contour": fd_summary(planes, "fd_pore_contour", pooled_contours, too_few),
-        "fd_surface_profile": fd_summary(planes, "fd_surface_profile"),
-        "fd_surface_profile_higuchi": fd_summary(planes, "fd_surface_profile_higuchi"),
+        "fd_pore_contour": fd_summary(planes, "fd_pore_contour", pooled_contours, thin),
+        "fd_surface_profile": fd_summary(planes, "fd_surface_profile", refused=sparse),
+        "fd_surface_profile_higuchi": fd_summary(planes, "fd_surface_profile_higuchi",
+                                                 refused=sparse),
         "coordination_number": coordination_number(packing.centres_m, radii, CONTACT_REL_TOL,
                                                    counted),
         "coordination": {"rel_tol": CONTACT_REL_TOL, "particles_counted":

@@ -28,6 +28,11 @@ TARGETS = {
 RADIUS_RANGE_M = (15e-6, 30e-6)
 
 
+def _dimension(fit):
+    """D to 3 decimals, or "none (status)" where the analysis reports none."""
+    return "none (%s)" % fit["status"] if fit["dimension"] is None else "%.3f" % fit["dimension"]
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--particles", type=int, default=20000)
@@ -55,10 +60,10 @@ def main():
                 times.append(time.perf_counter() - t0)
             w = result["analysed"]["window_m"]
             px = result["analysed"]["px_m"]
-            print("| %s | %d | %.2f | %.2f | %.2f | %dx%d | %.4f | %.3f | %.3f |" % (
+            print("| %s | %d | %.2f | %.2f | %.2f | %dx%d | %.4f | %s | %s |" % (
                 name, len(packing), made, min(times), px * 1e6, round((w[1] - w[0]) / px),
                 round((w[3] - w[2]) / px), result["porosity"],
-                result["fd_pore_contour"]["dimension"], result["fd_surface_profile"]["dimension"]))
+                _dimension(result["fd_pore_contour"]), _dimension(result["fd_surface_profile"])))
 
 
 if __name__ == "__main__":

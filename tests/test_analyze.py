@@ -146,6 +146,27 @@ def test_profile_is_sampled_every_pixel_over_the_analysed_wall(deposit_run, thic
     assert analysed["profile_samples"] >= 64   # what the profile estimators need at least
 
 
+def test_sparse_deposit_reports_why_there_is_no_profile_dimension(tmp_path):
+    # 150 spheres over 0.6 x 0.8 mm: separate grains on the bare plate (cover ~0.1-0.2).
+    packing = ballistic_deposit(150, (1e-5, 2e-5), PLATE, seed=2)
+    result = analyze_run(make_run(tmp_path, packing, PLATE), figures=False)
+    cover = result["analysed"]["profile_cover"]
+    assert 0.0 < cover < analyze.MIN_PROFILE_COVER
+    for key in ("fd_surface_profile", "fd_surface_profile_higuchi"):
+        fit = result[key]
+        assert fit["status"] == "sparse_cover" and fit["dimension"] is None
+        assert "covers %.0f%%" % (100 * cover) in fit["note"]
+        assert {p["status"] for p in fit["per_plane"]} == {"sparse_cover"}
+        assert fit["refused_fit"]["r2"] > 0.0   # the fit is kept to be looked at
+
+
+def test_thick_deposit_covers_its_plate(thick_run):
+    _, result = thick_run
+    assert result["analysed"]["profile_cover"] == 1.0   # every ray from the plate meets solid
+    for key in ("fd_surface_profile", "fd_surface_profile_higuchi"):
+        assert result[key]["status"] != "sparse_cover"
+
+
 def _fit(sizes, dimension, r2=1.0):
     sizes = np.asarray(sizes, float)
     return FractalFit(dimension=dimension, ci95=(dimension, dimension), r2=r2, sizes=sizes,
