@@ -92,6 +92,10 @@ _PARAMS = [
     _p("rolling_resistance", float, "-", 0.2, "rolling-resistance coefficient (stands for the "
        "particles' irregular shape): the rolling moment is capped at this times R* |Fn|; "
        "0 = perfect spheres", "particles", lo=0.0, hi=1.0),
+    _p("twisting_resistance", float, "-", 0.2, "twisting-resistance coefficient (shape, as "
+       "rolling_resistance): the moment about the contact normal is capped at this times "
+       "R* (|Fn| + F_ad); 0 = point contacts that spin freely (an adhesive pair then twirls "
+       "round its contact for milliseconds: docs/deposition.md)", "particles", lo=0.0, hi=1.0),
     _p("stiffness_scale", float, "-", 1.0, "E_simulated / E_real applied to particles and target: "
        "<1 softens contacts for a larger time step (error measured by the benchmarks)",
        "particles", lo=1e-4, hi=1.0, lo_open=False),
@@ -365,4 +369,5 @@ def contact_deposit_params(contact):
         "target_young": contact["wall_young"], "target_poisson": contact["wall_poisson"],
         "restitution": contact["restitution"], "beta": contact["beta"],
         "surface_energy": contact["surface_energy"], "rolling_resistance": 0.0,
+        "twisting_resistance": 0.0,
         "dt_fraction": contact["dt_fraction"]})

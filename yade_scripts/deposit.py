@@ -143,12 +143,7 @@ class Deposit:
             NewtonIntegrator(damping=0.0, gravity=tuple(self.inlet.gravity)),
         ]
         O.dt = physics.time_step(p, self.r_min)
-        # A chunk of steps between feed/removal checks: at most one feed interval, the time a
-        # particle needs to fly one smallest radius, and two Hertz contact times of a mean
-        # particle, so a check follows each impact closely.
-        chunk_time = min(1.0 / p["feed_rate"], self.r_min / p["inlet_speed"],
-                         2.0 * physics.hertz_contact_time(p))
-        self.chunk_steps = max(1, int(round(chunk_time / O.dt)))
+        self.chunk_steps = physics.check_steps(p, self.r_min)
 
     def far_distance(self):
         """Distance of the inlet plane upstream of the target centre (m): beyond the target and
@@ -267,10 +262,19 @@ class Deposit:
     def in_contact(self, body_id):
         return any(i.isReal for i in O.bodies[body_id].intrs())
 
-    def remove(self, k, vel):
+    def remove(self, k, velocity):
+        """Erase particle ``k`` (index into ids), counted as a rebound if ``velocity`` (3,)
+        points upstream, else as a miss."""
         O.bodies.erase(self.ids[k])
-        rebound = -float(vel[k] @ self.inlet.flow) > 0.0
+        rebound = -float(velocity @ self.inlet.flow) > 0.0
         self.counts["removed_rebound" if rebound else "removed_missed"] += 1
+
+    def outside(self, points):
+        """Bool mask of the points (n, 3) outside the domain (see update_domain)."""
+        inlet = self.inlet
+        cross = np.abs(points @ inlet.cross)
+        return (inlet.upstream(points) < self.low_s) | (cross > 0.5 * inlet.width + inlet.margin) | \
+            (points[:, 0] < -inlet.margin) | (points[:, 0] > inlet.length + inlet.margin)
 
     def update_domain(self, pos, vel, rad):
         """Remove free particles that left the domain; with ``lean``, move every other free
@@ -284,10 +288,7 @@ class Deposit:
         if len(self.ids) == 0:
             return pos, vel, rad
         inlet = self.inlet
-        s = inlet.upstream(pos)
-        cross = pos @ inlet.cross
-        outside = (s < self.low_s) | (np.abs(cross) > 0.5 * inlet.width + inlet.margin) | \
-                  (pos[:, 0] < -inlet.margin) | (pos[:, 0] > inlet.length + inlet.margin)
+        outside = self.outside(pos)
         moving = np.einsum("ij,ij->i", vel, vel) > (MOVING_FRACTION * inlet.speed) ** 2
         keep = np.ones(len(self.ids), dtype=bool)
         moved = []
@@ -295,7 +296,7 @@ class Deposit:
             if self.in_contact(self.ids[k]) or O.iter - self.born[self.ids[k]] < 2 * self.chunk_steps:
                 continue
             if outside[k]:
-                self.remove(k, vel)
+                self.remove(k, vel[k])
                 keep[k] = False
                 continue
             others = np.ones(len(self.ids), dtype=bool)
@@ -303,7 +304,7 @@ class Deposit:
             others &= keep
             t = self.safe_flight_time(pos[k], vel[k], rad[k], pos[others], rad[others])
             if t == math.inf:
-                self.remove(k, vel)
+                self.remove(k, vel[k])
                 keep[k] = False
             elif t > 2.0 * self.chunk_steps * O.dt:
                 new_pos = pos[k] + vel[k] * t + 0.5 * inlet.gravity * t * t
@@ -313,6 +314,8 @@ class Deposit:
                 keep[k] = False
                 moved.append((new_pos, new_vel, rad[k], ang_vel))
                 self.counts["fast_forwarded"] += 1
+        for group in self.free_clusters(moving, keep):
+            self.fly_cluster(group, pos, vel, rad, keep)
         if not keep.all():
             self.ids = [i for i, k in zip(self.ids, keep) if k]
             pos, vel, rad = pos[keep], vel[keep], rad[keep]
@@ -321,6 +324,63 @@ class Deposit:
             pos, vel = np.vstack([pos, new_pos]), np.vstack([vel, new_vel])
             rad = np.append(rad, radius)
         return pos, vel, rad
+
+    def free_clusters(self, moving, keep):
+        """Groups of two or more moving particles (indices into ``self.ids``) that touch only
+        each other: clusters that rebounded and fly, which the single-particle rules above never
+        see because their particles are in contact."""
+        index = {i: k for k, i in enumerate(self.ids)}
+        seen, clusters = set(), []
+        for start in np.flatnonzero(moving & keep):
+            if start in seen:
+                continue
+            seen.add(start)
+            group, stack, attached = [], [start], False
+            while stack:
+                k = stack.pop()
+                group.append(k)
+                attached |= O.iter - self.born[self.ids[k]] < 2 * self.chunk_steps
+                for contact in O.bodies[self.ids[k]].intrs():
+                    if not contact.isReal:
+                        continue
+                    other = index.get(contact.id2 if contact.id1 == self.ids[k] else contact.id1)
+                    if other is None or not moving[other]:  # the target, or a resting particle
+                        attached = True
+                    elif other not in seen:
+                        seen.add(other)
+                        stack.append(other)
+            if not attached and len(group) > 1:
+                clusters.append(group)
+        return clusters
+
+    def fly_cluster(self, group, pos, vel, rad, keep):
+        """Remove a free cluster that left the domain or will touch nothing again; with ``lean``,
+        move it rigidly along its centre of mass's parabola to just before its bounding sphere
+        can touch anything (its spin is not advanced over the jump: the one approximation of the
+        lean scene, for the rare rebounding cluster)."""
+        masses = np.array([self.mass[self.ids[k]] for k in group])
+        centre = masses @ pos[group] / masses.sum()
+        velocity = masses @ vel[group] / masses.sum()
+        bound = float(np.max(np.linalg.norm(pos[group] - centre, axis=1) + rad[group]))
+        others = keep.copy()
+        others[group] = False
+        t = 0.0
+        leaves = bool(self.outside(centre[None, :])[0])
+        if not leaves and self.p["lean"]:
+            t = self.safe_flight_time(centre, velocity, bound, pos[others], rad[others])
+            leaves = t == math.inf
+        if leaves:
+            for k in group:
+                self.remove(k, velocity)
+                keep[k] = False
+        elif t > 2.0 * self.chunk_steps * O.dt:
+            shift = velocity * t + 0.5 * self.inlet.gravity * t * t
+            for k in group:
+                state = O.bodies[self.ids[k]].state
+                state.pos = tuple(pos[k] + shift)
+                state.vel = tuple(vel[k] + self.inlet.gravity * t)
+                pos[k], vel[k] = pos[k] + shift, vel[k] + self.inlet.gravity * t
+            self.counts["fast_forwarded"] += len(group)
 
     def check_stable(self, pos, rad):
         if not np.all(np.isfinite(pos)):
@@ -372,9 +432,8 @@ class Deposit:
         kinetic = self.translational_energy(vel)
         while stop is None:
             self.feed(pos, rad, quiet=kinetic < FEED_KE_FRACTION * self.ke_in)
-            for _ in range(self.chunk_steps):  # O.run(n, True) polls with ~40 ms sleeps
-                O.step()
-            physics.cap_rolling_moments(p, O.interactions, O.bodies)
+            fresh = [i for i in self.ids if O.iter - self.born[i] < physics.FRESH_CHECKS * self.chunk_steps]
+            physics.run_check(p, self.chunk_steps, fresh)
             pos, vel, rad = self.positions()
             self.check_stable(pos, rad)
             pos, vel, rad = self.update_domain(pos, vel, rad)
@@ -398,18 +457,23 @@ class Deposit:
             now = time.time()
             if now - last_print >= PROGRESS_EVERY_S:
                 last_print = now
-                self.progress(now - start)
+                self.progress(now - start, kinetic)
         stats = self.contact_statistics()
         if stats["max_overlap_over_radius"] > UNSTABLE_OVERLAP:
             raise Unstable("largest overlap %.3g of a radius" % stats["max_overlap_over_radius"])
         return stop, time.time() - start, stats
 
-    def progress(self, wall):
+    def progress(self, wall, kinetic):
         done = len(self.ids)
-        rate = done / wall if wall > 0 else 0.0
-        eta = (self.p["n_particles"] - done) / rate if rate > 0 else float("nan")
-        print("[deposit] %d/%d in the domain  fed %d  t_sim %.4g s  wall %.0f s  ETA %.0f s"
-              % (done, self.p["n_particles"], self.counts["fed"], O.time, wall, eta), flush=True)
+        if done >= self.p["n_particles"]:  # settling: how far the rest test is
+            bound = self.p["rest_ke_fraction"] * self.ke_in * done
+            state = "settling, kinetic energy %.2g x the rest bound" % (kinetic / bound)
+        else:
+            rate = done / wall if wall > 0 else 0.0
+            eta = (self.p["n_particles"] - done) / rate if rate > 0 else float("nan")
+            state = "ETA %.0f s to feed" % eta
+        print("[deposit] %d/%d in the domain  fed %d  t_sim %.4g s  wall %.0f s  %s"
+              % (done, self.p["n_particles"], self.counts["fed"], O.time, wall, state), flush=True)
 
     # --- output ------------------------------------------------------------------------------
     def write(self, out, stop, wall, stats):
@@ -476,7 +540,7 @@ def main():
     except Unstable as exc:
         fail("numerically unstable: %s; no packing written" % exc, EXIT_UNSTABLE)
     deposit.write(out, stop, wall, stats)
-    deposit.progress(wall)
+    deposit.progress(wall, deposit.translational_energy(deposit.positions()[1]))
     print("[deposit] stop: %s; %d deposited of %d fed; wrote %s"
           % (stop, len(deposit.ids), deposit.counts["fed"], out), flush=True)
     sys.exit(0 if stop == "rest" else EXIT_INCOMPLETE)

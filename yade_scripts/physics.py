@@ -21,12 +21,21 @@ Choices made against YADE's defaults (each measured in the validation report):
 
 import math
 
-from yade import (FrictMat, Ig2_Facet_Sphere_ScGeom, Ig2_Sphere_Sphere_ScGeom,
+from yade import (O, FrictMat, Ig2_Facet_Sphere_ScGeom, Ig2_Sphere_Sphere_ScGeom,
                   Ig2_Wall_Sphere_ScGeom, Ip2_FrictMat_FrictMat_MindlinPhys,
                   Law2_ScGeom_MindlinPhys_Mindlin, MatchMaker)
 
 # Tangent-to-secant stiffness ratio of the Hertz force kn*delta^1.5.
 TANGENT_OVER_SECANT = 1.5
+# Largest growth of a twisting moment past its cap within one check, as a fraction of the cap:
+# the cut between checks then raises the mean twisting moment by about half of it.
+TWIST_OVERSHOOT = 0.05
+# Steps between moment caps on the contacts of a particle that has just entered: a Hertz impact
+# lasts ~100-200 steps at the default time step.
+WATCH_STEPS = 8
+# Checks after a particle enters during which it is watched so: it enters a few chord sags
+# (about one check of flight) before its first possible contact.
+FRESH_CHECKS = 3
 
 
 def _dimensionless_restitution(beta_tangent, step=1e-3):
@@ -124,41 +133,88 @@ def contact_functors(params, particle_mat, target_mat):
         gamma=params["surface_energy"],
         eta=params["rolling_resistance"],
         krot=rolling_stiffness(params) if params["rolling_resistance"] > 0 else 0.0,
+        ktwist=rolling_stiffness(params) if params["twisting_resistance"] > 0 else 0.0,
         label="ip2")
     law2 = Law2_ScGeom_MindlinPhys_Mindlin(
         includeAdhesion=params["surface_energy"] > 0,
-        includeMoment=params["rolling_resistance"] > 0,
+        includeMoment=params["rolling_resistance"] > 0 or params["twisting_resistance"] > 0,
         label="law2")
     ig2 = [Ig2_Sphere_Sphere_ScGeom(), Ig2_Facet_Sphere_ScGeom(hertzian=True),
            Ig2_Wall_Sphere_ScGeom(hertzian=True)]
     return ig2, [ip2], [law2]
 
 
-def cap_rolling_moments(params, interactions, bodies):
-    """Set on every contact the model's rolling-moment cap, eta R* times the Hertz normal force.
+def cap_contact_moments(params, interactions, bodies, check_time_s):
+    """Give every contact the model's rolling and twisting resistance, from its current forces.
 
-    YADE's Mindlin law caps the rolling moment at maxBendPl |Fn| with maxBendPl = eta (refR1 +
-    refR2)/2 and Fn the NET normal force. Two things break the model there: with
+    Rolling: YADE's Mindlin law caps the rolling moment at maxBendPl |Fn| with maxBendPl = eta
+    (refR1 + refR2)/2 and Fn the NET normal force. Two things break the model there: with
     ``hertzian=True`` a facet's reference radius is huge, so on the target the cap never acts,
     and with adhesion the net force of a resting contact is near zero, so neither does the cap
     (measured: adhesive particles kept rolling round the tube). Coulomb slip in the same law uses
-    |Fn| + F_adhesion (Thornton 1991); the cap is made to do the same, by rescaling maxBendPl
-    from each contact's current forces. Call it between runs of the engines: the cap then lags
-    the force by at most one check.
+    |Fn| + F_adhesion (Thornton 1991); the cap is made to do the same, eta R* (|Fn| + F_ad), by
+    rescaling maxBendPl.
+
+    Twisting (``twisting_resistance`` eta_t): YADE's twisting spring is elastic, with one
+    stiffness for all contacts and no limit, so a contact never dissipates spin about its normal;
+    an adhesive particle held by one contact then twirls round it (measured: doublets on the
+    tube orbiting at 1.2 m/s for milliseconds; with Lubkin's friction torque over the Hertz
+    contact circle, 3 pi/16 mu a F with a ~ 0.03 R*, pairs were still twirling 0.1 ms on). The
+    twisting moment is capped like the rolling one, at eta_t R* (|Fn| + F_ad), the form of
+    YADE's CohFrictMat etaTwist, standing for the particles' irregular shape. The cap is applied by
+    cutting the moment back between checks, so the spring (the rolling stiffness) is softened
+    where the present spin would load it past the cap by more than TWIST_OVERSHOOT of the cap
+    before the next check (``check_time_s`` later).
+
+    Call it between runs of the engines: the caps lag the forces by at most one check.
     """
-    eta = params["rolling_resistance"]
-    if eta == 0.0:
+    eta, eta_twist = params["rolling_resistance"], params["twisting_resistance"]
+    if eta == 0.0 and eta_twist == 0.0:
         return
+    adhesive = params["surface_energy"] > 0.0
+    twist_stiffness = rolling_stiffness(params)
     for i in interactions:
         if not i.isReal:
             continue
-        radii = [bodies[j].shape.radius for j in (i.id1, i.id2)
-                 if hasattr(bodies[j].shape, "radius")]
+        phys = i.phys
+        b1, b2 = bodies[i.id1], bodies[i.id2]
+        radii = [b.shape.radius for b in (b1, b2) if hasattr(b.shape, "radius")]
         r_star = radii[0] if len(radii) == 1 else radii[0] * radii[1] / (radii[0] + radii[1])
-        net = i.phys.normalForce.norm()
-        adhesion = i.phys.adhesionForce if params["surface_energy"] > 0.0 else 0.0
-        # floor of the net force: a contact exactly at the pull-off point keeps a finite cap
-        i.phys.maxBendPl = eta * r_star * (net + adhesion) / max(net, 1e-3 * adhesion, 1e-300)
+        net = phys.normalForce.norm()
+        load = net + (phys.adhesionForce if adhesive else 0.0)
+        if eta > 0.0:
+            # YADE multiplies maxBendPl by the net force, which on a resting adhesive contact is
+            # a tiny remainder (~weight, 1e-6 of F_ad) that changes within a check. Dividing by
+            # the net force as it is now, floored far below any weight, errs on the safe side:
+            # if the net force grows before the next check the cap is too high for one check
+            # (the moment is cut back then); a high floor (1e-3 F_ad) made it 300x too low.
+            phys.maxBendPl = eta * r_star * load / max(net, 1e-9 * (load - net), 1e-300)
+        if eta_twist > 0.0:
+            cap = eta_twist * r_star * load
+            moment = phys.momentTwist.norm()
+            if moment > cap:
+                phys.momentTwist = phys.momentTwist * (cap / moment)
+            spin = abs((b2.state.angVel - b1.state.angVel).dot(i.geom.normal))
+            phys.ktw = twist_stiffness
+            if spin * check_time_s * twist_stiffness > TWIST_OVERSHOOT * cap:
+                phys.ktw = TWIST_OVERSHOOT * cap / (spin * check_time_s)
+
+
+def run_check(params, steps, fresh_ids=()):
+    """Run ``steps`` time steps, then give every contact its moment caps (cap_contact_moments).
+
+    The caps follow the forces only between runs of the engines; until then a new contact has
+    YADE's own caps, which on the target are unbounded. The contacts of the bodies in
+    ``fresh_ids`` (particles that have just entered and are about to make their first impact)
+    are therefore capped every WATCH_STEPS steps as well.
+    """
+    check_time = steps * O.dt
+    for k in range(1, steps + 1):
+        O.step()  # O.run(n, True) would poll with ~40 ms sleeps
+        if fresh_ids and k % WATCH_STEPS == 0:
+            contacts = [i for b in fresh_ids for i in O.bodies[b].intrs()]
+            cap_contact_moments(params, contacts, O.bodies, check_time)
+    cap_contact_moments(params, O.interactions, O.bodies, check_time)
 
 
 def mean_pair(params):
@@ -187,6 +243,17 @@ def hertz_contact_time(params):
     2.87 (m*^2 / (R* E*^2 v))^(1/5)."""
     _, r_star, e_star, m_star = mean_pair(params)
     return 2.87 * (m_star ** 2 / (r_star * e_star ** 2 * params["inlet_speed"])) ** 0.2
+
+
+def check_steps(params, r_min):
+    """Steps run between two Python checks of a deposit (feed, removal, rest, moment caps).
+
+    At most one feed interval, the time a particle needs to fly one smallest radius ``r_min``
+    (m), and two Hertz contact times of a mean particle, so a check follows each impact closely.
+    """
+    check_time = min(1.0 / params["feed_rate"], r_min / params["inlet_speed"],
+                     2.0 * hertz_contact_time(params))
+    return max(1, int(round(check_time / time_step(params, r_min))))
 
 
 def p_wave_time_step(radius_m, young_pa, density):

@@ -1,0 +1,82 @@
+"""Rolling and twisting resistance in YADE (yade_scripts/resistance.py) against theory.
+
+One adhesive sphere (d 30 or 60 um, 1 J/m^2) on the steel plate, with the deposits' physics,
+check interval and moment caps: it rolls along the plate or spins about its normal and must stop
+at the rate of validation/resistance.py; without resistance it must keep moving. (eta_t 0.01
+in the twist test: at the default 0.2 the spin stops within three checks, too fast to time.) Each run is a
+YADE subprocess of a few seconds.
+"""
+
+import json
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+
+from validation import resistance
+
+pytestmark = pytest.mark.skipif(shutil.which("yade") is None, reason="yade not installed")
+
+SIZES = [{"d_min": 30e-6, "d_max": 60e-6, "inlet_speed": 2.0},
+         {"d_min": 60e-6, "d_max": 90e-6, "inlet_speed": 0.5}]
+
+
+def run(tmp_path, mode, values, checks=None):
+    out = tmp_path / ("%s.json" % mode)
+    args = ["yade", "-n", "-x", "yade_scripts/resistance.py", mode, str(out)]
+    if checks:
+        args += ["--checks", str(checks)]
+    args += ["%s=%r" % item for item in values.items()]
+    done = subprocess.run(args, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
+    record = json.loads(out.read_text())
+    rows = np.array(record["rows"])
+    return record, rows
+
+
+def slope_to_stop(t, x, start):
+    """Mean rate of fall (units/s) from the first check until x first drops below 5 % of start:
+    the elastic rolling/twisting spring adds an oscillation of a few percent per check, which a
+    slope over the whole stop averages out."""
+    stop = int(np.argmax(x < 0.05 * start))
+    assert stop > 3, "stopped within %d checks: too fast to measure a rate" % stop
+    return (x[0] - x[stop]) / (t[stop] - t[0])
+
+
+@pytest.mark.parametrize("size", SIZES)
+def test_rolling_sphere_stops_at_the_rate_of_its_rolling_cap(tmp_path, size):
+    record, rows = run(tmp_path, "roll", dict(size, rolling_resistance=0.2))
+    expected = resistance.rolling_deceleration(record["mass"], record["radius"], 0.2,
+                                               record["load"])
+    measured = slope_to_stop(rows[:, 0], rows[:, 1], size["inlet_speed"])
+    # the cap lags the contact by up to WATCH_STEPS steps at the start, and the per-check
+    # oscillation of the rolling spring (about +-12 %) averages over the ~10 checks of the stop:
+    # measured -3.7 % at d 30 um, -1.6 % at 60 um
+    assert measured == pytest.approx(expected, rel=0.05)
+    assert abs(rows[-1, 1]) < 0.01 * size["inlet_speed"]
+
+
+def test_without_rolling_resistance_a_sphere_rolls_on(tmp_path):
+    record, rows = run(tmp_path, "roll", dict(SIZES[0], rolling_resistance=0.0), checks=30)
+    # nothing resists rolling without slip (gravity is normal to the plate): the speed stays
+    # exact up to round-off and the sub-nanometre Hertz rocking of the start
+    assert rows[-1, 1] == pytest.approx(SIZES[0]["inlet_speed"], rel=1e-3)
+
+
+@pytest.mark.parametrize("eta_twist", [0.01, 0.0])
+def test_twisting_resistance_stops_a_spinning_sphere_at_the_rate_of_its_cap(tmp_path, eta_twist):
+    size = SIZES[0]
+    record, rows = run(tmp_path, "twist", dict(size, twisting_resistance=eta_twist),
+                       checks=None if eta_twist else 30)
+    spin0 = size["inlet_speed"] / record["radius"]
+    if not eta_twist:
+        # a point contact exerts no torque about its normal: the spin is conserved exactly
+        assert rows[-1, 3] == pytest.approx(spin0, rel=1e-9)
+        return
+    expected = resistance.twisting_deceleration(record["mass"], record["radius"], eta_twist,
+                                                record["load"])
+    measured = slope_to_stop(rows[:, 0], rows[:, 3], spin0)
+    # the twisting moment is cut back to its cap between checks after growing at most
+    # TWIST_OVERSHOOT = 5 % past it: the mean torque is up to 5 % high
+    assert expected <= measured <= 1.05 * expected
