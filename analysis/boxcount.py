@@ -28,7 +28,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import optimize, stats
+from scipy import stats
 
 # The sizes counted by default: powers of two and three times powers of two, a ladder with
 # steps of 1.5 and 4/3 (close to geometric, about 2.4 sizes per octave) whose every size s has
@@ -176,14 +176,14 @@ def fit_dilation_law(sizes, counts, fit_mask, max_offset_px=PIXEL_OFFSET_MAX):
     delta = 0.0
     if n_par == 3:
         # s + delta stays positive: at most half the smallest size below it
-        grid = np.linspace(-min(max_offset_px, 0.5 * s.min()), max_offset_px, 81)
-        sse = _shifted_sse(log_area, s, grid)
-        i = int(np.argmin(sse))
-        lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]
-        best = optimize.minimize_scalar(lambda d: _shifted_sse(log_area, s, [d])[0],
-                                        bounds=(lo, hi), method="bounded",
-                                        options={"xatol": 1e-6})
-        delta = float(best.x) if best.fun < sse[i] else float(grid[i])
+        lo, hi = -min(max_offset_px, 0.5 * s.min()), max_offset_px
+        bounds = (lo, hi)
+        # the best of a grid, refined on finer grids around it down to 1e-7 px
+        while hi - lo > 1e-7:
+            grid = np.linspace(lo, hi, 41)
+            i = int(np.argmin(_shifted_sse(log_area, s, grid)))
+            lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]
+        delta = float(grid[i])
         # keep the plain law when it fits as well, to rounding (exact sets stay exact)
         rounding = 1e-20 * max(float(np.sum((log_area - log_area.mean()) ** 2)), 1.0)
         if (_shifted_sse(log_area, s, [0.0])[0]
@@ -196,7 +196,7 @@ def fit_dilation_law(sizes, counts, fit_mask, max_offset_px=PIXEL_OFFSET_MAX):
     resid = log_area - (c + b * x)
     sse = float(resid @ resid)
     # delta on its bound is not a free parameter of the interval
-    free = n_par == 3 and grid[0] + 1e-9 < delta < grid[-1] - 1e-9
+    free = n_par == 3 and bounds[0] + 1e-9 < delta < bounds[1] - 1e-9
     jac = np.column_stack([np.ones(n_fit), x] + ([b / (s + delta)] if free else []))
     dof = n_fit - jac.shape[1]
     cov = np.linalg.pinv(jac.T @ jac) * (sse / dof)
@@ -303,23 +303,23 @@ def _lattice_counts(p, s, offsets, first, rows, cols, unset=False):
     """Count set (or, with ``unset``, unset) bits of packed ``p`` within rows [rows[0],
     rows[1]) and columns [cols[0], cols[1]) on the lattices first + round(f s) + s Z^2, one per
     fractional offset f = (fy, fx); ``first`` (row, col) is where image pixel 0 sits in ``p``."""
-    counts = []
+    oy = [(first[0] + int(round(fy * s))) % s for fy, _ in offsets]
+    ox = [(first[1] + int(round(fx * s))) % s for _, fx in offsets]
+    col_phase = sorted(set(ox))
     columns = np.arange(p.shape[1] * 64)
-    lattice_rows, lattice_columns = {}, {}
-    for fy, fx in offsets:
-        oy = (first[0] + int(round(fy * s))) % s
-        ox = (first[1] + int(round(fx * s))) % s
-        if oy not in lattice_rows:
-            lattice_rows[oy] = p[rows[0] + (oy - rows[0]) % s:rows[1]:s]
-        if ox not in lattice_columns:
-            # the lattice's columns inside cols, as a row of bits, and how many there are
-            on = (columns % s == ox) & (columns >= cols[0]) & (columns < cols[1])
-            lattice_columns[ox] = _pack(on[None, :])[0], int(on.sum())
-        bits, n_on = lattice_columns[ox]
-        hits = int(np.bitwise_count(lattice_rows[oy] & bits).sum(dtype=np.int64))
-        size = len(lattice_rows[oy]) * n_on
-        counts.append(size - hits if unset else hits)
-    return counts
+    # each column phase's lattice columns inside cols, as a row of bits (one row per phase)
+    on = ((columns[None, :] % s == np.array(col_phase)[:, None])
+          & (columns >= cols[0]) & (columns < cols[1]))
+    bits = _pack(on)
+    n_on = dict(zip(col_phase, on.sum(axis=1).tolist()))
+    hits = {}
+    for y in set(oy):
+        lattice_rows = p[rows[0] + (y - rows[0]) % s:rows[1]:s]
+        # every column phase of this row phase at once: (phases, lattice rows, words)
+        per_phase = np.bitwise_count(lattice_rows[None, :, :] & bits[:, None, :])
+        for x, n in zip(col_phase, per_phase.sum(axis=(1, 2), dtype=np.int64).tolist()):
+            hits[y, x] = (n, len(lattice_rows) * n_on[x])
+    return [size - n if unset else n for n, size in (hits[y, x] for y, x in zip(oy, ox))]
 
 
 def _pair_table(op):
