@@ -136,6 +136,21 @@ def wall_range(packing, target, margin_m):
     return lo, hi
 
 
+def _tube_layer(cuts, sector, min_thickness_m, smooth_m):
+    """Narrow a tube's sector to the arc where its deposit is a layer (``surface.layer_arc``:
+    the planes' mean profile, smoothed over ``smooth``, at least ``min_thickness`` thick);
+    the planes' profiles are cut to it in place. Returns the arc (s_lo, s_hi), m."""
+    s = cuts[0]["profile_s_m"]
+    step = s[1] - s[0] if len(s) > 1 else sector[1] - sector[0]
+    keep = surface.layer_arc(np.array([c["profile_h_m"] for c in cuts]), min_thickness_m,
+                             int(round(smooth_m / step)))
+    if keep.stop - keep.start == len(s):
+        return sector
+    for c in cuts:
+        c["profile_s_m"], c["profile_h_m"] = c["profile_s_m"][keep], c["profile_h_m"][keep]
+    return float(s[keep.start] - 0.5 * step), float(s[keep.stop - 1] + 0.5 * step)
+
+
 def contour_box_sizes(thickness_px):
     """Box sizes counted on the pore contours and which of them are fitted.
 
@@ -415,15 +430,19 @@ def analyze_run(run_dir, px_m=None, figures=True):
             cuts.append(_plane_disks(packing, float(x), target, s_range, px))
         else:
             skipped.append({"x_m": float(x), "reason": "cuts no sphere"})
+    if target["type"] == "tube" and cuts:
+        s_range = _tube_layer(cuts, s_range, 2.0 * float(np.mean(radii)), d_max)
     # One fit range for every plane, from their mean thickness, so their counts pool.
     thickness_m = float(np.mean([np.mean(c["profile_h_m"]) for c in cuts])) if cuts else 0.0
     sizes, fit_mask = contour_box_sizes(thickness_m / px)
     thin = None
-    if fit_mask.sum() < 3 or sizes[fit_mask].max() < 10 ** MIN_DECADES * CONTOUR_S_MIN_PX:
-        thin = ("too_few_scales", "the deposit's mean thickness %.3g um is %.0f px: box sizes "
-                "from %d px to thickness/%d = %.1f px span less than %g decade"
+    top = float(sizes[fit_mask].max()) if fit_mask.any() else 0.0
+    if fit_mask.sum() < 3 or top < 10 ** MIN_DECADES * CONTOUR_S_MIN_PX:
+        thin = ("too_few_scales", "the deposit's mean thickness %.3g um is %.0f px: the box "
+                "sizes from %d px up to thickness/%d = %.1f px (%s) span less than %g decade"
                 % (thickness_m * 1e6, thickness_m / px, CONTOUR_S_MIN_PX, THICKNESS_PER_S_MAX,
-                   thickness_m / px / THICKNESS_PER_S_MAX, MIN_DECADES))
+                   thickness_m / px / THICKNESS_PER_S_MAX,
+                   "largest %d px" % top if top else "none", MIN_DECADES))
     cover = float(np.mean([np.mean(c["profile_h_m"] > 0.0) for c in cuts])) if cuts else 0.0
     sparse = None
     if cover < MIN_PROFILE_COVER:

@@ -209,6 +209,39 @@ def deposit_sector(target, axis, centres_m, radii_m):
     return float(lo[0] * radius), float(hi[-1] * radius)
 
 
+def layer_arc(h_m, min_thickness_m, smooth_samples):
+    """The samples of a profile where the deposit forms a layer: a slice into ``h_m``'s columns.
+
+    The planes' profiles are averaged, smoothed over ``smooth_samples`` (a moving mean, edges
+    held), and the arc kept is the run of samples round the thickest point where that mean
+    is at least ``min_thickness``. When no sample reaches it the whole range is kept.
+
+    Parameters
+    ----------
+    h_m : (k, n) float
+        k profiles on one grid of n samples along the wall, m.
+    min_thickness_m : float
+    smooth_samples : int
+
+    Returns
+    -------
+    slice
+    """
+    mean = np.mean(np.atleast_2d(h_m), axis=0)
+    width = max(1, min(int(smooth_samples), len(mean)))
+    kernel = np.ones(width) / width
+    padded = np.pad(mean, (width // 2, width - 1 - width // 2), mode="edge")
+    smooth = np.convolve(padded, kernel, mode="valid")
+    thick = smooth >= min_thickness_m
+    if not thick.any():
+        return slice(0, len(mean))
+    peak = int(np.argmax(np.where(thick, smooth, -np.inf)))
+    thin = np.flatnonzero(~thick)
+    lo = int(thin[thin < peak].max()) + 1 if np.any(thin < peak) else 0
+    hi = int(thin[thin > peak].min()) if np.any(thin > peak) else len(mean)
+    return slice(lo, hi)
+
+
 def envelope_profile(disk_centres_m, disk_radii_m, target, axis, value_m, step_m, s_range_m):
     """The outer boundary of target and deposit in a section, sampled every ``step`` along s.
 

@@ -167,6 +167,30 @@ def test_thick_deposit_covers_its_plate(thick_run):
         assert result[key]["status"] != "sparse_cover"
 
 
+def test_tube_is_analysed_over_the_arc_its_deposit_covers_as_a_layer(tmp_path):
+    # Three layers of touching spheres (r = 15 um) over theta in [-0.4, 0.4] on top of the
+    # tube, and two stray grains on the wall at theta = +-1.3.
+    r, tube_r = 1.5e-5, TUBE["radius"]
+    centres = []
+    for layer in range(3):
+        rho = tube_r + r + 2 * r * layer
+        for theta in np.arange(-0.4, 0.4 + 1e-9, 2 * r / rho):
+            for x in np.arange(r, TUBE["x_range"][1], 2 * r):
+                centres.append((x, rho * math.sin(theta), rho * math.cos(theta)))
+    for theta in (-1.3, 1.3):
+        for x in np.arange(r, TUBE["x_range"][1], 8 * r):
+            centres.append((x, (tube_r + r) * math.sin(theta), (tube_r + r) * math.cos(theta)))
+    centres = np.array(centres)
+    packing = Packing(np.arange(len(centres)), centres, np.full(len(centres), r))
+    result = analyze_run(make_run(tmp_path, packing, TUBE), figures=False)
+    lo, hi = result["analysed"]["wall_range_m"]
+    # The layer's edge on the wall is at 0.4 R (outer layers shade a little less far); the
+    # mean profile is smoothed over one diameter: the arc ends within 2 diameters of it.
+    for end in (-lo, hi):
+        assert abs(end - 0.4 * tube_r) < 4 * r
+    # (so the strays at 1.3 R are left out)
+
+
 def _fit(sizes, dimension, r2=1.0):
     sizes = np.asarray(sizes, float)
     return FractalFit(dimension=dimension, ci95=(dimension, dimension), r2=r2, sizes=sizes,

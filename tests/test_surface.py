@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from analysis.surface import (check_target, deposit_sector, envelope_profile, plate_edges,
-                              wall_coordinates, wall_points)
+from analysis.surface import (check_target, deposit_sector, envelope_profile, layer_arc,
+                              plate_edges, wall_coordinates, wall_points)
 
 PLATE = {"type": "plate", "point": [0.0, 0.0, 1e-4], "normal": [0, 0, 1], "x_range": [0, 1e-3],
          "y_range": [-1e-3, 1e-3]}
@@ -180,3 +180,17 @@ def test_wall_points_lie_on_the_wall_at_their_position(target):
     s_back, d_back = wall_coordinates(target, "x", 1e-4, points[:, 0], points[:, 1])
     np.testing.assert_allclose(s_back, s, rtol=0, atol=1e-15)
     np.testing.assert_allclose(d_back, 0.0, rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize("mean, smooth, expected", [
+    ([0, 1, 3, 5, 4, 2, 0, 3, 0], 1, slice(2, 5)),     # the run round the peak, not the other
+    ([3, 3, 0, 1, 5, 5, 0, 0, 0], 1, slice(4, 6)),
+    ([5, 5, 5, 5], 1, slice(0, 4)),                    # all thick: all
+    ([0, 1, 2, 1, 0], 1, slice(0, 5)),                 # never thick: all kept
+    ([0, 0, 6, 0, 0, 0], 3, slice(1, 4)),              # moving mean of 3: 2 at 1, 2, 3
+])
+def test_layer_arc_is_the_thick_run_round_the_peak(mean, smooth, expected):
+    mean = np.array(mean, float)
+    # two planes whose mean is ``mean``: one above it, one below by the same amount
+    h = np.array([mean + 0.5, mean - 0.5])
+    assert layer_arc(h, 2.5 if smooth == 1 else 1.9, smooth) == expected
