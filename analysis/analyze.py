@@ -4,19 +4,20 @@
 ``scene.json`` (its ``target`` says where the wall is), and measures:
 
 - on ``N_PLANES`` sections x = const, spread over the section length at least ``END_MARGIN_DMAX``
-  largest diameters from its ends: porosity of the deposit region, porosity against wall
-  distance, stereology, the box-counting dimension of the pore contours, and the deposit's outer
-  profile (plate: height above it along y; tube: radial extent against arc length) with its
-  box-counting and Higuchi dimensions;
+  largest diameters from its ends, over the wall range (a plate's width less that margin; the
+  arc of a tube where its deposit is a layer): porosity of the deposit region, porosity against
+  wall distance, stereology, the box-counting dimension of the pore contours, and the outer
+  profile (plate: height above it along y; tube: radial extent against arc length; 0 on bare
+  wall), sampled every pixel, with its box-counting and Higuchi dimensions;
 - bulk 3-D porosity from ``N_BULK_SECTIONS`` equally spaced sections over the same x range;
 - the mean coordination number of the particles in that x range.
 
 Quantities measured on every plane are reported as the mean over the planes with the per-plane
 values (a plane that cuts no sphere, or no deposit within the analysed width, is skipped and
-listed with the reason); a fractal dimension is reported as the full fit of the middle plane
-(``to_dict`` of the FractalFit: dimension, ci95, fit range, counts) with the other planes'
-dimensions beside it. A plane whose region has no pores reports that instead of a pore-contour
-dimension.
+listed with the reason). A fractal dimension is one fit of the planes together
+(``pooled_contour_fit``, ``pooled_fit``), with each plane's own beside it, and is reported only
+when the deposit and the fit pass the rules of docs/analysis.md (a decade of sizes, R^2, D >= 1,
+thickness, cover); otherwise it is None with a ``status`` and a one-line ``note``.
 
 Everything is written under temporary names and renamed at the end, so a failed analysis leaves
 no half-written files.
