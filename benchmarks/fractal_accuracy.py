@@ -10,10 +10,10 @@ in one run: ``analysis.boxcount.box_count_dimension`` with its defaults; a naive
 at the image origin, box sizes 2**k from 2 px to extent/8, OLS); and porespy 3.2.0's
 ``metrics.boxcount`` with its default sizes, its counts fitted by OLS over all its sizes with a
 nonzero count (porespy returns local slopes, not a fitted D). porespy runs in its own venv, built
-from benchmarks/requirements-porespy.lock on first use, on the same images (saved as .npy), and
-its call alone is timed; the speed-up is its time (best of PORESPY_REPEAT calls) over our box
-count of the same image (best of OURS_REPEAT calls), and the smallest speed-up over all images
-is reported. Profiles (Weierstrass-Mandelbrot and fBm, 16384 samples, 5 realisations) go
+from benchmarks/requirements-porespy.lock on first use, one image at a time (saved as .npy), and
+its call alone is timed; our box count of the same image is timed just before and just after
+it. The speed-up is porespy's time (best of PORESPY_REPEAT calls) over ours (best of 2 x
+OURS_REPEAT calls), and the smallest speed-up over all images is reported. Profiles (Weierstrass-Mandelbrot and fBm, 16384 samples, 5 realisations) go
 through both profile estimators.
 
 Writes docs/fractal-accuracy.json and docs/fractal-accuracy.png and prints the table.
@@ -55,18 +55,16 @@ import json, sys, time
 import numpy as np
 import porespy
 porespy.settings.tqdm["disable"] = True
-out = {}
-repeat = int(sys.argv[3])
-for name, path in json.load(open(sys.argv[1])).items():
-    im = np.load(path)
+repeat = int(sys.argv[1])
+for line in sys.stdin:
+    im = np.load(line.strip())
     dt = float("inf")
     for _ in range(repeat):
         t = time.perf_counter()
         r = porespy.metrics.boxcount(im)
         dt = min(dt, time.perf_counter() - t)
-    out[name] = {"sizes": [int(s) for s in r.size], "counts": [int(c) for c in r.count],
-                 "time_s": dt}
-json.dump(out, open(sys.argv[2], "w"))
+    print(json.dumps({"sizes": [int(s) for s in r.size], "counts": [int(c) for c in r.count],
+                      "time_s": dt}), flush=True)
 """
 
 
@@ -108,6 +106,9 @@ def exact_sets(n):
          F.sierpinski_carpet(c_grid)),
         ("Sierpinski carpet, off grid", F.DIM_CARPET, "set", F.sierpinski_carpet(
             _level(0.83 * n, 3), canvas_px=n, size_px=0.83 * n, **off)),
+        # a window cut out of a larger carpet, shifted and rotated: what a section is
+        ("Sierpinski carpet, off grid, window inside it, window='frame'", F.DIM_CARPET, "frame",
+         F.sierpinski_carpet(_level(1.3 * n, 3), canvas_px=n, size_px=1.3 * n, **off)),
         ("Sierpinski triangle, grid", F.DIM_TRIANGLE, "set", F.sierpinski_triangle(t_grid)),
         ("Sierpinski triangle, off grid", F.DIM_TRIANGLE, "set", F.sierpinski_triangle(
             _level(0.8 * n, 2), canvas_px=n, size_px=0.8 * n, shift_px=(5.5, 2.25),
@@ -186,26 +187,34 @@ def porespy_python():
     return py
 
 
-def run_porespy(images):
-    """porespy.metrics.boxcount on each image: {name: {sizes, counts, time_s}} or None."""
-    py = porespy_python()
-    if py is None:
-        return None
-    with tempfile.TemporaryDirectory() as tmp:
-        paths = {}
-        for i, (name, image) in enumerate(images.items()):
-            paths[name] = os.path.join(tmp, "%d.npy" % i)
-            np.save(paths[name], image)
-        index = os.path.join(tmp, "index.json")
-        out = os.path.join(tmp, "out.json")
+class PorespyRunner:
+    """porespy.metrics.boxcount in its own venv, one image at a time (None-safe: ``start``
+    returns None when the venv cannot be built)."""
+
+    def __init__(self, py, tmp):
+        self.tmp = tmp
         runner = os.path.join(tmp, "runner.py")
-        with open(index, "w") as f:
-            json.dump(paths, f)
         with open(runner, "w") as f:
             f.write(PORESPY_RUNNER)
-        subprocess.run([py, runner, index, out, str(PORESPY_REPEAT)], check=True)
-        with open(out) as f:
-            return json.load(f)
+        self.proc = subprocess.Popen([py, runner, str(PORESPY_REPEAT)], stdin=subprocess.PIPE,
+                                     stdout=subprocess.PIPE, text=True)
+
+    @classmethod
+    def start(cls, tmp):
+        py = porespy_python()
+        return None if py is None else cls(py, tmp)
+
+    def measure(self, image):
+        """{sizes, counts, time_s} of porespy's default box count of ``image``."""
+        path = os.path.join(self.tmp, "image.npy")
+        np.save(path, image)
+        self.proc.stdin.write(path + "\n")
+        self.proc.stdin.flush()
+        return json.loads(self.proc.stdout.readline())
+
+    def close(self):
+        self.proc.stdin.close()
+        self.proc.wait()
 
 
 def timed(fn, repeat):
@@ -267,6 +276,40 @@ def plot(results, path):
     os.replace(tmp, path)
 
 
+def measure_set(name, exact, kind, image, counted, ps):
+    """One row: our fit of ``image``, the naive count and porespy (``ps``, or None) of the
+    image porespy gets (``counted``: the drawn contour for contour rows). Our box count of it is
+    timed just before and just after porespy's, so both see the machine's load of the moment."""
+    if kind == "contour":
+        fn = (lambda: contour_dimension(image))
+    elif kind == "frame":
+        fn = (lambda: box_count_dimension(image, window="frame"))
+    else:
+        fn = (lambda: box_count_dimension(image))
+    fit, dt = timed(fn, OURS_REPEAT)
+
+    def count():
+        # the box count alone on the image porespy gets (for contour rows: without tracing)
+        return timed(lambda: box_count_dimension(counted), OURS_REPEAT)[1]
+
+    count_dt = count()
+    row = {"set": name, "exact": exact, "of": kind, "D": fit.dimension,
+           "abs_error": abs(fit.dimension - exact), "ci95": list(fit.ci95),
+           "offset_sd": fit.offset_sd, "pixel_offset": fit.pixel_offset,
+           "fit_range": fit.to_dict()["fit_range"], "time_s": dt,
+           "naive_2k_D": naive_dimension(counted)}
+    if ps is not None:
+        r = ps.measure(counted)
+        count_dt = min(count_dt, count())
+        row.update(porespy_D=ols_dimension(r["sizes"], r["counts"]), porespy_time_s=r["time_s"],
+                   speedup_vs_porespy=r["time_s"] / count_dt)
+    row["count_time_s"] = count_dt
+    print("%-36s %.4f  D %.4f  |err| %.4f  %.3f s" % (name, exact, fit.dimension,
+                                                        abs(fit.dimension - exact), dt),
+          flush=True)
+    return row
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="1024-px sets, 4096-sample profiles")
@@ -279,34 +322,12 @@ def main(argv=None):
                draw_contours(image.shape, find_contours(image), inside=image)
                for name, _, kind, image in sets}
     measured = []
-    for name, exact, kind, image in sets:
-        if kind == "contour":
-            fn = (lambda im=image: contour_dimension(im))
-        elif kind == "frame":
-            fn = (lambda im=image: box_count_dimension(im, window="frame"))
-        else:
-            fn = (lambda im=image: box_count_dimension(im))
-        fit, dt = timed(fn, OURS_REPEAT)
-        # the box count alone on the image porespy gets (for contour rows: without tracing)
-        count_dt = dt if kind != "contour" else timed(
-            lambda im=counted[name]: box_count_dimension(im), OURS_REPEAT)[1]
-        measured.append({"set": name, "exact": exact, "of": kind, "D": fit.dimension,
-                         "abs_error": abs(fit.dimension - exact), "ci95": list(fit.ci95),
-                         "offset_sd": fit.offset_sd, "pixel_offset": fit.pixel_offset,
-                         "fit_range": fit.to_dict()["fit_range"],
-                         "time_s": dt, "count_time_s": count_dt,
-                         "naive_2k_D": naive_dimension(counted[name])})
-        print("%-36s %.4f  D %.4f  |err| %.4f  %.3f s" % (name, exact, fit.dimension,
-                                                            abs(fit.dimension - exact), dt),
-              flush=True)
-    if not args.no_porespy:
-        ps = run_porespy(counted)
+    with tempfile.TemporaryDirectory() as tmp:
+        ps = None if args.no_porespy else PorespyRunner.start(tmp)
+        for name, exact, kind, image in sets:
+            measured.append(measure_set(name, exact, kind, image, counted[name], ps))
         if ps is not None:
-            for row in measured:
-                r = ps[row["set"]]
-                row["porespy_D"] = ols_dimension(r["sizes"], r["counts"])
-                row["porespy_time_s"] = r["time_s"]
-                row["speedup_vs_porespy"] = r["time_s"] / row["count_time_s"]
+            ps.close()
     results = {
         "command": "benchmarks/fractal_accuracy.py" + (" --quick" if args.quick else ""),
         "machine": "%s, %d cores, %s" % (platform.platform(), os.cpu_count(),
@@ -332,12 +353,12 @@ def main(argv=None):
               % (r["set"], r["exact"], r["D"], r["abs_error"], r["time_s"], r["count_time_s"],
                  r["naive_2k_D"], abs(r["naive_2k_D"] - r["exact"]), ps))
     print()
-    print("| profile | exact | boxcount mean (bias) | higuchi mean (bias) |")
+    print("| profile | exact | boxcount mean (bias), sd | higuchi mean (bias), sd |")
     print("|---|---|---|---|")
     for r in results["profiles"]:
-        print("| %s | %.1f | %.4f (%+.4f) | %.4f (%+.4f) |"
-              % (r["profile"], r["exact"], r["boxcount"]["mean"], r["boxcount"]["bias"],
-                 r["higuchi"]["mean"], r["higuchi"]["bias"]))
+        print("| %s | %.1f | %s | %s |" % (r["profile"], r["exact"], *[
+            "%.4f (%+.4f), %.4f" % (r[m]["mean"], r[m]["bias"], r[m]["sd"])
+            for m in ("boxcount", "higuchi")]))
     if "speedup_min" in results:
         print("\nsmallest speed-up over porespy: %.1fx (%s); box counts %.3f-%.3f s"
               % (results["speedup_min"]["speedup"], results["speedup_min"]["set"],
