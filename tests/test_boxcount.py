@@ -76,7 +76,7 @@ def test_one_pixel_thickening_moves_the_pixel_offset_not_the_dimension(name):
     plain = box_count_dimension(_thicken(image), max_offset_px=0).dimension
     # the s-px dilation of the thickened set is the (s+1)-px dilation of the set: the law
     # absorbs it; a plain power law reads it as a slope (measured at 1024 px: +0.10 on the
-    # circle, +0.04 on the triangle; the fitted law moves by 0.002 and 0.009)
+    # circle, +0.03 on the triangle; the fitted law moves by 0.002 and 0.009)
     assert abs(thick.dimension - fit.dimension) <= 0.015 < abs(plain - fit.dimension), name
     assert abs(thick.dimension - exact) <= 0.01
     assert thick.pixel_offset > fit.pixel_offset + 0.9
