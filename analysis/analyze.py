@@ -124,8 +124,9 @@ def section_window(packing, target):
 
 
 def wall_range(packing, target, margin_m):
-    """The part of the wall analysed, (s_lo, s_hi) in m: a plate's width less ``margin`` at
-    each side; the sector of a tube that holds deposit (``surface.deposit_sector``)."""
+    """The part of the wall first analysed, (s_lo, s_hi) in m: a plate's width less ``margin``
+    at each side; the sector of a tube that its spheres shade (``surface.deposit_sector``),
+    which ``analyze_run`` then narrows to where the deposit is a layer (``_tube_layer``)."""
     if target["type"] == "tube":
         return surface.deposit_sector(target, SECTION_AXIS, packing.centres_m, packing.radii_m)
     edges = surface.plate_edges(target)
