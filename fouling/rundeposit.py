@@ -117,6 +117,7 @@ def _run_yade(command, log_path, progress):
         try:
             for line in proc.stdout:
                 log.write(line)
+                log.flush()  # a long run's log can be followed while it runs
                 line = line.rstrip("\n")
                 if line.strip():
                     tail.append(line)
