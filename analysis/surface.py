@@ -16,7 +16,8 @@ The outer boundary (the envelope) at s is the largest d of solid on the ray from
 for a plate the deposit's height above it, for a tube its radial extent above the wall, and 0
 where the ray meets no solid (the boundary is the bare wall there). It is computed exactly from
 the section's disks, sampled every ``step`` along the wall over the part of it analysed: a
-plate's width less its edge margins, a tube's sector that holds deposit (``deposit_sector``).
+plate's width less its edge margins, a tube's sector that holds deposit (``deposit_sector``,
+narrowed to where the deposit is a layer: ``layer_arc``).
 """
 
 import math

@@ -137,13 +137,19 @@ def test_thick_deposit_fits_pore_contours_from_4_px_to_an_eighth_of_its_thicknes
     assert fit["planes_pooled"] == 5
 
 
-@pytest.mark.parametrize("which", ["deposit", "thick"])
-def test_profile_is_sampled_every_pixel_over_the_analysed_wall(deposit_run, thick_run, which):
-    _, result = deposit_run if which == "deposit" else thick_run
+def _check_profile_sampling(result):
     analysed = result["analysed"]
     lo, hi = analysed["wall_range_m"]
     assert analysed["profile_samples"] == math.floor((hi - lo) / analysed["px_m"] + 1e-9)
-    assert analysed["profile_samples"] >= 64   # what the profile estimators need at least
+    assert analysed["profile_samples"] >= 160   # what the profile estimators need at least
+
+
+def test_profile_is_sampled_every_pixel_over_the_analysed_wall(deposit_run):
+    _check_profile_sampling(deposit_run[1])
+
+
+def test_thick_profile_is_sampled_every_pixel_over_the_analysed_wall(thick_run):
+    _check_profile_sampling(thick_run[1])
 
 
 def test_sparse_deposit_reports_why_there_is_no_profile_dimension(tmp_path):
