@@ -91,7 +91,7 @@ def deposit_record(params, work_dir):
               "sim_time_s": scene["sim_time_s"], "steps": scene["steps"], "dt_s": scene["dt"],
               "fed": scene["counts"]["fed"], "deposited": scene["counts"]["deposited"],
               "max_overlap_over_radius": scene["contacts"]["max_overlap_over_radius"],
-              "cpu_time_s": children_cpu_s() - cpu_before}
+              "freezing": scene.get("freezing"), "cpu_time_s": children_cpu_s() - cpu_before}
     record["wall_s_per_deposited"] = (record["wall_time_s"] / record["deposited"]
                                       if record["deposited"] else None)
     record["cpu_s_per_deposited"] = (record["cpu_time_s"] / record["deposited"]

@@ -56,6 +56,15 @@ SAG_FRACTION = 0.01
 REST_WINDOW_CHUNKS, REST_DISPLACEMENT = 50, 1e-3
 # Longest free flight followed (s); a particle still flying after it has left for good.
 MAX_FLIGHT_S = 10.0
+# Freezing (lean and freeze): a particle at rest (slower than MOVING_FRACTION of the inlet speed)
+# for FREEZE_REST_CHECKS checks in a row, and at least FREEZE_DEPTH_DMAX * d_max below the
+# outermost particle of its column along the flow (columns d_max square), is made non-dynamic
+# and its contacts with other frozen particles are erased. The depth only chooses whom to
+# freeze: a frozen particle any moving one touches is thawed, whatever its depth.
+FREEZE_REST_CHECKS, FREEZE_DEPTH_DMAX = 20, 3.0
+# Group masks: frozen particles share bit 2, which the collider's avoidSelfInteractionMask
+# skips between them, and keep bit 1, so they still meet moving particles and the target.
+ACTIVE_MASK, FROZEN_MASK, FROZEN_BIT = 1, 3, 2
 
 
 class Unstable(Exception):
@@ -111,6 +120,9 @@ class Deposit:
         self.mass = {}  # body id -> mass (kg), kept for the kinetic-energy tests
         self.rest_by = None  # which rest test ended the run
         self.ids = []  # sphere body ids in the domain, in insertion order
+        self.frozen = set()  # body ids made non-dynamic by freeze_buried
+        self.rest_checks = {}  # body id -> consecutive checks it has been at rest
+        self.freeze_counts = {"frozen": 0, "thawed": 0, "frozen_at_end": 0}
         self.next_feed_time = 0.0
         self.build()
 
@@ -135,10 +147,12 @@ class Deposit:
         else:
             self.low_s, self.target_front = -p["d_max"], 0.0
         ig2, ip2, law2 = physics.contact_functors(p, self.particle_mat, self.target_mat)
+        self.collider = InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Facet_Aabb()],
+                                              verletDist=0.2 * self.r_min,
+                                              avoidSelfInteractionMask=FROZEN_BIT)
         O.engines = [
             ForceResetter(),
-            InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Facet_Aabb()],
-                                  verletDist=0.2 * self.r_min),
+            self.collider,
             InteractionLoop(ig2, ip2, law2),
             NewtonIntegrator(damping=0.0, gravity=tuple(self.inlet.gravity)),
         ]
@@ -396,6 +410,73 @@ class Deposit:
             raise Unstable("%d particle(s) passed through the target wall at t=%.4g s"
                            % (int(inside.sum()), O.time))
 
+    # --- freezing ----------------------------------------------------------------------------
+    def freeze_buried(self, pos, vel):
+        """Thaw frozen particles touched by a moving one, then freeze the buried resting ones.
+
+        Impacts come along the flow, so a particle deep in its column is mostly reached only
+        through the particles above it: it is frozen (non-dynamic, at rest, its contacts with
+        other frozen particles erased, so YADE neither integrates it nor computes those
+        contacts) and thawed as soon as a moving particle touches it, the collider then
+        recreating its contacts. A recreated contact
+        starts with no tangential force; in a resting deposit that force holds only the
+        particles' weight, ~1e-5 of the adhesive pull-off force (docs/performance.md measures
+        what freezing changes). ``pos``, ``vel``: (n, 3) arrays in ``self.ids`` order (m, m/s).
+        """
+        speed = MOVING_FRACTION * self.inlet.speed
+        moving = np.einsum("ij,ij->i", vel, vel) > speed ** 2
+        thaw = set()
+        for k in np.flatnonzero(moving):
+            for contact in O.bodies[self.ids[k]].intrs():
+                other = contact.id2 if contact.id1 == self.ids[k] else contact.id1
+                if contact.isReal and other in self.frozen:
+                    thaw.add(other)
+        for i in thaw:
+            self.set_frozen(i, False)
+        for k, i in enumerate(self.ids):
+            self.rest_checks[i] = 0 if moving[k] else self.rest_checks.get(i, 0) + 1
+        if thaw:
+            self.collider.doSort = True  # the collider recreates the thawed particles' contacts
+        candidates = [k for k, i in enumerate(self.ids) if i not in self.frozen
+                      and self.rest_checks[i] >= FREEZE_REST_CHECKS]
+        if not candidates:
+            return
+        cell = self.p["d_max"]
+        lateral = np.column_stack([pos[:, 0], pos @ self.inlet.cross])
+        column = np.floor((lateral - lateral.min(axis=0)) / cell).astype(int)
+        top = np.full(column.max(axis=0) + 1, -np.inf)
+        np.maximum.at(top, (column[:, 0], column[:, 1]), self.inlet.upstream(pos))
+        s = self.inlet.upstream(pos[candidates])
+        buried = s + FREEZE_DEPTH_DMAX * cell <= top[column[candidates, 0], column[candidates, 1]]
+        for k in np.asarray(candidates)[buried]:
+            self.set_frozen(self.ids[k], True)
+
+    def set_frozen(self, body_id, frozen):
+        """Freeze (non-dynamic, at rest, contacts with frozen particles erased) or thaw a body."""
+        body = O.bodies[body_id]
+        body.dynamic = not frozen
+        body.groupMask = FROZEN_MASK if frozen else ACTIVE_MASK
+        self.rest_checks[body_id] = 0
+        if frozen:
+            body.state.vel = body.state.angVel = (0.0, 0.0, 0.0)
+            for contact in body.intrs():
+                other = contact.id2 if contact.id1 == body_id else contact.id1
+                if other in self.frozen:
+                    O.interactions.erase(contact.id1, contact.id2)
+            self.frozen.add(body_id)
+        else:
+            self.frozen.discard(body_id)
+        self.freeze_counts["frozen" if frozen else "thawed"] += 1
+
+    def thaw_all(self):
+        """Thaw every frozen particle and run one step, so the collider recreates their contacts
+        (the contact statistics count them)."""
+        self.freeze_counts["frozen_at_end"] = len(self.frozen)
+        for i in list(self.frozen):
+            self.set_frozen(i, False)
+        self.collider.doSort = True
+        O.step()
+
     # --- contacts ----------------------------------------------------------------------------
     def contact_statistics(self):
         """Mean coordination number (sphere-sphere contacts only), wall contacts, and the largest
@@ -437,6 +518,8 @@ class Deposit:
             pos, vel, rad = self.positions()
             self.check_stable(pos, rad)
             pos, vel, rad = self.update_domain(pos, vel, rad)
+            if p["lean"] and p["freeze"]:
+                self.freeze_buried(pos, vel)
             chunk += 1
             kinetic = self.translational_energy(vel)
             if len(self.ids) >= p["n_particles"] and \
@@ -458,6 +541,8 @@ class Deposit:
             if now - last_print >= PROGRESS_EVERY_S:
                 last_print = now
                 self.progress(now - start, kinetic)
+        if self.frozen:
+            self.thaw_all()
         stats = self.contact_statistics()
         if stats["max_overlap_over_radius"] > UNSTABLE_OVERLAP:
             raise Unstable("largest overlap %.3g of a radius" % stats["max_overlap_over_radius"])
@@ -513,6 +598,8 @@ class Deposit:
             "inlet": {"far_distance_m": self.inlet.far_distance, "width_m": self.inlet.width,
                       "flow_dir": list(self.inlet.flow), "speed_m_s": p["inlet_speed"]},
             "contacts": stats,
+            "freezing": dict(self.freeze_counts, depth_m=FREEZE_DEPTH_DMAX * p["d_max"],
+                             rest_checks=FREEZE_REST_CHECKS),
             "ke_in_J": self.ke_in,
             "kinetic_energy_J": utils.kineticEnergy(),
             "translational_kinetic_energy_J": self.translational_energy(self.positions()[1]),
