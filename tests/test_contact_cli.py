@@ -48,7 +48,7 @@ def _write(tmp_path, text):
 
 @pytest.mark.parametrize("text,message", [
     ("test,case,quantity,value\n", "header test,case,quantity,value: expected"),
-    ("test,variant,quantity,value\nT10,x,restitution,1\n", ":2: test 'T10': allowed T1, T2"),
+    ("test,variant,quantity,value\nT99,x,restitution,1\n", ":2: test 'T99': allowed T1, T2"),
     ("test,variant,quantity,value\nT1,nope,restitution,1\n", ":2: T1 has no case 'nope'"),
     ("test,variant,quantity,value\nT3,e=0.5,speed,1\n", ":2: quantity 'speed': allowed"),
     ("test,variant,quantity,value\nT3,e=0.5,restitution,half\n", ":2: not a number"),

@@ -2,6 +2,7 @@
 
 import math
 
+import numpy as np
 import pytest
 from scipy.integrate import quad
 
@@ -106,3 +107,24 @@ def test_restitution_of_the_model_does_not_depend_on_speed_or_size(speed, beta_f
 def test_beta_for_restitution_refuses_values_outside_the_unit_interval(bad):
     with pytest.raises(ValueError, match="restitution"):
         integrator.beta_for_restitution(bad)
+
+
+@pytest.mark.parametrize("restitution", [0.1, 0.5])
+def test_yade_leapfrog_converges_to_the_model_at_first_order(restitution):
+    # The leapfrog (validation's replica of YADE's scheme) against the model's ODE (DOP853):
+    # two independent integrators of the same impact. Its error falls as the step: error / h
+    # is the same constant at h = 0.008 and 0.002 (measured -0.666, -0.665 at e 0.1).
+    betan = integrator.beta_for_restitution(restitution) / math.sqrt(1.5)
+    slopes = []
+    for step in (0.008, 0.002):
+        e = np.mean(integrator.leapfrog_restitution(betan, step, integrator.LEAPFROG_PHASES))
+        slopes.append((e / restitution - 1.0) / step)
+    assert slopes[0] < 0.0  # the half-step-old dashpot dissipates more than the ODE
+    assert slopes[1] == pytest.approx(slopes[0], rel=0.01)
+
+
+def test_yade_leapfrog_without_damping_is_elastic_to_its_step():
+    # no dashpot: the leapfrog conserves energy up to O(h^2) oscillations; the rebound speed
+    # differs from 1 by 9e-6 at h = 0.032 (100 steps per contact) over the phases
+    e = integrator.leapfrog_restitution(0.0, 0.032, integrator.LEAPFROG_PHASES)
+    assert np.all(np.abs(e - 1.0) < 2e-5)

@@ -49,23 +49,53 @@ def test_walls_and_facets_are_infinite_bodies_with_mindlin_shear_modulus(case):
                                         rel=1e-7)
 
 
-@pytest.mark.parametrize("restitution", [0.7, 0.3])
-def test_restitution_matches_the_model_within_one_percent(restitution):
+@pytest.mark.parametrize("restitution", [0.05, 0.1, 0.3, 0.9])
+def test_restitution_matches_the_model_within_one_percent_at_the_default_step(restitution):
     record = contact_suite.run_case({"case": "sphere-wall", "restitution": restitution})
     assert abs(record["table"]["restitution"]["rel_error"]) <= contact_suite.TARGET_RESTITUTION
-    # the beta physics.py gives YADE (betan * sqrt(1.5)) is the model's beta: physics.py solves
-    # the dimensionless impact by RK4 with step 1e-3, measured 1e-5 from the integrator's root
-    assert record["beta_yade"] == pytest.approx(integrator.beta_for_restitution(restitution),
-                                                rel=1e-4)
+    # YADE's restitution is the leapfrog scheme's at its betan and this scene's phase: physics.py
+    # solved betan for YADE's own discrete scheme, not a fit (measured 1e-11 apart)
+    assert record["yade"]["restitution"] == pytest.approx(record["leapfrog"]["scene"], abs=1e-8)
+    # physics.py averages 16 phases, the reference 64: measured within 6e-6 of e
+    assert record["leapfrog"]["phase_mean"] == pytest.approx(restitution, abs=2e-5)
+    # the compensation is real: the continuous mapping beta / sqrt(1.5) is 0.02-2.2 % higher
+    assert record["beta_yade"] < record["beta_model"]
 
 
-def test_heavy_damping_converges_to_the_model_as_the_step_shrinks():
-    # YADE's dashpot uses the half-step-old velocity: the restitution error is first order in dt
-    # (measured -2.4% at dt_fraction 0.2, -0.58% at 0.05 for e = 0.1).
-    errors = [abs(contact_suite.run_case({"restitution": 0.1, "dt_fraction": f})["table"]
-                  ["restitution"]["rel_error"]) for f in (0.2, 0.05)]
-    assert errors[1] < errors[0] / 3.0
-    assert errors[1] <= contact_suite.TARGET_RESTITUTION
+DEPOSIT_BETAN_SCRIPT = """
+import json, sys
+sys.path[:0] = [sys.argv[1], sys.argv[1] + "/yade_scripts"]
+import physics
+from fouling import schema
+from yade import O
+params = schema.resolve({})
+particle, target = physics.make_materials(params)
+O.materials.append(particle)
+O.materials.append(target)
+betan = physics.contact_functors(params, particle, target)[1][0].betan  # as deposit.py calls it
+with open(sys.argv[2], "w") as f:
+    json.dump({"particle": betan(particle.id, particle.id),
+               "target": betan(particle.id, target.id)}, f)
+"""
+
+
+def test_deposits_get_the_damping_solved_for_their_design_impact(tmp_path):
+    script, out = tmp_path / "betan.py", tmp_path / "betan.json"
+    script.write_text(DEPOSIT_BETAN_SCRIPT)
+    done = subprocess.run([shutil.which("yade"), "-n", "-x", str(script), contact_suite.REPO,
+                           str(out)], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr[-2000:]
+    betan = json.loads(out.read_text())
+    params = schema.resolve({})
+    _, steps = contact_suite.deposit_design_steps(params)
+    for kind in ("particle", "target"):
+        # 16 phases in physics.py, 64 here: measured 1.3e-5 apart
+        assert betan[kind] == pytest.approx(
+            integrator.leapfrog_betan(params["restitution"], steps[kind]), rel=1e-4), kind
+    # the same impact run in YADE: its betan is the deposit's, and its restitution the model's
+    record = contact_suite.run_case(contact_suite.deposit_design_case(params))
+    assert record["phys"]["betan"] == pytest.approx(betan["target"], rel=1e-9)
+    assert abs(record["table"]["restitution"]["rel_error"]) <= contact_suite.TARGET_RESTITUTION
 
 
 @pytest.mark.parametrize("values", [

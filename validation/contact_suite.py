@@ -27,8 +27,12 @@ from validation import hertz, integrator
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 IMPACT_SCRIPT = os.path.join(REPO, "yade_scripts", "impact.py")
+RESISTANCE_SCRIPT = os.path.join(REPO, "yade_scripts", "resistance.py")
 NORMAL_QUANTITIES = ("contact_time", "max_overlap", "max_force", "restitution")
 OBLIQUE_QUANTITIES = ("vt1", "spin1")
+# Overlap at the first step in contact, in steps of travel: impact.py starts the sphere
+# START_GAP_STEPS = 3.5 steps of normal travel from touching, so the 4th step overlaps by 0.5.
+SCENE_PHASE = 0.5
 # Steps of a YADE impact kept for the force-overlap figures (a captured sphere runs thousands).
 SERIES_POINTS = 100
 # YADE writes its banner and a localhost console port per process; a run of a few hundred steps
@@ -44,24 +48,11 @@ def run_yade(contact, workdir=None):
     UserError
         When yade is missing, fails or does not separate the bodies (exit code 1).
     """
-    yade = shutil.which("yade")
-    if yade is None:
-        raise UserError("yade not found on PATH: install it (./install.sh)", exit_code=1)
     with tempfile.TemporaryDirectory(dir=workdir) as tmp:
-        case_path, out_path = os.path.join(tmp, "case.json"), os.path.join(tmp, "out.json")
+        case_path = os.path.join(tmp, "case.json")
         with open(case_path, "w") as f:
             json.dump(contact, f)
-        try:
-            proc = subprocess.run([yade, "-n", "-x", IMPACT_SCRIPT, case_path, out_path],
-                                  capture_output=True, text=True, timeout=YADE_TIMEOUT_S, cwd=tmp)
-        except subprocess.TimeoutExpired:
-            raise UserError("yade impact did not finish in %g s" % YADE_TIMEOUT_S, exit_code=1)
-        if proc.returncode != 0 or not os.path.exists(out_path):
-            last = (proc.stderr.strip().splitlines() or ["no message"])[-1]
-            raise UserError("yade impact failed (exit %d): %s" % (proc.returncode, last),
-                            exit_code=1)
-        with open(out_path) as f:
-            return json.load(f)
+        return _run_yade_script([IMPACT_SCRIPT, case_path, None], "out.json", workdir)
 
 
 def _crossing(t, y, k):
@@ -178,8 +169,11 @@ def evaluate(contact, yade_result):
         ``table``: for each compared quantity ``yade``, ``reference``, ``rel_error``, ``target``
         and ``ok`` (None without a target); ``yade``, ``model``, ``hertz``,
         ``model_yade_geometry`` summaries; ``beta_model`` and ``beta_yade`` (YADE's betan times
-        sqrt(1.5), the secant-form beta it was given); YADE's ``phys`` and the model's
-        constants; the force-overlap ``series`` of YADE (in contact) and the model.
+        sqrt(1.5): the model's beta less the leapfrog's compensation); for normal impacts
+        without adhesion ``leapfrog``: the restitution of YADE's discrete scheme at its betan
+        (``integrator.leapfrog_restitution``), at the scene's phase (``scene``) and the mean
+        over phases (``phase_mean``), with the dimensionless ``step``; YADE's ``phys`` and the
+        model's constants; the force-overlap ``series`` of YADE (in contact) and the model.
     """
     ys = yade_summary(yade_result)
     ref, hz, constants = references(contact)
@@ -198,10 +192,18 @@ def evaluate(contact, yade_result):
     inside = [k for k, d in enumerate(s["overlap"]) if d > 0]
     shown = inside[::max(1, len(inside) // SERIES_POINTS)]
     phys = yade_result["phys"]
+    leapfrog = None
+    if not is_oblique(contact) and contact["surface_energy"] == 0:
+        step = yade_result["design_step"]
+        leapfrog = {"step": step, "scene": float(integrator.leapfrog_restitution(
+            phys["betan"], step, [SCENE_PHASE])[0]), "phase_mean": float(np.mean(
+                integrator.leapfrog_restitution(phys["betan"], step,
+                                                integrator.LEAPFROG_PHASES)))}
     return {"contact": contact, "table": table, "yade": ys, "model": _plain(ref), "hertz": hz,
             "model_yade_geometry": geometry, "model_constants": constants, "phys": phys,
             "beta_model": model_beta(contact),
-            "beta_yade": phys["betan"] * math.sqrt(1.5), "dt": yade_result["dt"],
+            "beta_yade": phys["betan"] * math.sqrt(1.5), "leapfrog": leapfrog,
+            "dt": yade_result["dt"],
             "steps_in_contact": len(inside), "yade_version": yade_result["yade_version"],
             "series": {"yade_overlap": [s["overlap"][k] for k in shown],
                        "yade_fn": [s["fn"][k] for k in shown],
@@ -209,10 +211,196 @@ def evaluate(contact, yade_result):
                        "model_fn": ref["series"]["fn"][::20].tolist()}}
 
 
+def steps_per_contact(step):
+    """Elastic Hertz contact time over dt for a dimensionless step ``step`` (the contact lasts
+    2.9432 d_max / v with d_max = 1.25^0.4 (m* v^2/kn)^0.4)."""
+    return hertz.CONTACT_TIME_FACTOR * 1.25 ** 0.4 / step
+
+
+def deposit_design_steps(params):
+    """The deposit's time step (s) and the dimensionless steps of its design impacts.
+
+    Recomputed here from the schema (not read from physics.py, which runs inside YADE): the
+    step dt_fraction r_min / sqrt(E/rho) of the smallest particle, a mean-size particle at the
+    inlet speed on another (``"particle"``) and on the target (``"target"``).
+
+    Returns
+    -------
+    (float, dict)
+        dt (s) and {kind: h}, h = dt v / (m* v^2 / kn)^0.4.
+    """
+    young = params["young"] * params["stiffness_scale"]
+    dt = params["dt_fraction"] * 0.5 * params["d_min"] / math.sqrt(young / params["density"])
+    radius = 0.25 * (params["d_min"] + params["d_max"])
+    return dt, {kind: _leapfrog_step(params, radius, params["inlet_speed"], kind, dt)
+                for kind in ("particle", "target")}
+
+
+def _leapfrog_step(params, radius_m, speed, kind, dt):
+    """Dimensionless step dt v / (m* v^2/kn)^0.4 of a sphere of ``radius_m`` hitting an equal
+    sphere (kind "particle") or the target ("target") at normal speed ``speed`` (m/s)."""
+    scale = params["stiffness_scale"]
+    mass = hertz.sphere_mass(radius_m, params["density"])
+    if kind == "particle":
+        e_star = hertz.effective_modulus(params["young"] * scale, params["poisson"],
+                                         params["young"] * scale, params["poisson"])
+        r_star, m_star = 0.5 * radius_m, 0.5 * mass
+    else:
+        e_star = hertz.effective_modulus(params["young"] * scale, params["poisson"],
+                                         params["target_young"] * scale,
+                                         params["target_poisson"])
+        r_star, m_star = radius_m, mass
+    kn = hertz.normal_stiffness(e_star, r_star)
+    return dt * speed / (m_star * speed ** 2 / kn) ** 0.4
+
+
+def deposit_damping_residuals(params, diameters_m, speeds):
+    """Normal restitution a deposit's impacts get from YADE, against the model's.
+
+    The damping is solved (as physics.py does) for the design impacts at the deposit's step;
+    an impact of another size or speed has another step count per contact (~ r^-1 v^-1/5 at
+    fixed dt) and so a residual. Computed with the leapfrog scheme (``integrator.
+    leapfrog_restitution``), which reproduces YADE's restitution to 1e-10 (T3).
+
+    Parameters
+    ----------
+    params : dict
+        Deposit parameters (``fouling.schema.resolve``), without adhesion's effect (see the
+        report: with adhesion YADE's law differs anyway).
+    diameters_m, speeds : sequence of float
+        Particle diameters (m) and normal impact speeds (m/s).
+
+    Returns
+    -------
+    list of dict
+        Per kind ("particle": two equal particles; "target"), diameter and speed: ``steps``
+        (Hertz contact time over dt), ``rel_error`` of the phase-mean restitution with the
+        compensated betan, ``rel_error_uncompensated`` (betan = beta / sqrt(1.5)), and
+        ``phase_min``, ``phase_max``: the relative error's range over the phase of the first
+        contact step.
+    """
+    e = params["restitution"] if params["restitution"] is not None else \
+        integrator.dimensionless_restitution(params["beta"])
+    dt, design = deposit_design_steps(params)
+    plain = integrator.beta_for_restitution(e) / math.sqrt(1.5)
+    rows = []
+    for kind, design_step in design.items():
+        betan = integrator.leapfrog_betan(e, design_step)
+        for d in diameters_m:
+            for v in speeds:
+                h = _leapfrog_step(params, 0.5 * d, v, kind, dt)
+                per_phase = integrator.leapfrog_restitution(betan, h, integrator.LEAPFROG_PHASES)
+                uncompensated = integrator.leapfrog_restitution(plain, h,
+                                                                integrator.LEAPFROG_PHASES)
+                rows.append({"kind": kind, "diameter": d, "speed": v, "betan": betan,
+                             "steps": steps_per_contact(h),
+                             "rel_error": float(np.mean(per_phase)) / e - 1.0,
+                             "rel_error_uncompensated": float(np.mean(uncompensated)) / e - 1.0,
+                             "phase_min": float(per_phase.min()) / e - 1.0,
+                             "phase_max": float(per_phase.max()) / e - 1.0})
+    return rows
+
+
 def run_case(values, workdir=None):
     """Resolve a contact case, run it in YADE and evaluate it (see ``evaluate``)."""
     contact = schema.resolve_contact(values)
     return evaluate(contact, run_yade(contact, workdir))
+
+
+def _run_yade_script(args, out_name, workdir=None):
+    """Run ``yade -n -x`` with args (the output file's name is ``out_name`` in a temporary
+    directory, passed where args hold None) and return the JSON it wrote."""
+    yade = shutil.which("yade")
+    if yade is None:
+        raise UserError("yade not found on PATH: install it (./install.sh)", exit_code=1)
+    with tempfile.TemporaryDirectory(dir=workdir) as tmp:
+        out_path = os.path.join(tmp, out_name)
+        try:
+            proc = subprocess.run([yade, "-n", "-x"] + [out_path if a is None else a
+                                                        for a in args],
+                                  capture_output=True, text=True, timeout=YADE_TIMEOUT_S, cwd=tmp)
+        except subprocess.TimeoutExpired:
+            raise UserError("yade %s did not finish in %g s" % (os.path.basename(args[0]),
+                                                                YADE_TIMEOUT_S), exit_code=1)
+        if proc.returncode != 0 or not os.path.exists(out_path):
+            last = (proc.stderr.strip().splitlines() or ["no message"])[-1]
+            raise UserError("yade %s failed (exit %d): %s" % (os.path.basename(args[0]),
+                                                              proc.returncode, last), exit_code=1)
+        with open(out_path) as f:
+            return json.load(f)
+
+
+# Rolling and twisting resistance (the lead's scene, yade_scripts/resistance.py): a sphere on
+# the plate rolls or spins and must stop at the theory's uniform rate (validation/resistance.py).
+RESISTANCE_QUANTITIES = {"roll": "rolling_deceleration", "twist": "twisting_deceleration"}
+# Target: the rate within 5 %. The moment caps act between checks (physics.run_check): the
+# rolling spring oscillates by about +-12 % per check and the twisting moment overshoots its
+# cap by up to TWIST_OVERSHOOT = 5 % (tests/test_resistance_yade.py).
+TARGET_RESISTANCE = 0.05
+# The stop is timed until the speed (spin) first falls below this fraction of its start.
+STOP_FRACTION = 0.05
+
+
+def stopping_rate(t, x):
+    """Mean rate of fall of x (units/s) from the first check until x first drops below
+    STOP_FRACTION of x[0]: an average over the per-check oscillation of the moment springs.
+
+    Returns None when x never drops so far, or within three checks (too fast to time).
+    """
+    t, x = np.asarray(t), np.asarray(x)
+    below = np.nonzero(x < STOP_FRACTION * x[0])[0]
+    if len(below) == 0 or below[0] <= 3:
+        return None
+    k = below[0]
+    return float((x[0] - x[k]) / (t[k] - t[0]))
+
+
+def run_resistance(values, workdir=None):
+    """Run the rolling or twisting case in YADE and compare its stopping rate with theory.
+
+    Parameters
+    ----------
+    values : dict
+        ``mode`` ("roll" or "twist") and deposit parameters (fouling.schema names).
+
+    Returns
+    -------
+    dict
+        ``mode``, ``params`` (resolved deposit parameters), ``table`` (one quantity, as
+        ``evaluate``), ``series``: ``t`` (s), ``yade`` and ``theory`` (speed m/s when rolling,
+        spin about the plate normal rad/s when twisting), and the scene's ``mass`` (kg),
+        ``radius`` (m), ``load`` (N), ``check_steps``, ``dt`` (s).
+    """
+    from validation import resistance
+    mode = values["mode"]
+    params = {k: v for k, v in values.items() if k != "mode"}
+    schema.resolve(params)  # a bad value is refused here, with its one-line message
+    record = _run_yade_script([RESISTANCE_SCRIPT, mode, None]
+                              + ["%s=%r" % item for item in params.items()],
+                              "resistance.json", workdir)
+    rows = np.asarray(record["rows"])
+    eta = record["params"]["rolling_resistance" if mode == "roll" else "twisting_resistance"]
+    if mode == "roll":
+        x = rows[:, 1]
+        rate = resistance.rolling_deceleration(record["mass"], record["radius"], eta,
+                                               record["load"])
+    else:
+        x = rows[:, 3]
+        rate = resistance.twisting_deceleration(record["mass"], record["radius"], eta,
+                                                record["load"])
+    t = rows[:, 0]
+    measured = stopping_rate(t, x)
+    err = math.inf if measured is None else rel_error(measured, rate)
+    quantity = RESISTANCE_QUANTITIES[mode]
+    return {"mode": mode, "params": record["params"], "given": params,
+            "table": {quantity: {"yade": math.nan if measured is None else measured,
+                                 "reference": rate, "rel_error": err,
+                                 "target": TARGET_RESISTANCE,
+                                 "ok": abs(err) <= TARGET_RESISTANCE}},
+            "series": {"t": t.tolist(), "yade": x.tolist(),
+                       "theory": np.maximum(0.0, x[0] - rate * (t - t[0])).tolist()},
+            "mass": record["mass"], "radius": record["radius"], "load": record["load"],
+            "check_steps": record["check_steps"], "dt": record["dt"]}
 
 
 def run_suite(tests=None, progress=None, workdir=None):
@@ -243,7 +431,8 @@ def run_suite(tests=None, progress=None, workdir=None):
         for label, values in test["variants"]:
             if progress:
                 progress("%s %s" % (test["id"], label))
-            record = run_case(values, workdir)
+            record = (run_resistance(values, workdir) if test["kind"] == "resistance"
+                      else run_case(values, workdir))
             record["label"] = label
             records.append(record)
         out.append({"id": test["id"], "title": test["title"], "kind": test["kind"],
@@ -267,6 +456,22 @@ AL_ALLOY = {"young": 7.0e10, "poisson": 0.33, "density": 2700.0}
 MG_ALLOY = {"young": 4.0e10, "poisson": 0.35, "density": 1800.0}
 ALUMINA = {"young": 3.8e11, "poisson": 0.23, "density": 4000.0}
 RIGID = {"wall_young": 1.0e13, "wall_poisson": 0.3}
+
+
+def deposit_design_case(params):
+    """Contact values of a deposit's design impact on the target: its mean particle at the
+    inlet speed, the deposit's materials and damping, and its time step (the impact scene
+    takes its step from the sphere's radius, the deposit from d_min: dt_fraction is scaled).
+    Without adhesion: the damping is solved without it (docs/contact-validation.md)."""
+    radius = 0.25 * (params["d_min"] + params["d_max"])
+    damping = ({"restitution": params["restitution"]} if params["restitution"] is not None
+               else {"beta": params["beta"]})
+    return dict(damping, case="sphere-wall", radius=radius, speed=params["inlet_speed"],
+                young=params["young"] * params["stiffness_scale"], poisson=params["poisson"],
+                density=params["density"],
+                wall_young=params["target_young"] * params["stiffness_scale"],
+                wall_poisson=params["target_poisson"], friction=params["target_friction"],
+                dt_fraction=params["dt_fraction"] * 0.5 * params["d_min"] / radius)
 SWEEP_ANGLES_DEG = (5.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0, 70.0, 80.0)
 
 
@@ -299,9 +504,11 @@ SUITE = [
     {"id": "T3", "title": "Normal sphere-wall impact with damping: restitution against damping",
      "kind": "damping",
      "variants": [("e=%g" % e, dict(FLY_ASH, case="sphere-wall", restitution=e))
-                  for e in (0.95, 0.9, 0.8, 0.7, 0.5, 0.3, 0.2, 0.1)]
+                  for e in (0.95, 0.9, 0.8, 0.7, 0.5, 0.3, 0.2, 0.1, 0.05)]
      + [("e=%g dt_fraction=0.05" % e, dict(FLY_ASH, case="sphere-wall", restitution=e,
-                                           dt_fraction=0.05)) for e in (0.3, 0.2, 0.1)]},
+                                           dt_fraction=0.05)) for e in (0.3, 0.2, 0.1)]
+     + [("the default deposit's design impact on the target, at its dt",
+         deposit_design_case(schema.resolve({})))]},
     {"id": "T4", "title": "Oblique sphere-wall impact at constant speed over incident angles",
      "kind": "oblique",
      "variants": [("fly ash e=0.5 angle=%g" % a, dict(FLY_ASH, case="sphere-wall",
@@ -346,7 +553,28 @@ SUITE.append(
                   for v in (0.5, 1.0, 1.5, 2.0, 3.0, 5.0, 10.0)]})
 
 
-COMPARE_QUANTITIES = NORMAL_QUANTITIES + OBLIQUE_QUANTITIES + ("vt2", "spin2")
+# The resistance cases run the deposits' physics on the plate: rolling at the default
+# resistance for the smallest default particle at 2 m/s and a larger one at 0.5 m/s (as
+# tests/test_resistance_yade.py); twisting at eta_t 0.01 (at the default 0.2 the spin stops
+# within three checks, too fast to time).
+_RESISTANCE_SIZES = (("d=30um v=2", {"d_min": 30e-6, "d_max": 60e-6, "inlet_speed": 2.0}),
+                     ("d=60um v=0.5", {"d_min": 60e-6, "d_max": 90e-6, "inlet_speed": 0.5}))
+SUITE.append(
+    {"id": "T10", "title": "Rolling resistance: a sphere rolling on the plate (gamma 1 J/m^2) "
+                          "stops at the rate of its rolling cap",
+     "kind": "resistance",
+     "variants": [("roll eta=0.2 %s" % label, dict(size, mode="roll", rolling_resistance=0.2))
+                  for label, size in _RESISTANCE_SIZES]})
+SUITE.append(
+    {"id": "T11", "title": "Twisting resistance: a sphere spinning about the plate normal "
+                          "stops at the rate of its twisting cap",
+     "kind": "resistance",
+     "variants": [("twist eta_t=0.01 %s" % _RESISTANCE_SIZES[0][0],
+                   dict(_RESISTANCE_SIZES[0][1], mode="twist", twisting_resistance=0.01))]})
+
+
+COMPARE_QUANTITIES = (NORMAL_QUANTITIES + OBLIQUE_QUANTITIES + ("vt2", "spin2")
+                      + tuple(RESISTANCE_QUANTITIES.values()))
 
 
 def read_compare(path):

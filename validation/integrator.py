@@ -370,3 +370,55 @@ def beta_for_restitution(restitution, rtol=RTOL):
                              % restitution)
     return brentq(lambda b: dimensionless_restitution(b, rtol) - restitution, 0.0, hi,
                   xtol=1e-12, rtol=1e-12)
+
+
+def leapfrog_restitution(betan, step, phases):
+    """Restitution of the damped Hertz impact under YADE's discrete scheme, per phase.
+
+    An independent implementation (numpy, all phases at once) of the scheme physics.py solves
+    its damping for: YADE's leapfrog with the dashpot on the previous half step's velocity,
+    V(k+1/2) = V(k-1/2) - h max(0, X^1.5 + 2 betan sqrt(1.5) X^0.25 V(k-1/2)),
+    X(k+1) = X(k) + h V(k+1/2), in the units of ``dimensionless_restitution``.
+
+    Parameters
+    ----------
+    betan : float
+        YADE's betan (tangent-stiffness form: the model's beta / sqrt(1.5) in the ODE).
+    step : float
+        Time step h in units of (m* v^2 / kn)^0.4 / v, v the normal impact speed.
+    phases : array_like of shape (n,)
+        Overlap at the first step in contact, in steps of free travel, in (0, 1].
+
+    Returns
+    -------
+    ndarray of shape (n,)
+        -V at the first step out of contact.
+    """
+    x = np.asarray(phases, dtype=float) * step
+    v = np.ones_like(x)
+    c = 2.0 * betan * math.sqrt(1.5)
+    inside = x > 0.0
+    while inside.any():
+        xi, vi = x[inside], v[inside]
+        vi = vi - step * np.maximum(0.0, xi ** 1.5 + c * xi ** 0.25 * vi)
+        x[inside], v[inside] = xi + step * vi, vi
+        inside = x > 0.0
+    return -v
+
+
+# Phases averaged over for a deposit's impacts (they start anywhere within a step); midpoints.
+LEAPFROG_PHASES = (np.arange(64) + 0.5) / 64
+
+
+def leapfrog_betan(restitution, step):
+    """YADE betan whose phase-mean leapfrog restitution at ``step`` is ``restitution``."""
+    if restitution == 1.0:
+        return 0.0
+
+    def excess(b):
+        return float(np.mean(leapfrog_restitution(b, step, LEAPFROG_PHASES))) - restitution
+
+    hi = 0.1
+    while excess(hi) > 0.0:
+        hi *= 2.0
+    return brentq(excess, 0.0, hi, xtol=1e-13, rtol=1e-12)

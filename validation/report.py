@@ -20,7 +20,8 @@ from fouling import schema  # noqa: E402
 from validation import contact_suite, integrator  # noqa: E402
 
 UNITS = {"contact_time": "s", "max_overlap": "m", "max_force": "N", "restitution": "-",
-         "vt1": "m/s", "spin1": "rad/s", "vt2": "m/s", "spin2": "rad/s"}
+         "vt1": "m/s", "spin1": "rad/s", "vt2": "m/s", "spin2": "rad/s",
+         "rolling_deceleration": "m/s^2", "twisting_deceleration": "rad/s^2"}
 
 
 def _figure(n_axes):
@@ -71,7 +72,7 @@ def _other_values(compare, test_id, records, quantity):
 def plot_damping(test, out_dir, compare=None):
     """Restitution against the model's damping ratio beta, and YADE's relative error."""
     fig, (ax, ax_err) = _figure(2)
-    betas = np.linspace(0.0, 1.6, 41)
+    betas = np.linspace(0.0, 1.1 * max(r["beta_model"] for r in test["variants"]), 41)
     ax.plot(betas, [integrator.dimensionless_restitution(b) for b in betas], "k-", lw=1.2,
             label="model (integrator)")
     groups = {}
@@ -80,9 +81,16 @@ def plot_damping(test, out_dir, compare=None):
     for k, (fraction, recs) in enumerate(sorted(groups.items(), reverse=True)):
         b = [r["beta_model"] for r in recs]
         e = [r["yade"]["restitution"] for r in recs]
-        ax.plot(b, e, "o", mfc="none", color="C%d" % k, label="YADE, dt_fraction %g" % fraction)
+        ax.plot(b, e, "o", mfc="none", color="C%d" % k, label="YADE, dt_fraction %.3g" % fraction)
         ax_err.plot(b, [100 * r["table"]["restitution"]["rel_error"] for r in recs], "o-",
-                    color="C%d" % k, label="YADE, dt_fraction %g" % fraction)
+                    color="C%d" % k, label="YADE, dt_fraction %.3g" % fraction)
+        # what YADE gave before the leapfrog compensation (the scheme reproduces YADE to 1e-10)
+        plain = [integrator.leapfrog_restitution(r["beta_model"] / math.sqrt(1.5),
+                                                 r["leapfrog"]["step"],
+                                                 [contact_suite.SCENE_PHASE])[0]
+                 / r["table"]["restitution"]["reference"] - 1.0 for r in recs]
+        ax_err.plot(b, 100 * np.asarray(plain), "x--", color="C%d" % k, lw=0.8,
+                    label="leapfrog with betan = beta / sqrt(1.5) (uncompensated)")
         other = _other_values(compare, test["id"], recs, "restitution")
         if not all(math.isnan(v) for v in other):
             ax.plot(b, other, "x", color="C%d" % k, label="%s" % compare["name"])
@@ -186,8 +194,28 @@ def plot_adhesion(test, out_dir, compare=None):
     return _save(fig, out_dir, "%s_adhesion.png" % test["id"])
 
 
+def plot_resistance(test, out_dir, compare=None):
+    """Rolling speed or spin about the plate normal against time: YADE at each check and the
+    theory's uniform deceleration from the same start. (``compare`` has no time series for
+    these cases: its rates go into the table.)"""
+    fig, (ax,) = _figure(1)
+    for k, rec in enumerate(test["variants"]):
+        s = rec["series"]
+        t = 1e6 * np.asarray(s["t"])
+        ax.plot(t, s["yade"], "o", ms=3.5, mfc="none", color="C%d" % k,
+                label="YADE: %s" % rec["label"])
+        ax.plot(t, s["theory"], "-", color="C%d" % k, lw=1.0, label="theory")
+    ax.set_xlabel("time (us)")
+    ax.set_ylabel("rolling speed (m/s)" if test["variants"][0]["mode"] == "roll"
+                  else "spin about the plate normal (rad/s)")
+    ax.axhline(0.0, color="0.8", lw=0.8)
+    _title(ax, test)
+    ax.legend(fontsize=7)
+    return _save(fig, out_dir, "%s_resistance.png" % test["id"])
+
+
 PLOTS = {"elastic": plot_force_overlap, "damping": plot_damping, "oblique": plot_oblique,
-         "adhesion": plot_adhesion}
+         "adhesion": plot_adhesion, "resistance": plot_resistance}
 
 
 def _fmt(x):
@@ -196,6 +224,8 @@ def _fmt(x):
 
 def _parameters_table(test):
     """Markdown table of each case's parameters that differ between cases or from defaults."""
+    if test["kind"] == "resistance":
+        return _resistance_parameters(test)
     contacts = [r["contact"] for r in test["variants"]]
     two_spheres = any(c["case"] == "sphere-sphere" for c in contacts)
     names = [p for p in schema.CONTACT_PARAMS
@@ -216,6 +246,26 @@ def _parameters_table(test):
     return lines
 
 
+def _resistance_parameters(test):
+    """The deposit parameters each resistance case sets (the others are the schema's
+    defaults), and what the scene derived from them."""
+    names = sorted({n for r in test["variants"] for n in r["given"]})
+    lines = ["| case | " + " | ".join("%s (%s)" % (n, schema.PARAMS[n].unit) for n in names)
+             + " | radius (m) | load F (N) | steps per check |",
+             "|---" * (len(names) + 4) + "|"]
+    for rec in test["variants"]:
+        lines.append("| %s | " % rec["label"] + " | ".join(_fmt(rec["params"][n]) for n in names)
+                     + " | %s | %s | %d |" % (_fmt(rec["radius"]), _fmt(rec["load"]),
+                                              rec["check_steps"]))
+    lines += ["", "Other deposit parameters at the schema's defaults (surface_energy %g J/m^2, "
+              "so the load is the Hertz load of adhesion plus weight). Scene: "
+              "yade_scripts/resistance.py, run as a subprocess; theory: "
+              "validation/resistance.py. The rate is the mean fall from the first check until "
+              "the speed (spin) first drops below %g of its start." % (
+                  schema.PARAMS["surface_energy"].default, contact_suite.STOP_FRACTION)]
+    return lines
+
+
 def _results_table(test, compare):
     other = compare["name"] if compare else None
     head = "| case | quantity | YADE | reference | rel. error | target | ok |"
@@ -225,7 +275,8 @@ def _results_table(test, compare):
         rule += "---|---|"
     lines = [head, rule]
     for rec in test["variants"]:
-        ref_name = "Hertz" if rec["hertz"] else "model"
+        ref_name = ("theory" if test["kind"] == "resistance"
+                    else "Hertz" if rec["hertz"] else "model")
         for q, row in rec["table"].items():
             ok = "—" if row["ok"] is None else ("yes" if row["ok"] else "**NO**")
             target = "—" if row["target"] is None else "%.1f%%" % (100 * row["target"])
@@ -239,6 +290,56 @@ def _results_table(test, compare):
                 line += " %s | %s |" % (_fmt(value), err)
             lines.append(line)
     return lines
+
+
+def _damping_lines(test):
+    """Table of the damping physics.py gave YADE in the damped normal cases, against the
+    leapfrog scheme it was solved for."""
+    recs = [r for r in test["variants"] if r.get("beta_model", 0) > 0 and r["leapfrog"]]
+    if not recs:
+        return []
+    lines = ["Damping: the model's beta (the integrator's root of e(beta)); YADE's betan * "
+             "sqrt(1.5) as physics.py solved it for YADE's leapfrog at this impact's step "
+             "(steps: Hertz contact time / dt); the leapfrog's restitution at that betan, mean "
+             "over the phase of the first contact step (what physics.py solves to the model's "
+             "e) and at this scene's phase (0.5), against YADE's:", "",
+             "| case | beta (model) | betan sqrt(1.5) (YADE) | compensation | steps | e leapfrog "
+             "phase mean | e leapfrog phase 0.5 | e YADE | YADE - leapfrog 0.5 |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for r in recs:
+        lf = r["leapfrog"]
+        lines.append("| %s | %.6f | %.6f | %+.2f%% | %.0f | %.6f | %.8f | %.8f | %+.1e |" % (
+            r["label"], r["beta_model"], r["beta_yade"],
+            100 * (r["beta_yade"] / r["beta_model"] - 1),
+            contact_suite.steps_per_contact(lf["step"]), lf["phase_mean"], lf["scene"],
+            r["yade"]["restitution"], r["yade"]["restitution"] - lf["scene"]))
+    return lines + [""]
+
+
+# The deposit residual table: sizes across the default range (d_min, mean, d_max) and impact
+# speeds from settling to fast impacts.
+RESIDUAL_DIAMETERS_M = (30e-6, 45e-6, 60e-6)
+RESIDUAL_SPEEDS = (0.2, 0.5, 1.0, 2.0, 5.0)
+
+
+def _deposit_residual_lines(rows, params):
+    lines = ["### The deposits' damping at other sizes and speeds", "",
+             "physics.py solves betan for a deposit's design impacts (a mean particle, d = "
+             "%.0f um, at the inlet speed %g m/s, on another particle and on the target) at its "
+             "step (dt_fraction %g of the P-wave step of d_min = %.0f um). Other impacts have "
+             "other step counts (~ r^-1 v^-1/5), so their phase-mean restitution differs from "
+             "the model's e = %g by (leapfrog scheme, which reproduces YADE to 1e-10 above):"
+             % (0.5e6 * (params["d_min"] + params["d_max"]), params["inlet_speed"],
+                params["dt_fraction"], 1e6 * params["d_min"],
+                params["restitution"]), "",
+             "| pair | d (um) | v (m/s) | steps | rel. error | uncompensated | range over "
+             "phase |", "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append("| %s | %.0f | %g | %.0f | %+.2f%% | %+.2f%% | %+.2f%% .. %+.2f%% |" % (
+            "two particles" if r["kind"] == "particle" else "on the target",
+            1e6 * r["diameter"], r["speed"], r["steps"], 100 * r["rel_error"],
+            100 * r["rel_error_uncompensated"], 100 * r["phase_min"], 100 * r["phase_max"]))
+    return lines + [""]
 
 
 def summary_counts(results):
@@ -266,6 +367,9 @@ def write_report(results, out_dir, header, compare=None):
         Names of the files written.
     """
     n_checks, n_failed = summary_counts(results)
+    deposit = schema.resolve({})
+    residuals = contact_suite.deposit_damping_residuals(deposit, RESIDUAL_DIAMETERS_M,
+                                                        RESIDUAL_SPEEDS)
     lines = ["# Contact-physics validation: YADE Hertz-Mindlin against Hertz theory and the "
              "model's integrator", ""] + header + [
         "", "%d checks with a target, %d outside it." % (n_checks, n_failed), "",
@@ -284,18 +388,12 @@ def write_report(results, out_dir, header, compare=None):
         written.append(name)
         lines += ["![%s](%s)" % (test["id"], name), ""]
         lines += _results_table(test, compare) + [""]
-        betas = [(r["label"], r["beta_model"], r["beta_yade"]) for r in test["variants"]
-                 if r["beta_model"] > 0]
-        if betas:
-            lines += ["Damping ratio (secant form): the integrator's root of e(beta) and "
-                      "YADE's betan * sqrt(1.5) as physics.py set it:", "",
-                      "| case | beta (integrator) | beta (physics.py) | rel. difference |",
-                      "|---|---|---|---|"]
-            lines += ["| %s | %.8f | %.8f | %+.1e |" % (label, b, by, (by - b) / b)
-                      for label, b, by in betas]
-            lines.append("")
+        lines += _damping_lines(test)
+        if test["kind"] == "damping":
+            lines += _deposit_residual_lines(residuals, deposit)
     with open(os.path.join(out_dir, "report.md"), "w") as f:
         f.write("\n".join(lines) + "\n")
     with open(os.path.join(out_dir, "results.json"), "w") as f:
-        json.dump({"header": header, "tests": results}, f, default=float)
+        json.dump({"header": header, "tests": results, "deposit_damping": residuals}, f,
+                  default=float)
     return written + ["report.md", "results.json"]

@@ -43,16 +43,33 @@ MAX_CONTACT_TIMES = 50.0
 FACET_SIZE_RADII = 20.0
 
 
-def hertz_contact_time_estimate(contact, m_star, r_star, e_star):
-    """Hertz elastic contact time (s), for sizing the run only (validation/hertz.py is the
-    reference)."""
-    vn = contact["speed"] * math.cos(math.radians(contact["angle_deg"]))
+def hertz_contact_time_estimate(impact):
+    """Hertz elastic contact time (s) of ``impact`` = (R*, E*, m*, normal speed), for sizing the
+    run only (validation/hertz.py is the reference)."""
+    r_star, e_star, m_star, vn = impact
     overlap = (15.0 * m_star * vn ** 2 / (16.0 * e_star * math.sqrt(r_star))) ** 0.4
     return 2.94 * overlap / vn
 
 
+def pair_constants(contact, m1, m2):
+    """(R* m, E* Pa, m* kg, normal speed m/s) of the case's impact; ``m2`` None for a wall or
+    facet (an infinite body)."""
+    r1, r2 = contact["radius"], contact["radius2"]
+    if m2 is None:
+        r_star, m_star = r1, m1
+        young2, poisson2 = contact["wall_young"], contact["wall_poisson"]
+    else:
+        r_star, m_star = r1 * r2 / (r1 + r2), m1 * m2 / (m1 + m2)
+        young2, poisson2 = contact["young"], contact["poisson"]
+    e_star = 1.0 / ((1 - contact["poisson"] ** 2) / contact["young"]
+                    + (1 - poisson2 ** 2) / young2)
+    vn = contact["speed"] * math.cos(math.radians(contact["angle_deg"]))
+    return r_star, e_star, m_star, vn
+
+
 def build_scene(contact):
-    """Add the two bodies to O.bodies; return (id1, id2, masses (m1, m2 or None), dt)."""
+    """Add the two bodies to O.bodies and the engines; return (id1, id2, masses (m1, m2 or
+    None), dt s, deposit params, impact constants (``pair_constants``))."""
     params = schema.contact_deposit_params(contact)
     particle_mat, target_mat = physics.make_materials(params)
     O.materials.append(particle_mat)
@@ -83,7 +100,11 @@ def build_scene(contact):
         m1, m2 = O.bodies[id1].state.mass, None
         O.bodies[id1].state.vel = (vt, 0, -vn)
     O.bodies[id1].state.angVel = (0, contact["spin"], 0)
-    ig2, ip2, law2 = physics.contact_functors(params, particle_mat, target_mat)
+    # the damping is solved for this very impact at this step (the deposits: for their mean one)
+    impact = pair_constants(contact, m1, m2)
+    ig2, ip2, law2 = physics.contact_functors(params, particle_mat, target_mat,
+                                              impacts={"particle": impact, "target": impact},
+                                              dt=dt)
     O.engines = [
         ForceResetter(),
         InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Wall_Aabb(), Bo1_Facet_Aabb()],
@@ -92,7 +113,7 @@ def build_scene(contact):
         NewtonIntegrator(damping=0.0, gravity=(0, 0, 0)),
     ]
     O.dt = dt
-    return id1, id2, (m1, m2), dt, params
+    return id1, id2, (m1, m2), dt, params, impact
 
 
 def geometric_overlap(contact, id1, id2):
@@ -110,18 +131,8 @@ def _vec(v):
 
 def run(contact):
     """Run one impact; return the JSON-ready result (see the module docstring)."""
-    id1, id2, masses, dt, params = build_scene(contact)
-    r_star = contact["radius"]
-    m_star = masses[0]
-    if masses[1] is not None:
-        r_star = contact["radius"] * contact["radius2"] / (contact["radius"] + contact["radius2"])
-        m_star = masses[0] * masses[1] / (masses[0] + masses[1])
-    young2, poisson2 = ((contact["young"], contact["poisson"]) if masses[1] is not None
-                        else (contact["wall_young"], contact["wall_poisson"]))
-    e_star = 1.0 / ((1 - contact["poisson"] ** 2) / contact["young"]
-                    + (1 - poisson2 ** 2) / young2)
-    max_steps = int(MAX_CONTACT_TIMES * hertz_contact_time_estimate(contact, m_star, r_star, e_star)
-                    / dt) + 100
+    id1, id2, masses, dt, params, impact = build_scene(contact)
+    max_steps = int(MAX_CONTACT_TIMES * hertz_contact_time_estimate(impact) / dt) + 100
     names = ("t", "overlap", "overlap_yade", "fn", "ft", "pos1", "vel1", "angvel1", "pos2", "vel2",
              "angvel2")
     series = {k: [] for k in names}
@@ -164,6 +175,7 @@ def run(contact):
         stop = "captured"
     return {"contact": contact, "deposit_params": params, "dt": dt, "yade_version":
             yade.config.version, "masses": list(masses), "stop": stop, "phys": phys_seen,
+            "design_step": physics.design_step(impact, dt),
             "series": series}
 
 

@@ -10,9 +10,14 @@ Choices made against YADE's defaults (each measured in the validation report):
 - Damping is given to YADE as ``betan``/``betas``, never as ``en``/``es``: the model's normal
   damping ``eta_n = 2 beta sqrt(m* k)`` is read with the secant Hertz stiffness
   ``k = kn sqrt(delta)`` (Fn = kn delta^1.5 = k delta), while YADE's betan multiplies
-  ``2 sqrt(m* k_t)`` with the tangent stiffness ``k_t = 1.5 kn sqrt(delta)``; so
-  ``betan = beta / sqrt(1.5)``. A restitution coefficient is turned into beta by solving the
-  model's own dimensionless impact equation (``beta_for_restitution``), not by a fitted formula.
+  ``2 sqrt(m* k_t)`` with the tangent stiffness ``k_t = 1.5 kn sqrt(delta)``; so in the
+  continuous equations ``betan = beta / sqrt(1.5)``. A restitution coefficient is turned into
+  beta by solving the model's own dimensionless impact equation (``beta_for_restitution``).
+- YADE integrates that impact with its leapfrog, the dashpot acting on the velocity of the
+  previous half step, which dissipates more than the ODE: about -4.2/(steps per contact) of e at
+  e = 0.1. betan is therefore solved for the model's restitution under YADE's own discrete
+  scheme (``leapfrog_restitution``) at the run's step and the design impact (a mean particle at
+  the inlet speed, one value for particle pairs, one for the target), not for the ODE.
 - The model has no tangential dashpot: ``betas = 0``.
 - The tangential stiffness is YADE's Mindlin form ks = 8 G* sqrt(R* delta) with Mindlin's
   G* = [(2 - nu1)/G1 + (2 - nu2)/G2]^-1 (measured on YADE 2023.02a: no averaged G or nu; see
@@ -98,6 +103,133 @@ def model_beta(params):
     return beta_for_restitution(params["restitution"])
 
 
+def model_restitution(params):
+    """The model's normal restitution (``restitution`` given, or that of ``beta``)."""
+    if params["restitution"] is not None:
+        return params["restitution"]
+    return _dimensionless_restitution(params["beta"] / math.sqrt(TANGENT_OVER_SECANT))
+
+
+def leapfrog_restitution(betan, step, phase):
+    """Restitution of a damped Hertz impact as YADE 2023.02a integrates it, dimensionless.
+
+    NewtonIntegrator is a leapfrog (velocity at half steps) and the Mindlin law reads the
+    dashpot's velocity from the previous half step::
+
+        V(k+1/2) = V(k-1/2) - h max(0, X(k)^1.5 + 2 b sqrt(1.5) X(k)^0.25 V(k-1/2))
+        X(k+1)   = X(k) + h V(k+1/2)
+
+    in the units of ``_dimensionless_restitution`` (overlap over (m* v^2/kn)^0.4, time over
+    that / v). The first step in contact has X = ``phase`` h (0 < phase <= 1), V = 1.
+
+    Parameters
+    ----------
+    betan : float
+        YADE's betan (tangent-stiffness form).
+    step : float
+        h, the time step in units of (m* v^2/kn)^0.4 / v (``design_step``).
+    phase : float
+        Overlap at the first step in contact, in steps of free travel.
+
+    Returns
+    -------
+    float
+        -V at the first step out of contact. The impact always ends: where the dashpot would
+        pull, the force is clipped at zero and the overlap closes at constant speed.
+    """
+    c = 2.0 * betan * math.sqrt(TANGENT_OVER_SECANT)
+    x, v = phase * step, 1.0
+    while x > 0.0:
+        v -= step * max(0.0, x ** 1.5 + c * x ** 0.25 * v)
+        x += step * v
+    return -v
+
+
+# Phases of the first contact step averaged over: a deposit's impacts start at any phase within
+# a step. e varies with it by about +-1 % at e = 0.1 and 100 steps per contact; the mean over
+# 16 midpoints is within 1e-5 of the mean over 256 (checked at e 0.05-0.9).
+PHASES = 16
+
+
+def discrete_betan(restitution, step):
+    """YADE's betan that gives ``restitution`` under its leapfrog at dimensionless step ``step``,
+    averaged over the phase of the first contact step (``leapfrog_restitution``).
+
+    The mean e(betan) is smooth and decreasing: bracketed by doubling, then regula falsi with
+    the Illinois rule (a few tens of impacts instead of bisection's hundreds).
+    """
+    if restitution >= 1.0:
+        return 0.0
+
+    def excess(b):
+        return sum(leapfrog_restitution(b, step, (k + 0.5) / PHASES)
+                   for k in range(PHASES)) / PHASES - restitution
+
+    lo, hi = 0.0, 0.1
+    f_lo, f_hi = excess(lo), excess(hi)
+    if f_lo <= 0.0:  # e within the scheme's elastic error of 1 (~1e-5): no damping
+        return 0.0
+    while f_hi > 0.0:
+        lo, f_lo, hi = hi, f_hi, 2.0 * hi
+        if hi > 100.0:
+            raise ValueError("restitution %g is below what a finite damping ratio gives at a "
+                             "time step of %g contact units" % (restitution, step))
+        f_hi = excess(hi)
+    side = 0
+    # stop at 1e-12 of betan: e changes by less than 1e-11 there
+    while hi - lo > 1e-12 * hi:
+        mid = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
+        f_mid = excess(mid)
+        if f_mid == 0.0:
+            return mid
+        if f_mid > 0.0:
+            lo, f_lo = mid, f_mid
+            if side == 1:
+                f_hi *= 0.5
+            side = 1
+        else:
+            hi, f_hi = mid, f_mid
+            if side == -1:
+                f_lo *= 0.5
+            side = -1
+    return 0.5 * (lo + hi)
+
+
+def design_step(impact, dt):
+    """Time step ``dt`` (s) in the units of ``leapfrog_restitution`` for ``impact`` = (R* m,
+    E* Pa, m* kg, normal speed m/s): dt v / (m* v^2 / kn)^0.4, kn = 4/3 E* sqrt(R*)."""
+    r_star, e_star, m_star, speed = impact
+    kno = 4.0 / 3.0 * e_star * math.sqrt(r_star)
+    return dt * speed / (m_star * speed ** 2 / kno) ** 0.4
+
+
+def design_impacts(params):
+    """The impacts a deposit's damping is solved for: a mean-size particle at the inlet speed on
+    another (``"particle"``) and on the target (``"target"``), each (R* m, E* Pa, m* kg, speed
+    m/s)."""
+    r, r_star, e_star, m_star = mean_pair(params)
+    scale = params["stiffness_scale"]
+    e_target = 1.0 / ((1.0 - params["poisson"] ** 2) / (params["young"] * scale)
+                      + (1.0 - params["target_poisson"] ** 2) / (params["target_young"] * scale))
+    speed = params["inlet_speed"]
+    return {"particle": (r_star, e_star, m_star, speed),
+            "target": (r, e_target, 2.0 * m_star, speed)}
+
+
+def yade_betan(params, impacts=None, dt=None):
+    """YADE's betan per pair kind ({"particle": , "target": }) for the model's restitution.
+
+    ``impacts`` (``design_impacts`` form) and ``dt`` (s) default to a deposit's: its design
+    impacts and its time step from the smallest particle (``time_step``).
+    """
+    impacts = impacts or design_impacts(params)
+    dt = dt or time_step(params, 0.5 * params["d_min"])
+    e = model_restitution(params)
+    steps = {kind: design_step(impact, dt) for kind, impact in impacts.items()}
+    solved = {h: discrete_betan(e, h) for h in set(steps.values())}  # equal impacts: one solve
+    return {kind: solved[h] for kind, h in steps.items()}
+
+
 def make_materials(params):
     """Particle and target materials (FrictMat), stiffness scaled by ``stiffness_scale``.
 
@@ -116,18 +248,19 @@ def make_materials(params):
     return particle, target
 
 
-def contact_functors(params, particle_mat, target_mat):
+def contact_functors(params, particle_mat, target_mat, impacts=None, dt=None):
     """Ig2 list, Ip2 list and Law2 list for an InteractionLoop, from params.
 
     Only the geometry functors a scene needs are worth listing, but the three here are cheap to
-    hold: the dispatcher picks by shape pair.
+    hold: the dispatcher picks by shape pair. ``impacts`` and ``dt`` (see ``yade_betan``) are
+    for scenes whose impacts are known exactly (the contact benchmarks); a deposit leaves them.
     """
-    beta_yade = model_beta(params) / math.sqrt(TANGENT_OVER_SECANT)
+    betan = yade_betan(params, impacts, dt)
     pid, tid = particle_mat.id, target_mat.id
     friction_angles = MatchMaker(matches=((pid, pid, math.atan(params["friction"])),
                                           (pid, tid, math.atan(params["target_friction"]))))
     ip2 = Ip2_FrictMat_FrictMat_MindlinPhys(
-        betan=MatchMaker(algo="val", val=beta_yade),
+        betan=MatchMaker(matches=((pid, pid, betan["particle"]), (pid, tid, betan["target"]))),
         betas=MatchMaker(algo="val", val=0.0),
         frictAngle=friction_angles,
         gamma=params["surface_energy"],

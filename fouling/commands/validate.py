@@ -21,7 +21,7 @@ def register(sub):
     c.add_argument("--compare", metavar="FILE", help="another code's results (CSV, see "
                    "docs/contact-validation.md) to put in the same tables and plots")
     c.add_argument("--tests", metavar="IDS", help="comma-separated test ids (default all: "
-                   "T1..T8)")
+                   "T1..T11)")
     c.add_argument("--quiet", action="store_true", help="no progress lines")
     c.set_defaults(func=run_contact)
 
@@ -38,7 +38,9 @@ def run_contact(args):
             print("running %s" % note, file=sys.stderr, flush=True)
 
     results = contact_suite.run_suite(tests, progress=progress)
-    version = results[0]["variants"][0]["yade_version"]
+    # the resistance scene does not record YADE's version; the impacts do
+    version = next((r["yade_version"] for t in results for r in t["variants"]
+                    if "yade_version" in r), "(not recorded by the resistance scene)")
     options = ["--out", args.out] + (["--compare", args.compare] if args.compare else []) \
         + (["--tests", args.tests] if args.tests else [])
     header = ["Command: `fouling validate contact %s`" % " ".join(options),
