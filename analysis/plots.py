@@ -95,7 +95,8 @@ def plot_boxcount(fit, unit_m, path, title, size_label="box size", note=None):
     ----------
     fit : dict
         ``FractalFit.to_dict()``: ``sizes``, ``counts``, and when there is a fit ``fit_range``,
-        ``dimension``, ``ci95``; without them only the counts are drawn.
+        ``dimension``, ``ci95``, ``r2`` (and ``pixel_offset``, drawn as the fitted law's
+        offset); without them only the counts are drawn.
     unit_m : float
         Metres per unit of ``fit["sizes"]`` (the pixel size for images), so s is shown in um.
     path, title : str
@@ -111,15 +112,24 @@ def plot_boxcount(fit, unit_m, path, title, size_label="box size", note=None):
         # the range's ends are two of the sizes, scaled alike: a relative slack for rounding
         mask = (sizes >= lo * (1 - 1e-9)) & (sizes <= hi * (1 + 1e-9))
     fig, ax = plt.subplots(figsize=(6.4, 4.8))
-    ax.loglog(sizes[~mask], counts[~mask], "o", mfc="none", color="0.4", label="not fitted")
+    if not mask.all():
+        ax.loglog(sizes[~mask], counts[~mask], "o", mfc="none", color="0.4", label="not fitted")
     if mask.any():
         ax.loglog(sizes[mask], counts[mask], "o", color="#1f77b4", label="fitted")
-        # The least-squares line passes through the centroid of the fitted points in log-log.
-        lx, ly = np.log(sizes[mask]), np.log(counts[mask])
-        line_x = np.array([lx.min(), lx.max()])
-        ax.loglog(np.exp(line_x), np.exp(ly.mean() - fit["dimension"] * (line_x - lx.mean())),
-                  "-", color="#d62728", label="D = %.3f [%.3f, %.3f] (95%%), R$^2$ = %.4f"
-                  % (fit["dimension"], fit["ci95"][0], fit["ci95"][1], fit["r2"]))
+        # The fitted law N s^2 = C (s + delta)^(2 - D) (delta in the unit of the sizes, 0 for
+        # a plain power law), through the fitted points: least squares puts its log-log
+        # residuals' mean at 0.
+        raw = np.asarray(fit["sizes"], float)
+        delta = float(fit.get("pixel_offset", 0.0))
+        s = np.geomspace(raw[mask].min(), raw[mask].max(), 50)
+
+        def law(x):
+            return (2.0 - fit["dimension"]) * np.log(x + delta) - 2.0 * np.log(x)
+        level = np.mean(np.log(counts[mask]) - law(raw[mask]))
+        ax.loglog(s * unit_m * _UM, np.exp(level + law(s)), "-", color="#d62728",
+                  label="D = %.3f [%.3f, %.3f] (95%%), R$^2$ = %.4f%s"
+                  % (fit["dimension"], fit["ci95"][0], fit["ci95"][1], fit["r2"],
+                     ", offset %.2f px" % delta if delta else ""))
         ax.axvspan(sizes[mask].min(), sizes[mask].max(), color="#1f77b4", alpha=0.08,
                    label="fitted range")
     ax.set_xlabel("%s s (um)" % size_label)
