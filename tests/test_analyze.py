@@ -105,12 +105,12 @@ def test_figures_are_written(deposit_run):
 
 
 def test_thin_deposit_reports_why_there_is_no_pore_contour_dimension(deposit_run):
-    # 1500 spheres over 0.6 x 0.8 mm: a few layers (<= ~0.2 mm), under the 320 px (8 x 4 px x
-    # a decade) of thickness the pore-contour fit needs at px = 1 um.
+    # 1500 spheres over 0.6 x 0.8 mm: a few layers (<= ~0.2 mm), under the 384 px (8 x 48 px,
+    # 48 the first ladder size a decade above 4 px) the pore-contour fit needs at px = 1 um.
     _, result = deposit_run
     fit, analysed = result["fd_pore_contour"], result["analysed"]
     thickness_px = analysed["mean_thickness_m"] / analysed["px_m"]
-    assert thickness_px < analyze.THICKNESS_PER_S_MAX * 10 * analyze.CONTOUR_S_MIN_PX
+    assert thickness_px < analyze.THICKNESS_PER_S_MAX * 48
     assert fit["status"] == "too_few_scales" and fit["dimension"] is None
     assert "%.0f px" % thickness_px in fit["note"] and "decade" in fit["note"]
     assert all(p["dimension"] is None for p in fit["per_plane"])
