@@ -7,7 +7,7 @@ import pytest
 from scipy.integrate import quad
 
 from fouling import schema
-from validation import hertz, integrator
+from validation import contact_suite, hertz, integrator
 
 # The integrator runs at rtol 1e-11 with events at every switch; against the closed-form Hertz
 # impact it is exact to what that tolerance, the dense-output interpolation and the bounded
@@ -128,3 +128,18 @@ def test_yade_leapfrog_without_damping_is_elastic_to_its_step():
     # differs from 1 by 9e-6 at h = 0.032 (100 steps per contact) over the phases
     e = integrator.leapfrog_restitution(0.0, 0.032, integrator.LEAPFROG_PHASES)
     assert np.all(np.abs(e - 1.0) < 2e-5)
+
+
+def test_replica_of_yade_stepping_converges_to_the_integrator_at_first_order():
+    # Stick at vt 0.5 on vn 5 m/s: the replica (YADE's order of operations) against the
+    # integrator with YADE's lever and branch. Its shear stiffness is taken at the end of each
+    # increment, a first-order error: halving dt halves it (measured ratio 2.02; -14 % of the
+    # spin at the default step).
+    values = dict(contact_suite.oblique_at_normal_speed(5.0, 0.5), case="sphere-wall")
+    contact = schema.resolve_contact(values)
+    exact = integrator.integrate(*integrator.from_case(contact, 0.0, geometry="yade"))["spin1"]
+    p_wave = contact["radius"] / math.sqrt(contact["young"] / contact["density"])
+    errors = [integrator.yade_leapfrog_plane_impact(contact, 0.0, f * p_wave, 0.5)["spin1"]
+              - exact for f in (0.05, 0.025)]
+    assert errors[0] < 0.0
+    assert errors[0] / errors[1] == pytest.approx(2.0, rel=0.05)

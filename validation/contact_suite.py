@@ -169,7 +169,9 @@ def evaluate(contact, yade_result):
         ``table``: for each compared quantity ``yade``, ``reference``, ``rel_error``, ``target``
         and ``ok`` (None without a target); ``yade``, ``model``, ``hertz``,
         ``model_yade_geometry`` summaries; ``beta_model`` and ``beta_yade`` (YADE's betan times
-        sqrt(1.5): the model's beta less the leapfrog's compensation); for normal impacts
+        sqrt(1.5): the model's beta less the leapfrog's compensation); for oblique impacts
+        on a wall or facet ``yade_scheme``: the replica of YADE's stepping
+        (``integrator.yade_leapfrog_plane_impact``) at YADE's betan and step; for normal impacts
         without adhesion ``leapfrog``: the restitution of YADE's discrete scheme at its betan
         (``integrator.leapfrog_restitution``), at the scene's phase (``scene``) and the mean
         over phases (``phase_mean``), with the dimensionless ``step``; YADE's ``phys`` and the
@@ -199,9 +201,13 @@ def evaluate(contact, yade_result):
             phys["betan"], step, [SCENE_PHASE])[0]), "phase_mean": float(np.mean(
                 integrator.leapfrog_restitution(phys["betan"], step,
                                                 integrator.LEAPFROG_PHASES)))}
+    scheme = None
+    if is_oblique(contact) and contact["case"] != "sphere-sphere":
+        scheme = integrator.yade_leapfrog_plane_impact(contact, phys["betan"],
+                                                       yade_result["dt"], SCENE_PHASE)
     return {"contact": contact, "table": table, "yade": ys, "model": _plain(ref), "hertz": hz,
-            "model_yade_geometry": geometry, "model_constants": constants, "phys": phys,
-            "beta_model": model_beta(contact),
+            "model_yade_geometry": geometry, "yade_scheme": scheme,
+            "model_constants": constants, "phys": phys, "beta_model": model_beta(contact),
             "beta_yade": phys["betan"] * math.sqrt(1.5), "leapfrog": leapfrog,
             "dt": yade_result["dt"],
             "steps_in_contact": len(inside), "yade_version": yade_result["yade_version"],
@@ -475,7 +481,7 @@ def deposit_design_case(params):
 SWEEP_ANGLES_DEG = (5.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0, 70.0, 80.0)
 
 
-def _oblique_at_normal_speed(normal_speed, tangential_speed):
+def oblique_at_normal_speed(normal_speed, tangential_speed):
     """speed and angle_deg giving the normal and tangential speeds (m/s)."""
     return {"speed": math.hypot(normal_speed, tangential_speed),
             "angle_deg": math.degrees(math.atan2(tangential_speed, normal_speed))}
@@ -521,7 +527,7 @@ SUITE = [
                          "tangential speed",
      "kind": "oblique",
      "variants": [("fly ash vn=5 vt=%g" % vt, dict(FLY_ASH, case="sphere-wall", friction=0.4,
-                                                   **_oblique_at_normal_speed(5.0, vt)))
+                                                   **oblique_at_normal_speed(5.0, vt)))
                   for vt in (0.5, 1.0, 2.0, 3.0, 5.0, 10.0, 20.0, 40.0)]},
     {"id": "T6", "title": "Normal sphere-wall impact with initial spin (constant normal speed)",
      "kind": "oblique",

@@ -422,3 +422,51 @@ def leapfrog_betan(restitution, step):
     while excess(hi) > 0.0:
         hi *= 2.0
     return brentq(excess, 0.0, hi, xtol=1e-13, rtol=1e-12)
+
+
+def yade_leapfrog_plane_impact(contact, betan, dt, phase):
+    """A sphere's impact on a wall or facet as YADE 2023.02a steps it (2-D, incidence plane).
+
+    A replica of NewtonIntegrator's leapfrog and Law2_ScGeom_MindlinPhys_Mindlin's order, to
+    tell YADE's discretisation from the model's equations: each step the overlap d comes from
+    the positions; Fn = max(0, kn d^1.5 + 2 betan sqrt(1.5 m kn sqrt(d)) d') with d' the previous
+    half step's rate; the elastic shear force takes the increment -kt(d) vs dt with kt the
+    stiffness at the step's (end-of-increment) overlap and vs the previous half step's slip
+    velocity (branch R - branch shift * d); Coulomb caps it at mu Fn; the torque's lever is
+    R - lever shift * d (YADE_GEOMETRY); then velocities and spin, then positions.
+
+    Parameters
+    ----------
+    contact : dict
+        A sphere-wall or sphere-facet case (fouling.schema.resolve_contact output).
+    betan : float
+        YADE's betan (as physics.py gave it).
+    dt : float
+        Time step (s).
+    phase : float
+        Overlap at the first step in contact, in steps of normal travel (0 < phase <= 1).
+
+    Returns
+    -------
+    dict
+        ``restitution`` (normal), ``vt1`` (m/s) and ``spin1`` (rad/s) after the contact.
+    """
+    if contact["case"] == "sphere-sphere":
+        raise ValueError("case=sphere-sphere: the replica covers a sphere on a plane only")
+    model, y0 = from_case(contact, 0.0, geometry="yade")
+    lever_shift, branch_shift = YADE_GEOMETRY[contact["case"]]
+    r, m, inertia, mu = model.r1, model.m1, model.i1, model.mu
+    z, vx, vz, w = r - phase * (-y0[3]) * dt, y0[2], y0[3], y0[4]
+    ft = 0.0
+    while r - z > 0.0:
+        d = r - z
+        fn = max(0.0, model.kn * d ** 1.5 - 2.0 * betan * math.sqrt(1.5 * m * model.kn
+                                                                    * math.sqrt(d)) * vz)
+        ft -= model.kt_coef * math.sqrt(d) * (vx - (r - branch_shift * d) * w) * dt
+        if abs(ft) > mu * fn:
+            ft = math.copysign(mu * fn, ft)
+        vx += ft / m * dt
+        vz += fn / m * dt
+        w -= (r - lever_shift * d) * ft / inertia * dt
+        z += vz * dt
+    return {"restitution": -vz / y0[3], "vt1": vx, "spin1": w}

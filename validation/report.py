@@ -152,6 +152,9 @@ def plot_oblique(test, out_dir, compare=None):
                     color="C%d" % k, label="model, YADE lever/branch")
             ax.plot(xs, [r["yade"][key] for r in recs] / scale, "o", mfc="none",
                     color="C%d" % k, label="YADE")
+            if all(r["yade_scheme"] for r in recs):
+                ax.plot(xs, [r["yade_scheme"][key] for r in recs] / scale, "+", ms=7,
+                        color="C%d" % k, label="replica of YADE's stepping")
             other = np.array(_other_values(compare, test["id"], recs, key))
             if not np.all(np.isnan(other)):
                 ax.plot(xs, other / scale, "x", color="C%d" % k, label=compare["name"])
@@ -292,6 +295,32 @@ def _results_table(test, compare):
     return lines
 
 
+def _oblique_lines(test):
+    """Where YADE's oblique rebound differs from the model's: the lever arm and slip branch
+    (the integrator with YADE's, against the model), YADE's stepping (the replica against that
+    integrator), and what is left (YADE against the replica)."""
+    recs = [r for r in test["variants"] if r.get("yade_scheme")]
+    if not recs:
+        return []
+    lines = ["Decomposition of YADE's difference from the model (relative, for spin1 and vt1): "
+             "**lever** = the integrator with YADE's lever arm and slip branch against the "
+             "model; **step** = the replica of YADE's stepping (validation/integrator.py "
+             "`yade_leapfrog_plane_impact`, same betan, dt and phase) against that integrator; "
+             "**rest** = YADE against the replica.", "",
+             "| case | spin1 lever | spin1 step | spin1 rest | vt1 lever | vt1 step | vt1 rest |",
+             "|---|---|---|---|---|---|---|"]
+    for r in recs:
+        cells = []
+        for key in ("spin1", "vt1"):
+            model, geom = r["model"][key], r["model_yade_geometry"][key]
+            scheme, yade = r["yade_scheme"][key], r["yade"][key]
+            cells += ["%+.3f%%" % (100 * contact_suite.rel_error(geom, model)),
+                      "%+.3f%%" % (100 * contact_suite.rel_error(scheme, geom)),
+                      "%+.1e" % contact_suite.rel_error(yade, scheme)]
+        lines.append("| %s | " % r["label"] + " | ".join(cells) + " |")
+    return lines + [""]
+
+
 def _damping_lines(test):
     """Table of the damping physics.py gave YADE in the damped normal cases, against the
     leapfrog scheme it was solved for."""
@@ -388,7 +417,7 @@ def write_report(results, out_dir, header, compare=None):
         written.append(name)
         lines += ["![%s](%s)" % (test["id"], name), ""]
         lines += _results_table(test, compare) + [""]
-        lines += _damping_lines(test)
+        lines += _damping_lines(test) + _oblique_lines(test)
         if test["kind"] == "damping":
             lines += _deposit_residual_lines(residuals, deposit)
     with open(os.path.join(out_dir, "report.md"), "w") as f:

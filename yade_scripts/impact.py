@@ -5,10 +5,11 @@ contact parameters (fouling.schema.CONTACT_PARAMS names; missing ones take their
 OUT.json receives the resolved parameters, the contact physics YADE built (kno, kso, radii)
 and the time series of the impact, one row per step.
 
-Geometry: body 1 is a sphere whose centre starts at x = 0, moving towards -z with normal speed
-``speed cos(angle)`` and tangential speed ``speed sin(angle)`` along +x, spinning about y;
-body 2 (second sphere, wall z = 0 or a facet in z = 0) lies below. Sphere-sphere impacts run in
-the centre-of-mass frame, so both spheres move. The physics (materials, Hertz-Mindlin functors,
+Geometry: body 1 is a sphere moving towards -z with normal speed ``speed cos(angle)`` and
+tangential speed ``speed sin(angle)`` along +x, spinning about y; body 2 (second sphere centred
+at the origin at first touch, wall z = 0 or a facet in z = 0) lies below. The bodies touch with
+their line of centres along z, sphere 1 at x = 0, START_GAP_STEPS steps after the start.
+Sphere-sphere impacts run in the centre-of-mass frame, so both spheres move. The physics (materials, Hertz-Mindlin functors,
 time step) comes from yade_scripts/physics.py exactly as the deposits call it; gravity is zero
 and NewtonIntegrator has no numerical damping.
 """
@@ -29,8 +30,8 @@ import yade.config  # noqa: E402
 import physics  # noqa: E402
 from fouling import schema  # noqa: E402
 
-# Starting gap in steps of normal travel: the first rows are free flight, which the analysis
-# uses to interpolate the contact start exactly.
+# Steps of free flight before the bodies touch: the first rows are free flight, which the
+# analysis uses to interpolate the contact start exactly.
 START_GAP_STEPS = 3.5
 # Free-flight steps recorded after the contact ends (the rebound velocities are then constant).
 AFTER_STEPS = 3
@@ -78,27 +79,35 @@ def build_scene(contact):
     dt = physics.time_step(params, min(r1, r2))
     vn = contact["speed"] * math.cos(math.radians(contact["angle_deg"]))
     vt = contact["speed"] * math.sin(math.radians(contact["angle_deg"]))
-    gap = START_GAP_STEPS * vn * dt
+    # Each body starts where free flight brings it to the touching position, line of centres
+    # along z, START_GAP_STEPS steps later: the references start there. (Starting sphere 1
+    # straight above sphere 2 tilted the touching line by 3.5 vt dt / (r1 + r2), 6e-4 rad at
+    # 80 deg, which moved the two spheres' restitution by -0.8 %.)
+    lead_s = START_GAP_STEPS * dt
     case = contact["case"]
     if case == "sphere-sphere":
-        id2 = O.bodies.append(utils.sphere((0, 0, 0), r2, material=particle_mat))
-        id1 = O.bodies.append(utils.sphere((0, 0, r1 + r2 + gap), r1, material=particle_mat))
-        m1, m2 = O.bodies[id1].state.mass, O.bodies[id2].state.mass
+        body2 = utils.sphere((0, 0, 0), r2, material=particle_mat)
+        body1 = utils.sphere((0, 0, r1 + r2), r1, material=particle_mat)
+        m1, m2 = body1.state.mass, body2.state.mass
         # centre-of-mass frame: the relative velocity is (vt, 0, -vn)
-        O.bodies[id1].state.vel = (vt * m2 / (m1 + m2), 0, -vn * m2 / (m1 + m2))
-        O.bodies[id2].state.vel = (-vt * m1 / (m1 + m2), 0, vn * m1 / (m1 + m2))
+        body1.state.vel = (vt * m2 / (m1 + m2), 0, -vn * m2 / (m1 + m2))
+        body2.state.vel = (-vt * m1 / (m1 + m2), 0, vn * m1 / (m1 + m2))
     else:
         if case == "sphere-wall":
-            id2 = O.bodies.append(utils.wall(0.0, axis=2, sense=1, material=target_mat))
+            body2 = utils.wall(0.0, axis=2, sense=1, material=target_mat)
         else:
             a = FACET_SIZE_RADII * r1
             # equilateral triangle in z = 0 with inscribed circle of radius a about the origin
             corners = [(2 * a * math.cos(math.radians(90 + 120 * k)),
                         2 * a * math.sin(math.radians(90 + 120 * k)), 0.0) for k in range(3)]
-            id2 = O.bodies.append(utils.facet(corners, material=target_mat))
-        id1 = O.bodies.append(utils.sphere((0, 0, r1 + gap), r1, material=particle_mat))
-        m1, m2 = O.bodies[id1].state.mass, None
-        O.bodies[id1].state.vel = (vt, 0, -vn)
+            body2 = utils.facet(corners, material=target_mat)
+        body1 = utils.sphere((0, 0, r1), r1, material=particle_mat)
+        m1, m2 = body1.state.mass, None
+        body1.state.vel = (vt, 0, -vn)
+    for body in (body1, body2):
+        body.state.pos = body.state.pos - body.state.vel * lead_s
+    id2 = O.bodies.append(body2)
+    id1 = O.bodies.append(body1)
     O.bodies[id1].state.angVel = (0, contact["spin"], 0)
     # the damping is solved for this very impact at this step (the deposits: for their mean one)
     impact = pair_constants(contact, m1, m2)
