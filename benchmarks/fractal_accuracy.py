@@ -2,7 +2,7 @@
 
 Usage (from the repository root, with the project's venv)::
 
-    .venv/bin/python benchmarks/fractal_accuracy.py [--quick] [--no-porespy]
+    .venv/bin/python benchmarks/fractal_accuracy.py [--quick] [--no-porespy] [--ablation]
 
 Every exact set of validation/fractals.py is drawn at 4096 px (1024 px with ``--quick``), on the
 pixel grid and off it (shifted by fractions of a pixel, rotated, scaled), and measured three ways
@@ -269,7 +269,7 @@ def plot(results, path):
     ax.set_xlabel("D estimated - D exact (points beyond ±0.15 are off the axis)")
     ax.set_title("Box-counting dimension at %d px (%s)" % (results["canvas_px"],
                                                           results["date"][:10]), fontsize=10)
-    ax.legend(fontsize=8, loc="lower right")
+    ax.legend(fontsize=8, loc="upper right")
     fig.tight_layout()
     tmp = path + ".tmp.png"
     fig.savefig(tmp, dpi=110)
@@ -310,12 +310,51 @@ def measure_set(name, exact, kind, image, counted, ps):
     return row
 
 
+def ablation(n):
+    """D - exact of the sets session 1 missed, at their session-1 drawing level and now, under
+    the session-1 fit (plain power law, extent/16), the dilation law to extent/16 and the
+    dilation law to extent/32 (the default). Prints a markdown table; writes nothing."""
+    def drawn(verts, size, shift, angle, contour):
+        xy = F.to_pixels(verts, n, size, shift, angle)
+        if not contour:
+            return F.draw_polyline((n, n), xy)
+        region = F.fill_polygon((n, n), xy)
+        return draw_contours(region.shape, find_contours(region), inside=region)
+
+    rows = []
+    for name, exact, make, scale, size, shift, angle, contour in [
+            ("quadratic Koch curve, off grid", F.DIM_QUADRATIC_KOCH, F.quadratic_koch_vertices,
+             4, 0.8 * n, (1.3, 4.4), 8.0, False),
+            ("Koch curve, off grid", F.DIM_KOCH, F.koch_vertices, 3, 0.8 * n, (7.3, 3.1), 13.0,
+             False),
+            ("Koch snowflake, contour", F.DIM_KOCH, F.snowflake_vertices, 3, 0.95 * n,
+             (0.3, 0.7), 7.0, True)]:
+        for level in (_level(size, scale), _fine(size, scale)):
+            rows.append(("%s, level %d" % (name, level), exact, "object",
+                         drawn(make(level), size, shift, angle, contour)))
+    for name, exact, kind, image in exact_sets(n):
+        if name.startswith(("Sierpinski", "Vicsek")):
+            rows.append((name, exact, "frame" if kind == "frame" else "object", image))
+    print("| set | plain power law, to extent/16 | dilation law, to extent/16 | "
+          "dilation law, to extent/32 |")
+    print("|---|---|---|---|")
+    for name, exact, window, image in rows:
+        d = [box_count_dimension(image, window=window, **options).dimension - exact
+             for options in ({"fit_stop": 16, "max_offset_px": 0}, {"fit_stop": 16}, {})]
+        print("| %s | %+.4f | %+.4f | %+.4f |" % (name, *d))
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="1024-px sets, 4096-sample profiles")
     ap.add_argument("--no-porespy", action="store_true", help="skip the porespy comparison")
+    ap.add_argument("--ablation", action="store_true",
+                    help="only print what each session-2 change did to the session-1 misses")
     args = ap.parse_args(argv)
     n = 1024 if args.quick else 4096
+    if args.ablation:
+        ablation(n)
+        return 0
     sets = exact_sets(n)
     # the naive count and porespy see the image we count: the drawn contour for contour rows
     counted = {name: image if kind != "contour" else

@@ -31,7 +31,7 @@ def test_dilation_law_fit_recovers_dimension_and_pixel_offset(dim, delta):
     sizes = np.array([4, 6, 8, 12, 16, 24, 32, 48, 64])
     counts = 7.3 * (sizes + delta) ** (2 - dim) / sizes ** 2.0
     d, ci, r2, offset = boxcount.fit_dilation_law(sizes, counts, np.ones(len(sizes), bool))
-    # exact data: only the optimiser's tolerance on delta (1e-6 px) is left
+    # exact data: only the search's step on delta (1e-7 px) is left
     assert d == pytest.approx(dim, abs=1e-6)
     assert offset == pytest.approx(delta, abs=1e-5)
     assert ci[0] <= d <= ci[1] and r2 == pytest.approx(1.0, abs=1e-9)
