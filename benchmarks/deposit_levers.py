@@ -1,14 +1,15 @@
 """Benchmark: the lean scene (lean=true) against the straightforward one (lean=false).
 
-The same small tube deposits (same seeds, stiffness_scale 0.01 so they fit a few minutes) are run
-both ways, one after the other on one core; the table gives wall time, time per deposited
+The same small tube deposits (same seeds; stiffness_scale 0.01 by default, so they fit a few
+minutes) are run both ways, one after the other on one core; the table gives wall time, time per deposited
 particle, throughput, and the deposit statistics (porosity, coordination number, pore-contour and
 surface-profile dimension) of each, with the lean scene's difference from the straightforward
 scene as mean and seed-to-seed spread. A straightforward run that does not finish within
 ``--max-wall`` seconds is stopped there (stop_reason wall_time_limit) and compared by throughput
 only. Run:
 
-    .venv/bin/python benchmarks/deposit_levers.py [--quick] [--out docs/performance/levers.json]
+    .venv/bin/python benchmarks/deposit_levers.py [--quick] [--particles N] [--seeds 3]
+        [--stiffness-scale 0.01] [--max-wall S] [--out docs/performance/levers.json]
 """
 
 import argparse
@@ -98,12 +99,19 @@ def deposit_record(params, work_dir):
                                      if record["deposited"] else None)
     record["deposited_per_wall_s"] = record["deposited"] / record["wall_time_s"]
     record["deposited_per_sim_s"] = record["deposited"] / record["sim_time_s"]
-    record.update({k: None for k in STATISTICS})
     if scene["stop_reason"] != "rest":
+        record.update({k: None for k in STATISTICS})
         record["analysis_note"] = "not analysed: stopped at %s" % scene["stop_reason"]
         return record
+    return add_statistics(record, out)
+
+
+def add_statistics(record, run_dir):
+    """Fill ``record`` with the STATISTICS of the packing in ``run_dir`` (analyze_run, default
+    settings); None with the analysis' reason in ``analysis_note`` where it refuses. Returns it."""
+    record.update({k: None for k in STATISTICS})
     try:
-        result = analyze_run(out, figures=False)
+        result = analyze_run(run_dir, figures=False)
     except ValueError as exc:
         record["analysis_note"] = str(exc)
         return record
@@ -150,12 +158,13 @@ def main():
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--max-wall", type=float, default=None,
                         help="wall-time limit of each run, s (default 240, quick 40)")
+    parser.add_argument("--stiffness-scale", type=float, default=0.01)
     parser.add_argument("--out", default="docs/performance/levers.json")
     args = parser.parse_args()
     n = args.particles or (15 if args.quick else 30)
     max_wall = args.max_wall or (40.0 if args.quick else 240.0)
-    base = {"scene": "tube", "n_particles": n, "stiffness_scale": 0.01, "vtk": False,
-            "max_wall_time": max_wall}
+    base = {"scene": "tube", "n_particles": n, "stiffness_scale": args.stiffness_scale,
+            "vtk": False, "max_wall_time": max_wall}
     runs = {"lean": [], "straightforward": []}
     with tempfile.TemporaryDirectory(prefix="levers-") as work:
         for seed in range(1, args.seeds + 1):
@@ -175,7 +184,9 @@ def main():
     ratios = {key: [p[key] / q[key] for p, q in zip(plain, lean) if p[key] and q[key]]
               for key in ("wall_s_per_deposited", "cpu_s_per_deposited")}
     result = {
-        "command": "benchmarks/deposit_levers.py" + (" --quick" if args.quick else ""),
+        "command": "benchmarks/deposit_levers.py" + (" --quick" if args.quick else "") +
+                   " --particles %d --seeds %d --max-wall %g --stiffness-scale %g"
+                   % (n, args.seeds, max_wall, args.stiffness_scale),
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         "machine": machine(), "base_params": base, "runs": runs, "speed": speed,
         "speedup_per_deposited": {key: {"values": r, "geometric_mean": (math.exp(statistics.mean(

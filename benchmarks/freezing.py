@@ -22,6 +22,8 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from deposit_levers import (STATISTICS, deposit_record, difference_summary, fmt,  # noqa: E402
                             machine, value_summary, write_json_atomic)
 
+from fouling.errors import UserError  # noqa: E402
+
 SCENE = {"scene": "tube", "tube_diameter": 1e-3, "section_length": 3e-4, "stiffness_scale": 0.01,
          "vtk": False}
 SPEED = ("steps", "cpu_time_s", "steps_per_cpu_s", "cpu_s_per_deposited")
@@ -46,7 +48,14 @@ def main():
                 for name, freeze in (("freeze", True), ("no_freeze", False)):
                     params = dict(SCENE, n_particles=n, seed=seed, freeze=freeze,
                                   max_wall_time=args.max_wall)
-                    rec = deposit_record(params, work)
+                    try:
+                        rec = deposit_record(params, work)
+                    except UserError as exc:  # recorded, and the other runs still made
+                        rec = dict({k: None for k in SPEED + STATISTICS}, error=str(exc),
+                                   stop_reason="failed")
+                        runs[name].append(dict(rec, seed=seed))
+                        print("%4d %-9s seed %d: failed: %s" % (n, name, seed, exc), flush=True)
+                        continue
                     rec.update(seed=seed, steps_per_cpu_s=rec["steps"] / rec["cpu_time_s"])
                     runs[name].append(rec)
                     print("%4d %-9s seed %d: %s, %d deposited, %d steps, cpu %.1f s, "
@@ -60,7 +69,8 @@ def main():
                 "speed": {k: {"freeze": value_summary(on, k), "no_freeze": value_summary(off, k)}
                           for k in SPEED},
                 "cpu_ratio_no_freeze_over_freeze": [b["cpu_time_s"] / a["cpu_time_s"]
-                                                    for a, b in zip(on, off)],
+                                                    for a, b in zip(on, off)
+                                                    if a["cpu_time_s"] and b["cpu_time_s"]],
                 "values": {k: {"freeze": value_summary(on, k), "no_freeze": value_summary(off, k)}
                            for k in STATISTICS},
                 "freeze_minus_no_freeze": difference_summary(on, off)})
