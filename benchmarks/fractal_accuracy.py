@@ -160,7 +160,9 @@ def naive_dimension(image):
     cols = np.flatnonzero(image.any(axis=0))
     extent = max(rows[-1] - rows[0] + 1, cols[-1] - cols[0] + 1)
     sizes = [2 ** k for k in range(1, 31) if 2 ** k <= extent / 8]
-    return box_count_dimension(image, sizes=sizes, placement="grid").dimension
+    # a plain power law (no pixel offset): the recipe as commonly used
+    return box_count_dimension(image, sizes=sizes, placement="grid",
+                               max_offset_px=0).dimension
 
 
 def ols_dimension(sizes, counts):
