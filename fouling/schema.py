@@ -65,9 +65,9 @@ _PARAMS = [
        "false = particles fed from the far inlet plane, every step of the flight integrated",
        "scene"),
     _p("freeze", bool, "-", True, "with lean: deposit particles at rest for 20 checks and 3 d_max "
-       "under the outermost particle of their column along the flow stop being integrated, "
-       "their contacts with each other erased, until a moving particle touches them; "
-       "false = every particle integrated to the end", "scene"),
+       "under the outermost particle of their column along the flow stop being integrated, and "
+       "those touching only such particles drop out of the contact search, until a moving "
+       "particle comes within reach; false = every particle integrated to the end", "scene"),
     # --- particles ---
     _p("size_dist", str, "-", "uniform", "diameter distribution between d_min and d_max: uniform, "
        "or log-normal (median sqrt(d_min*d_max), spread d_log_sigma) truncated to [d_min, d_max]",

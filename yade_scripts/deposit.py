@@ -58,13 +58,14 @@ REST_WINDOW_CHUNKS, REST_DISPLACEMENT = 50, 1e-3
 MAX_FLIGHT_S = 10.0
 # Freezing (lean and freeze): a particle at rest (slower than MOVING_FRACTION of the inlet speed)
 # for FREEZE_REST_CHECKS checks in a row, and at least FREEZE_DEPTH_DMAX * d_max below the
-# outermost particle of its column along the flow (columns d_max square), is made non-dynamic
-# and its contacts with other frozen particles are erased. The depth only chooses whom to
-# freeze: a frozen particle any moving one touches is thawed, whatever its depth.
+# outermost particle of its column along the flow (columns d_max square), is made non-dynamic.
+# The depth only chooses whom to freeze: a frozen particle any moving one touches is thawed.
 FREEZE_REST_CHECKS, FREEZE_DEPTH_DMAX = 20, 3.0
-# Group masks: frozen particles share bit 2, which the collider's avoidSelfInteractionMask
-# skips between them, and keep bit 1, so they still meet moving particles and the target.
-ACTIVE_MASK, FROZEN_MASK, FROZEN_BIT = 1, 3, 2
+# A frozen particle whose contacts are all with frozen particles or the target is buried: its
+# radius shrunk to this fraction, so that YADE computes none of its contacts (YADE 2023.02a
+# keeps computing contacts between non-dynamic bodies, and an erased contact between
+# overlapping bodies is made again the next step: tests/test_benchmarks_freezing.py).
+BURIED_RADIUS_FRACTION = 1e-6
 
 
 class Unstable(Exception):
@@ -121,8 +122,10 @@ class Deposit:
         self.rest_by = None  # which rest test ended the run
         self.ids = []  # sphere body ids in the domain, in insertion order
         self.frozen = set()  # body ids made non-dynamic by freeze_buried
+        self.buried = {}  # frozen body id -> its true radius (m), shrunk in the scene
         self.rest_checks = {}  # body id -> consecutive checks it has been at rest
-        self.freeze_counts = {"frozen": 0, "thawed": 0, "frozen_at_end": 0}
+        self.freeze_counts = {"frozen": 0, "thawed": 0, "buried": 0, "unburied": 0,
+                              "frozen_at_end": 0, "buried_at_end": 0}
         self.next_feed_time = 0.0
         self.build()
 
@@ -147,12 +150,10 @@ class Deposit:
         else:
             self.low_s, self.target_front = -p["d_max"], 0.0
         ig2, ip2, law2 = physics.contact_functors(p, self.particle_mat, self.target_mat)
-        self.collider = InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Facet_Aabb()],
-                                              verletDist=0.2 * self.r_min,
-                                              avoidSelfInteractionMask=FROZEN_BIT)
         O.engines = [
             ForceResetter(),
-            self.collider,
+            InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Facet_Aabb()],
+                                  verletDist=0.2 * self.r_min),
             InteractionLoop(ig2, ip2, law2),
             NewtonIntegrator(damping=0.0, gravity=tuple(self.inlet.gravity)),
         ]
@@ -411,71 +412,101 @@ class Deposit:
                            % (int(inside.sum()), O.time))
 
     # --- freezing ----------------------------------------------------------------------------
-    def freeze_buried(self, pos, vel):
-        """Thaw frozen particles touched by a moving one, then freeze the buried resting ones.
+    def freeze_buried(self, pos, vel, rad):
+        """Thaw what a moving particle reaches, then freeze and bury resting deep particles.
 
         Impacts come along the flow, so a particle deep in its column is mostly reached only
-        through the particles above it: it is frozen (non-dynamic, at rest, its contacts with
-        other frozen particles erased, so YADE neither integrates it nor computes those
-        contacts) and thawed as soon as a moving particle touches it, the collider then
-        recreating its contacts. A recreated contact
-        starts with no tangential force; in a resting deposit that force holds only the
-        particles' weight, ~1e-5 of the adhesive pull-off force (docs/performance.md measures
-        what freezing changes). ``pos``, ``vel``: (n, 3) arrays in ``self.ids`` order (m, m/s).
+        through the particles above it. Resting and deep, it is frozen (non-dynamic, at rest);
+        frozen and touching only frozen particles or the target, it is buried (radius shrunk,
+        so its contacts vanish and cost nothing). A frozen particle touched by a moving one is
+        thawed, and the buried particles within contact reach of a thawed or moving particle
+        get their radius back (the collider then makes their contacts again; each starts with
+        no tangential force: in a resting deposit that force holds only the particles' weight,
+        ~1e-5 of the adhesive pull-off force). ``pos``, ``vel``, ``rad``: (n, 3), (n, 3), (n,)
+        arrays in ``self.ids`` order (m, m/s, m; buried particles at their shrunk radius).
         """
-        speed = MOVING_FRACTION * self.inlet.speed
-        moving = np.einsum("ij,ij->i", vel, vel) > speed ** 2
+        moving = np.einsum("ij,ij->i", vel, vel) > (MOVING_FRACTION * self.inlet.speed) ** 2
         thaw = set()
         for k in np.flatnonzero(moving):
             for contact in O.bodies[self.ids[k]].intrs():
                 other = contact.id2 if contact.id1 == self.ids[k] else contact.id1
-                if contact.isReal and other in self.frozen:
+                if contact.isReal and other in self.frozen and other not in self.buried:
                     thaw.add(other)
+        index = {i: k for k, i in enumerate(self.ids)}
         for i in thaw:
             self.set_frozen(i, False)
+        reach = [index[i] for i in thaw] + list(np.flatnonzero(moving))
+        if self.buried and reach:
+            self.unbury_near(pos[reach], rad[reach], pos, index)
         for k, i in enumerate(self.ids):
             self.rest_checks[i] = 0 if moving[k] else self.rest_checks.get(i, 0) + 1
-        if thaw:
-            self.collider.doSort = True  # the collider recreates the thawed particles' contacts
         candidates = [k for k, i in enumerate(self.ids) if i not in self.frozen
                       and self.rest_checks[i] >= FREEZE_REST_CHECKS]
-        if not candidates:
-            return
-        cell = self.p["d_max"]
-        lateral = np.column_stack([pos[:, 0], pos @ self.inlet.cross])
-        column = np.floor((lateral - lateral.min(axis=0)) / cell).astype(int)
-        top = np.full(column.max(axis=0) + 1, -np.inf)
-        np.maximum.at(top, (column[:, 0], column[:, 1]), self.inlet.upstream(pos))
-        s = self.inlet.upstream(pos[candidates])
-        buried = s + FREEZE_DEPTH_DMAX * cell <= top[column[candidates, 0], column[candidates, 1]]
-        for k in np.asarray(candidates)[buried]:
-            self.set_frozen(self.ids[k], True)
+        if candidates:
+            cell = self.p["d_max"]
+            lateral = np.column_stack([pos[:, 0], pos @ self.inlet.cross])
+            column = np.floor((lateral - lateral.min(axis=0)) / cell).astype(int)
+            top = np.full(column.max(axis=0) + 1, -np.inf)
+            np.maximum.at(top, (column[:, 0], column[:, 1]), self.inlet.upstream(pos))
+            s = self.inlet.upstream(pos[candidates])
+            deep = s + FREEZE_DEPTH_DMAX * cell <= top[column[candidates, 0],
+                                                       column[candidates, 1]]
+            for k in np.asarray(candidates)[deep]:
+                self.set_frozen(self.ids[k], True)
+        spheres = set(self.ids)
+        for i in self.frozen.difference(self.buried):
+            others = [c.id2 if c.id1 == i else c.id1 for c in O.bodies[i].intrs() if c.isReal]
+            # a particle with no contact yet (just given its radius back) waits for them
+            if others and all(j in self.frozen or j not in spheres for j in others):
+                self.buried[i] = O.bodies[i].shape.radius
+                O.bodies[i].shape.radius *= BURIED_RADIUS_FRACTION
+                self.freeze_counts["buried"] += 1
+
+    def unbury_near(self, centres, radii, pos, index):
+        """Give back their radius to the buried particles within contact reach (1.1 x the sum
+        of the radii: a check's travel) of any of the spheres ``centres`` (n, 3), ``radii`` (n,);
+        ``pos`` holds every centre, ``index`` maps body id -> row of ``pos``."""
+        ids = list(self.buried)
+        true_radii = np.array([self.buried[i] for i in ids])
+        at = pos[[index[i] for i in ids]]
+        gap = np.linalg.norm(at[:, None, :] - centres[None, :, :], axis=2) - \
+            1.1 * (true_radii[:, None] + radii[None, :])
+        for k in np.flatnonzero(np.any(gap < 0.0, axis=1)):
+            O.bodies[ids[k]].shape.radius = self.buried.pop(ids[k])
+            self.freeze_counts["unburied"] += 1
 
     def set_frozen(self, body_id, frozen):
-        """Freeze (non-dynamic, at rest, contacts with frozen particles erased) or thaw a body."""
+        """Freeze (non-dynamic, at rest) or thaw a body (dynamic again, its radius back)."""
         body = O.bodies[body_id]
         body.dynamic = not frozen
-        body.groupMask = FROZEN_MASK if frozen else ACTIVE_MASK
         self.rest_checks[body_id] = 0
         if frozen:
             body.state.vel = body.state.angVel = (0.0, 0.0, 0.0)
-            for contact in body.intrs():
-                other = contact.id2 if contact.id1 == body_id else contact.id1
-                if other in self.frozen:
-                    O.interactions.erase(contact.id1, contact.id2)
             self.frozen.add(body_id)
         else:
             self.frozen.discard(body_id)
+            if body_id in self.buried:
+                body.shape.radius = self.buried.pop(body_id)
         self.freeze_counts["frozen" if frozen else "thawed"] += 1
 
     def thaw_all(self):
-        """Thaw every frozen particle and run one step, so the collider recreates their contacts
-        (the contact statistics count them)."""
+        """Thaw every frozen particle and run one step in which the collider makes the contacts
+        of the buried ones again (the contact statistics count them).
+
+        Within a run the collider finds a grown sphere's contacts at its next pass, which the
+        moving particle that caused the unburying soon triggers; in a deposit at rest it may not
+        pass for long. A body added (far upstream, in no group, so it meets nothing) makes it
+        sort from scratch in the next step."""
         self.freeze_counts["frozen_at_end"] = len(self.frozen)
+        self.freeze_counts["buried_at_end"] = len(self.buried)
         for i in list(self.frozen):
             self.set_frozen(i, False)
-        self.collider.doSort = True
+        far = self.inlet.centre - 10.0 * self.inlet.far_distance * self.inlet.flow
+        marker = utils.sphere(tuple(far), self.r_min, material=self.particle_mat, fixed=True)
+        marker.groupMask = 0
+        marker_id = O.bodies.append(marker)
         O.step()
+        O.bodies.erase(marker_id)
 
     # --- contacts ----------------------------------------------------------------------------
     def contact_statistics(self):
@@ -519,7 +550,7 @@ class Deposit:
             self.check_stable(pos, rad)
             pos, vel, rad = self.update_domain(pos, vel, rad)
             if p["lean"] and p["freeze"]:
-                self.freeze_buried(pos, vel)
+                self.freeze_buried(pos, vel, rad)
             chunk += 1
             kinetic = self.translational_energy(vel)
             if len(self.ids) >= p["n_particles"] and \

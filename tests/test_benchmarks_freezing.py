@@ -1,0 +1,93 @@
+"""The YADE behaviour freezing (yade_scripts/deposit.py, freeze=true) is built on.
+
+Two touching spheres on YADE 2023.02a, with the deposit's contact law: a non-dynamic sphere stays
+put under a contact force, but YADE still computes the contact between two non-dynamic spheres,
+and a contact erased between overlapping spheres is made again the next step; so a buried
+particle is taken out of the contact search by shrinking its radius
+(BURIED_RADIUS_FRACTION), and gets its contacts back when the radius is restored and the
+collider sorts from scratch (a body added). One YADE subprocess of a few seconds.
+"""
+
+import json
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+pytestmark = pytest.mark.skipif(shutil.which("yade") is None, reason="yade not installed")
+
+DEPOSIT = Path(__file__).resolve().parent.parent / "yade_scripts" / "deposit.py"
+
+SCRIPT = r"""
+import json, sys
+from yade import *
+BURIED_RADIUS_FRACTION = %(fraction)s
+O.engines = [ForceResetter(), InsertionSortCollider([Bo1_Sphere_Aabb()], verletDist=1e-6),
+             InteractionLoop([Ig2_Sphere_Sphere_ScGeom()], [Ip2_FrictMat_FrictMat_MindlinPhys()],
+                             [Law2_ScGeom_MindlinPhys_Mindlin()]),
+             NewtonIntegrator(damping=0.0)]
+O.materials.append(FrictMat(young=1e9, density=2300))
+r = 1e-5
+a = O.bodies.append(sphere((0, 0, 0), r))
+b = O.bodies.append(sphere((0, 0, 1.99 * r), r))
+O.dt = 1e-10
+
+def force():
+    if not (O.interactions.has(a, b) and O.interactions[a, b].isReal):
+        return 0.0
+    return O.interactions[a, b].phys.normalForce.norm()
+
+out = {}
+O.bodies[a].dynamic = False
+O.step(); O.step()
+out["frozen_and_active"] = force()
+out["frozen_moved_m"] = O.bodies[a].state.pos.norm()
+O.bodies[b].dynamic = False
+O.bodies[b].state.vel = (0, 0, 0)
+O.step()
+out["both_frozen"] = force()
+O.interactions.erase(a, b)
+O.step()
+out["both_frozen_after_erase"] = force()
+O.bodies[b].shape.radius = BURIED_RADIUS_FRACTION * r
+O.step()
+out["shrunk"] = force()
+O.bodies[b].shape.radius = r
+marker = sphere((1, 1, 1), r, fixed=True)
+marker.groupMask = 0
+O.bodies.append(marker)
+O.step()
+out["restored"] = force()
+json.dump(out, open(sys.argv[1], "w"))
+"""
+
+
+def deposit_constant(name):
+    """A constant as deposit.py defines it (it cannot be imported: it runs on load)."""
+    return re.search(r"^%s = (.+)$" % name, DEPOSIT.read_text(), re.M).group(1)
+
+
+@pytest.fixture(scope="module")
+def outcome(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("freezing")
+    script, out = tmp / "contacts.py", tmp / "out.json"
+    script.write_text(SCRIPT % {"fraction": deposit_constant("BURIED_RADIUS_FRACTION")})
+    done = subprocess.run(["yade", "-n", "-x", str(script), str(out)], capture_output=True,
+                          text=True, timeout=120)
+    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
+    return json.loads(out.read_text())
+
+
+@pytest.mark.parametrize("case, computed", [("frozen_and_active", True), ("both_frozen", True),
+                                            ("both_frozen_after_erase", True), ("shrunk", False),
+                                            ("restored", True)])
+def test_which_contacts_yade_computes_when_spheres_are_frozen_erased_or_shrunk(outcome, case,
+                                                                             computed):
+    assert (outcome[case] > 0.0) is computed
+
+
+def test_a_frozen_sphere_does_not_move_under_a_contact_force(outcome):
+    assert outcome["frozen_and_active"] > 0.0
+    assert outcome["frozen_moved_m"] == 0.0
