@@ -6,42 +6,91 @@ process, how many particles were frozen (and thawed again by impacts), and the d
 statistics of each with the frozen run's difference from the unfrozen one. A small tube
 (1 mm diameter, 0.3 mm section) makes a deposit several particle layers thick from a few hundred
 particles, so particles get buried; stiffness_scale 0.01 keeps each run within minutes on the
-shared 2-core machine. Run:
+shared 2-core machine. A second part (benchmarks/freezing_steps.py) times the deposits' check on
+blocks of n^3 resting spheres with their lowest layers frozen or buried, which is what freezing
+saves in a deposit that many particles deep. Run:
 
     .venv/bin/python benchmarks/freezing.py [--quick] [--particles 400 1000] [--seeds 2]
-        [--out docs/performance/freezing.json]
+        [--block-sides 10 16] [--out docs/performance/freezing.json]   (an empty list skips a part)
 """
 
 import argparse
 import datetime
+import json
 import os
+import subprocess
 import sys
 import tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from deposit_levers import (STATISTICS, deposit_record, difference_summary, fmt,  # noqa: E402
-                            machine, value_summary, write_json_atomic)
+                            machine, save_figure, value_summary, write_json_atomic)
 
 from fouling.errors import UserError  # noqa: E402
 
 SCENE = {"scene": "tube", "tube_diameter": 1e-3, "section_length": 3e-4, "stiffness_scale": 0.01,
          "vtk": False}
 SPEED = ("steps", "cpu_time_s", "steps_per_cpu_s", "cpu_s_per_deposited")
+BLOCK_FRACTIONS = ("0.5", "0.8", "0.9")
+BLOCK_SCRIPT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "freezing_steps.py")
+
+
+def block_costs(sides, checks, work_dir):
+    """Rows of freezing_steps.py (CPU s per step by fraction frozen/buried) for each block side."""
+    rows = []
+    for n in sides:
+        out = os.path.join(work_dir, "block-%d.json" % n)
+        subprocess.run(["yade", "-n", "-x", BLOCK_SCRIPT, out, str(n), str(checks)]
+                       + list(BLOCK_FRACTIONS), check=True, capture_output=True)
+        with open(out) as f:
+            block = json.load(f)["rows"]
+        base = block[0]["cpu_s_per_step"]
+        for row in block:
+            row["speedup_over_dynamic"] = base / row["cpu_s_per_step"]
+            print("%6d particles: %4.2f of layers %-7s %6d contacts %.3g ms/step, speed-up %.2f"
+                  % (row["particles"], row["fraction_of_layers"], row["mode"], row["contacts"],
+                     1e3 * row["cpu_s_per_step"], row["speedup_over_dynamic"]), flush=True)
+        rows += block
+    return rows
+
+
+def plot_blocks(rows, path):
+    """Speed-up of a check over all-dynamic against the fraction of layers frozen or buried."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(5.5, 3.8))
+    for n in sorted({r["particles"] for r in rows}):
+        for mode, style in (("buried", "o-"), ("frozen", "s--")):
+            pts = [(0.0, 1.0)] + [(r["chosen"] / r["particles"], r["speedup_over_dynamic"])
+                                  for r in rows if r["particles"] == n and r["mode"] == mode]
+            ax.plot(*zip(*pts), style, label="%d spheres, %s" % (n, mode))
+    ax.set_xlabel("fraction of the block's spheres frozen / buried (lowest layers)")
+    ax.set_ylabel("speed-up of a deposit check")
+    ax.set_yscale("log")
+    ax.set_title("freezing: cost of a check on a resting block", fontsize=10)
+    ax.legend(fontsize=8)
+    save_figure(fig, path)
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="150 particles, one seed")
-    parser.add_argument("--particles", type=int, nargs="+", default=None)
+    parser.add_argument("--particles", type=int, nargs="*", default=None)
     parser.add_argument("--seeds", type=int, default=None)
     parser.add_argument("--max-wall", type=float, default=1800.0,
                         help="wall-time limit of each run, s")
+    parser.add_argument("--block-sides", type=int, nargs="*", default=None,
+                        help="sides n of the n^3 blocks timed (default 10 16, quick 6)")
+    parser.add_argument("--block-checks", type=int, default=5)
     parser.add_argument("--out", default="docs/performance/freezing.json")
     args = parser.parse_args()
-    sizes = args.particles or ([150] if args.quick else [400, 1000])
+    sides = args.block_sides if args.block_sides is not None else ([6] if args.quick else [10, 16])
+    sizes = args.particles if args.particles is not None else ([150] if args.quick else [400, 1000])
     seeds = args.seeds or (1 if args.quick else 2)
     sizes_out = []
     with tempfile.TemporaryDirectory(prefix="freezing-") as work:
+        blocks = block_costs(sides, args.block_checks, work)
         for n in sizes:
             runs = {"freeze": [], "no_freeze": []}
             for seed in range(1, seeds + 1):
@@ -75,10 +124,13 @@ def main():
                            for k in STATISTICS},
                 "freeze_minus_no_freeze": difference_summary(on, off)})
     result = {"command": "benchmarks/freezing.py" + (" --quick" if args.quick else "")
-              + " --particles %s --seeds %d" % (" ".join(map(str, sizes)), seeds),
+              + " --particles %s --seeds %d --block-sides %s --block-checks %d"
+              % (" ".join(map(str, sizes)), seeds, " ".join(map(str, sides)), args.block_checks),
               "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-              "machine": machine(), "scene": SCENE, "sizes": sizes_out}
+              "machine": machine(), "scene": SCENE, "sizes": sizes_out, "blocks": blocks}
     write_json_atomic(args.out, result)
+    if blocks:
+        plot_blocks(blocks, os.path.splitext(args.out)[0] + ".png")
     print("\n| particles | quantity | freeze | no freeze | freeze - no freeze |")
     print("|---|---|---|---|---|")
     for size in sizes_out:
