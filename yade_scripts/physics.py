@@ -176,8 +176,11 @@ def discrete_betan(restitution, step):
                              "time step of %g contact units" % (restitution, step))
         f_hi = excess(hi)
     side = 0
-    # stop at 1e-12 of betan: e changes by less than 1e-11 there
-    while hi - lo > 1e-12 * hi:
+    # stop at 1e-12 of betan (e changes by less than 1e-11 there): measured 7-15 phase-means in
+    # all for e 0.999-0.05; the cap only guards against a stall in rounding
+    for _ in range(200):
+        if hi - lo <= 1e-12 * hi:
+            break
         mid = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
         f_mid = excess(mid)
         if f_mid == 0.0:
