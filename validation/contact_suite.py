@@ -2,8 +2,10 @@
 
 ``run_case`` runs one impact in YADE (yade_scripts/impact.py, a subprocess; the two exchange
 JSON files) and compares its summary with the references; ``SUITE`` lists the tests modelled on
-the eight benchmark tests of Chung & Ooi (Granular Matter 13 (2011) 643), ``run_suite`` runs
-them all.
+the eight benchmark tests of Chung & Ooi (Granular Matter 13 (2011) 643), plus adhesion (T9)
+and the rolling and twisting resistance of one sphere on the plate (T10, T11: ``run_resistance``
+runs yade_scripts/resistance.py); ``run_suite`` runs them all. ``deposit_damping_residuals``
+tells how far a deposit's other impacts are from the restitution its damping was solved for.
 
 Summary quantities (SI): ``contact_time`` (s), ``max_overlap`` (m), ``max_force`` (N),
 ``restitution`` (normal, relative velocity along z, the normal at first touch), ``vt1``
