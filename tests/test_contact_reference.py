@@ -139,7 +139,7 @@ def test_replica_of_yade_stepping_converges_to_the_integrator_at_first_order():
     contact = schema.resolve_contact(values)
     exact = integrator.integrate(*integrator.from_case(contact, 0.0, geometry="yade"))["spin1"]
     p_wave = contact["radius"] / math.sqrt(contact["young"] / contact["density"])
-    errors = [integrator.yade_leapfrog_plane_impact(contact, 0.0, f * p_wave, 0.5)["spin1"]
+    errors = [integrator.yade_leapfrog_impact(contact, 0.0, f * p_wave, 0.5)["spin1"]
               - exact for f in (0.05, 0.025)]
     assert errors[0] < 0.0
     assert errors[0] / errors[1] == pytest.approx(2.0, rel=0.05)

@@ -132,11 +132,14 @@ def test_lever_arm_and_branch_explain_the_oblique_difference(values):
     dict(contact_suite.oblique_at_normal_speed(5.0, 0.5), case="sphere-wall"),  # stick
     {"case": "sphere-wall", "speed": 5.0, "spin": 2e5},
     {"case": "sphere-facet", "angle_deg": 60.0, "restitution": 0.5},
+    {"case": "sphere-sphere", "angle_deg": 80.0, "restitution": 0.5},
+    {"case": "sphere-sphere", "radius": 100e-6, "radius2": 10e-6, "angle_deg": 40.0},
 ])
 def test_replica_of_yade_stepping_reproduces_its_oblique_rebound(values):
     # YADE's misses at small tangential speed are its own stepping (the shear stiffness taken
     # at the end of each increment: first order) plus its lever arm, not a builder setting:
-    # the replica with the same betan, dt and phase gives YADE's rebound to 5e-9 (measured)
+    # the replica with the same betan, dt and phase gives YADE's rebound to 5e-9 on a wall,
+    # 2e-11 on a facet, 1e-13 for two spheres (measured)
     contact = schema.resolve_contact(values)
     result = contact_suite.run_yade(contact)
     record = contact_suite.evaluate(contact, result)

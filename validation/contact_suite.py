@@ -172,8 +172,8 @@ def evaluate(contact, yade_result):
         and ``ok`` (None without a target); ``yade``, ``model``, ``hertz``,
         ``model_yade_geometry`` summaries; ``beta_model`` and ``beta_yade`` (YADE's betan times
         sqrt(1.5): the model's beta less the leapfrog's compensation); for oblique impacts
-        on a wall or facet ``yade_scheme``: the replica of YADE's stepping
-        (``integrator.yade_leapfrog_plane_impact``) at YADE's betan and step; for normal impacts
+        without adhesion ``yade_scheme``: the replica of YADE's stepping
+        (``integrator.yade_leapfrog_impact``) at YADE's betan and step; for normal impacts
         without adhesion ``leapfrog``: the restitution of YADE's discrete scheme at its betan
         (``integrator.leapfrog_restitution``), at the scene's phase (``scene``) and the mean
         over phases (``phase_mean``), with the dimensionless ``step``; YADE's ``phys`` and the
@@ -204,9 +204,9 @@ def evaluate(contact, yade_result):
                 integrator.leapfrog_restitution(phys["betan"], step,
                                                 integrator.LEAPFROG_PHASES)))}
     scheme = None
-    if is_oblique(contact) and contact["case"] != "sphere-sphere":
-        scheme = integrator.yade_leapfrog_plane_impact(contact, phys["betan"],
-                                                       yade_result["dt"], SCENE_PHASE)
+    if is_oblique(contact) and contact["surface_energy"] == 0:
+        scheme = integrator.yade_leapfrog_impact(contact, phys["betan"], yade_result["dt"],
+                                                 SCENE_PHASE)
     return {"contact": contact, "table": table, "yade": ys, "model": _plain(ref), "hertz": hz,
             "model_yade_geometry": geometry, "yade_scheme": scheme,
             "model_constants": constants, "phys": phys, "beta_model": model_beta(contact),

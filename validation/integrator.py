@@ -18,7 +18,8 @@ The model (SI units, 2-D motion in the x-z incidence plane, spins about y):
 ``geometry="yade"`` replaces the sphere radius R in the torque's lever arm and in the slip
 velocity's branch by what YADE 2023.02a uses (measured, see docs/contact-validation.md): for a
 wall the lever is R - d (the force acts on the plane), the branch R; for a facet both R - d/2;
-for two spheres the lever is R - d/2 and the branch R. With adhesion it also takes YADE's normal
+for two spheres the lever is R - d/2, the branch R and the translational slip velocity scaled
+by (R1 + R2) / (R1 + R2 - d) (YADE's protection against ratcheting). With adhesion it also takes YADE's normal
 force: where the model's force is attractive, YADE drops the dashpot and subtracts the pull-off
 force twice, Fn = kn d^1.5 - 2 * 4 pi gamma R* (measured).
 
@@ -53,7 +54,7 @@ class Contact:
     """Parameters of one two-body impact, in SI units (built by ``from_case``)."""
 
     def __init__(self, r1, m1, r2, m2, e_star, g_star, beta, mu, lever_shift=0.0,
-                 branch_shift=0.0, adhesion=0.0, yade_adhesion=False):
+                 branch_shift=0.0, adhesion=0.0, yade_adhesion=False, ratchet_scale=False):
         self.r1, self.m1, self.r2, self.m2 = r1, m1, r2, m2
         self.plane = math.isinf(r2)
         self.i1 = 0.4 * m1 * r1 ** 2
@@ -69,6 +70,9 @@ class Contact:
         self.yade_adhesion = yade_adhesion
         # lever arm and slip branch of each sphere: R - shift * d
         self.lever_shift, self.branch_shift = lever_shift, branch_shift
+        # YADE's slip velocity of two spheres (ScGeom::getIncidentVel against ratcheting) scales
+        # the translational part by (R1 + R2) / (R1 + R2 - d)
+        self.ratchet_scale = ratchet_scale and not self.plane
 
     def kinematics(self, y):
         """Overlap d (m), its rate (m/s), unit normal n and tangent t (x, z), relative velocity,
@@ -83,7 +87,10 @@ class Contact:
             n, d = sep / dist, self.r1 + self.r2 - dist
         t = np.array([n[1], -n[0]])
         cut = self.branch_shift * max(d, 0.0)
-        vs = v @ t - (self.r1 - cut) * w1 - (0.0 if self.plane else (self.r2 - cut) * w2)
+        scale = ((self.r1 + self.r2) / (self.r1 + self.r2 - max(d, 0.0)) if self.ratchet_scale
+                 else 1.0)
+        vs = scale * (v @ t) - (self.r1 - cut) * w1 - (0.0 if self.plane
+                                                       else (self.r2 - cut) * w2)
         return d, -(v @ n), n, t, v, vs, dist
 
     def normal_force_raw(self, d, d_rate):
@@ -243,7 +250,7 @@ def from_case(contact, beta, geometry="model"):
     model = Contact(r1, m1, r2, m2, hertz.effective_modulus(*args),
                     hertz.effective_shear_modulus(*args), beta, contact["friction"], *shifts,
                     adhesion=4.0 * math.pi * contact["surface_energy"] * hertz.effective(r1, r2),
-                    yade_adhesion=geometry == "yade")
+                    yade_adhesion=geometry == "yade", ratchet_scale=geometry == "yade")
     angle = math.radians(contact["angle_deg"])
     vn, vt = contact["speed"] * math.cos(angle), contact["speed"] * math.sin(angle)
     y0 = np.zeros(11)
@@ -424,21 +431,29 @@ def leapfrog_betan(restitution, step):
     return brentq(excess, 0.0, hi, xtol=1e-13, rtol=1e-12)
 
 
-def yade_leapfrog_plane_impact(contact, betan, dt, phase):
-    """A sphere's impact on a wall or facet as YADE 2023.02a steps it (2-D, incidence plane).
+def _cross_y(w, v):
+    """(0, w, 0) x (vx, vz) in the x-z plane."""
+    return np.array([w * v[1], -w * v[0]])
+
+
+def yade_leapfrog_impact(contact, betan, dt, phase):
+    """An impact as YADE 2023.02a steps it (2-D, the incidence plane), for every case.
 
     A replica of NewtonIntegrator's leapfrog and Law2_ScGeom_MindlinPhys_Mindlin's order, to
-    tell YADE's discretisation from the model's equations: each step the overlap d comes from
-    the positions; Fn = max(0, kn d^1.5 + 2 betan sqrt(1.5 m kn sqrt(d)) d') with d' the previous
-    half step's rate; the elastic shear force takes the increment -kt(d) vs dt with kt the
-    stiffness at the step's (end-of-increment) overlap and vs the previous half step's slip
-    velocity (branch R - branch shift * d); Coulomb caps it at mu Fn; the torque's lever is
-    R - lever shift * d (YADE_GEOMETRY); then velocities and spin, then positions.
+    tell YADE's discretisation from the model's equations. Each step: the normal n and overlap
+    d from the positions; Fn = max(0, kn d^1.5 - 2 betan sqrt(1.5 m* kn sqrt(d)) n.dv) with dv
+    the previous half step's relative velocity; the elastic shear force is turned with the
+    normal (ScGeom::rotate: Fs -= Fs x (n_old x n)) and takes the increment -kt(d) vs dt, kt
+    at the step's (end-of-increment) overlap, vs the previous half step's slip velocity:
+    branch R - branch shift * d and, for two spheres, the translational part scaled by
+    (R1 + R2) / (R1 + R2 - d) (ScGeom::getIncidentVel against ratcheting; the dashpot does not
+    see that scale, measured); Coulomb caps |Fs| at mu |Fn|; torques with lever R - lever shift
+    * d (YADE_GEOMETRY); then velocities and spins, then positions.
 
     Parameters
     ----------
     contact : dict
-        A sphere-wall or sphere-facet case (fouling.schema.resolve_contact output).
+        A contact case (fouling.schema.resolve_contact output).
     betan : float
         YADE's betan (as physics.py gave it).
     dt : float
@@ -449,24 +464,51 @@ def yade_leapfrog_plane_impact(contact, betan, dt, phase):
     Returns
     -------
     dict
-        ``restitution`` (normal), ``vt1`` (m/s) and ``spin1`` (rad/s) after the contact.
+        ``restitution`` (normal, along z), ``vt1``, ``vt2`` (m/s) and ``spin1``, ``spin2``
+        (rad/s) after the contact (a wall's or facet's are 0).
     """
-    if contact["case"] == "sphere-sphere":
-        raise ValueError("case=sphere-sphere: the replica covers a sphere on a plane only")
     model, y0 = from_case(contact, 0.0, geometry="yade")
     lever_shift, branch_shift = YADE_GEOMETRY[contact["case"]]
-    r, m, inertia, mu = model.r1, model.m1, model.i1, model.mu
-    z, vx, vz, w = r - phase * (-y0[3]) * dt, y0[2], y0[3], y0[4]
-    ft = 0.0
-    while r - z > 0.0:
-        d = r - z
-        fn = max(0.0, model.kn * d ** 1.5 - 2.0 * betan * math.sqrt(1.5 * m * model.kn
-                                                                    * math.sqrt(d)) * vz)
-        ft -= model.kt_coef * math.sqrt(d) * (vx - (r - branch_shift * d) * w) * dt
-        if abs(ft) > mu * fn:
-            ft = math.copysign(mu * fn, ft)
-        vx += ft / m * dt
-        vz += fn / m * dt
-        w -= (r - lever_shift * d) * ft / inertia * dt
-        z += vz * dt
-    return {"restitution": -vz / y0[3], "vt1": vx, "spin1": w}
+    # body b is sphere 1, body a the target: both start 'phase' steps of travel into contact
+    pos_b, vel_b, w_b = y0[0:2].copy(), y0[2:4].copy(), y0[4]
+    pos_a, vel_a, w_a = y0[5:7].copy(), y0[7:9].copy(), y0[9]
+    pos_b += vel_b * phase * dt
+    pos_a += vel_a * phase * dt
+    fs = np.zeros(2)
+    normal = None
+    while True:
+        if model.plane:
+            n, d = np.array([0.0, 1.0]), model.r1 - pos_b[1]
+        else:
+            sep = pos_b - pos_a
+            dist = math.hypot(sep[0], sep[1])
+            n, d = sep / dist, model.r1 + model.r2 - dist
+        if d <= 0.0:
+            break
+        if normal is not None:  # Fs -= Fs x axis, axis = n_old x n along y
+            fs = fs + _cross_y(normal[1] * n[0] - normal[0] * n[1], fs)
+        normal = n
+        rel = vel_b - vel_a
+        branch = model.r1 - branch_shift * d
+        spin_part = -_cross_y(w_b, branch * n) - (0.0 if model.plane
+                                                 else _cross_y(w_a, model.r2 * n))
+        ratchet = 1.0 if model.plane else (model.r1 + model.r2) / (model.r1 + model.r2 - d)
+        slip = ratchet * rel + spin_part
+        slip = slip - (n @ slip) * n
+        fn = max(0.0, model.kn * d ** 1.5 - 2.0 * betan * math.sqrt(
+            1.5 * model.m_star * model.kn * math.sqrt(d)) * (n @ rel))
+        fs = fs - model.kt_coef * math.sqrt(d) * slip * dt
+        if math.hypot(fs[0], fs[1]) > model.mu * fn:
+            fs = fs * (model.mu * fn / math.hypot(fs[0], fs[1]))
+        force_b = fn * n + fs  # on sphere 1; the target takes the opposite
+        lever_b = -(model.r1 - lever_shift * d) * n
+        vel_b = vel_b + force_b / model.m1 * dt
+        w_b += (lever_b[1] * force_b[0] - lever_b[0] * force_b[1]) / model.i1 * dt
+        if not model.plane:
+            lever_a = (model.r2 - lever_shift * d) * n
+            vel_a = vel_a - force_b / model.m2 * dt
+            w_a -= (lever_a[1] * force_b[0] - lever_a[0] * force_b[1]) / model.i2 * dt
+            pos_a = pos_a + vel_a * dt
+        pos_b = pos_b + vel_b * dt
+    return {"restitution": -(vel_b[1] - vel_a[1]) / (y0[3] - y0[8]), "vt1": vel_b[0],
+            "vt2": vel_a[0], "spin1": w_b, "spin2": w_a}

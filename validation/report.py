@@ -305,7 +305,7 @@ def _oblique_lines(test):
     lines = ["Decomposition of YADE's difference from the model (relative, for spin1 and vt1): "
              "**lever** = the integrator with YADE's lever arm and slip branch against the "
              "model; **step** = the replica of YADE's stepping (validation/integrator.py "
-             "`yade_leapfrog_plane_impact`, same betan, dt and phase) against that integrator; "
+             "`yade_leapfrog_impact`, same betan, dt and phase) against that integrator; "
              "**rest** = YADE against the replica.", "",
              "| case | spin1 lever | spin1 step | spin1 rest | vt1 lever | vt1 step | vt1 rest |",
              "|---|---|---|---|---|---|---|"]
