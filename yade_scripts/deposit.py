@@ -42,6 +42,9 @@ PROGRESS_EVERY_S = 15.0
 # A contact overlap beyond this fraction of the sphere radius means the integration blew up
 # (Hertz overlaps at 100 m/s and E/1000 stay below ~0.15 r).
 UNSTABLE_OVERLAP = 0.3
+# A particle faster than this many inlet speeds (plus what gravity adds over the domain) means
+# the integration created energy (check_stable).
+EJECT_FACTOR = 1.5
 # Lean feed: the next particle enters once the kinetic energy has fallen below this fraction of
 # one inlet particle's: the previous impact is over.
 FEED_KE_FRACTION = 0.01
@@ -162,14 +165,16 @@ class Deposit:
 
     def far_distance(self):
         """Distance of the inlet plane upstream of the target centre (m): beyond the target and
-        a generous estimate of the deposit's thickness (solid fraction 0.4 over half the inlet)."""
+        a generous estimate of the deposit's thickness (solid fraction 0.1 over half the inlet:
+        sticky particles build open, dendritic deposits; measured 0.4 was too dense for a
+        600-particle column on a 0.6 mm plate)."""
         p = self.p
         volume = p["n_particles"] * feed.mean_particle_mass(p) / p["density"]
         if p["scene"] == "tube":
             reach, width = 0.5 * p["tube_diameter"], 0.5 * p["tube_diameter"]
         else:
             reach, width = 0.0, p["plate_width"]
-        thickness = volume / (0.4 * width * p["section_length"])
+        thickness = volume / (0.1 * width * p["section_length"])
         return reach + thickness + 10.0 * p["d_max"]
 
     # --- feed --------------------------------------------------------------------------------
@@ -306,23 +311,30 @@ class Deposit:
         outside = self.outside(pos)
         moving = np.einsum("ij,ij->i", vel, vel) > (MOVING_FRACTION * inlet.speed) ** 2
         keep = np.ones(len(self.ids), dtype=bool)
+        # where each particle will be after this update, and which are still there: a particle
+        # moved along its parabola is an obstacle at its new place for the next one's cast
+        # (measured: two particles of a stream moved against each other's old places landed
+        # 20 um into each other, and the contact threw them off at 700 m/s)
+        placed, alive = pos.copy(), np.ones(len(self.ids), dtype=bool)
         moved = []
         for k in np.flatnonzero(outside | (moving if self.p["lean"] else False)):
             if self.in_contact(self.ids[k]) or O.iter - self.born[self.ids[k]] < 2 * self.chunk_steps:
                 continue
             if outside[k]:
                 self.remove(k, vel[k])
-                keep[k] = False
+                keep[k] = alive[k] = False
                 continue
-            others = np.ones(len(self.ids), dtype=bool)
+            others = alive.copy()
             others[k] = False
-            others &= keep
-            t = self.safe_flight_time(pos[k], vel[k], rad[k], pos[others], rad[others])
+            t = self.safe_flight_time(pos[k], vel[k], rad[k], placed[others], rad[others])
             if t == math.inf:
                 self.remove(k, vel[k])
-                keep[k] = False
+                keep[k] = alive[k] = False
             elif t > 2.0 * self.chunk_steps * O.dt:
                 new_pos = pos[k] + vel[k] * t + 0.5 * inlet.gravity * t * t
+                if feed.overlaps(new_pos, rad[k], placed[others], rad[others]):
+                    continue
+                placed[k] = new_pos
                 new_vel = vel[k] + inlet.gravity * t
                 ang_vel = O.bodies[self.ids[k]].state.angVel
                 O.bodies.erase(self.ids[k])
@@ -330,7 +342,7 @@ class Deposit:
                 moved.append((new_pos, new_vel, rad[k], ang_vel))
                 self.counts["fast_forwarded"] += 1
         for group in self.free_clusters(moving, keep):
-            self.fly_cluster(group, pos, vel, rad, keep)
+            self.fly_cluster(group, pos, vel, rad, keep, placed, alive)
         if not keep.all():
             self.ids = [i for i, k in zip(self.ids, keep) if k]
             pos, vel, rad = pos[keep], vel[keep], rad[keep]
@@ -368,26 +380,32 @@ class Deposit:
                 clusters.append(group)
         return clusters
 
-    def fly_cluster(self, group, pos, vel, rad, keep):
+    def fly_cluster(self, group, pos, vel, rad, keep, placed, alive):
         """Remove a free cluster that left the domain or will touch nothing again; with ``lean``,
         move it rigidly along its centre of mass's parabola to just before its bounding sphere
         can touch anything (its spin is not advanced over the jump: the one approximation of the
-        lean scene, for the rare rebounding cluster)."""
+        lean scene, for the rare rebounding cluster). The obstacles are the particles still
+        there (``alive``) at their places after this update (``placed``)."""
         masses = np.array([self.mass[self.ids[k]] for k in group])
         centre = masses @ pos[group] / masses.sum()
         velocity = masses @ vel[group] / masses.sum()
         bound = float(np.max(np.linalg.norm(pos[group] - centre, axis=1) + rad[group]))
-        others = keep.copy()
+        others = alive.copy()
         others[group] = False
         t = 0.0
         leaves = bool(self.outside(centre[None, :])[0])
+        # the parabola cast assumes its sphere starts clear of everything: a bounding sphere
+        # that already overlaps a neighbour or the target is integrated as it is
+        if not leaves and (feed.overlaps(centre, bound, placed[others], rad[others])
+                           or self.target_clearance(centre) < bound):
+            return
         if not leaves and self.p["lean"]:
-            t = self.safe_flight_time(centre, velocity, bound, pos[others], rad[others])
+            t = self.safe_flight_time(centre, velocity, bound, placed[others], rad[others])
             leaves = t == math.inf
         if leaves:
             for k in group:
                 self.remove(k, velocity)
-                keep[k] = False
+                keep[k] = alive[k] = False
         elif t > 2.0 * self.chunk_steps * O.dt:
             shift = velocity * t + 0.5 * self.inlet.gravity * t * t
             for k in group:
@@ -395,11 +413,30 @@ class Deposit:
                 state.pos = tuple(pos[k] + shift)
                 state.vel = tuple(vel[k] + self.inlet.gravity * t)
                 pos[k], vel[k] = pos[k] + shift, vel[k] + self.inlet.gravity * t
+                placed[k] = pos[k]
             self.counts["fast_forwarded"] += len(group)
 
-    def check_stable(self, pos, rad):
+    def target_clearance(self, point):
+        """Distance (m) of ``point`` (3,) from the target's surface: the tube's cylinder or the
+        plate's plane (edges ignored, so never more than the true clearance)."""
+        t = self.target
+        if t["type"] == "tube":
+            return float(np.hypot(point[1], point[2])) - t["radius"]
+        return float((point - np.array(t["point"])) @ np.array(t["normal"]))
+
+    def check_stable(self, pos, rad, vel):
         if not np.all(np.isfinite(pos)):
             raise Unstable("a particle position became NaN/inf at t=%.4g s" % O.time)
+        # Without gas nothing accelerates a particle beyond its inlet speed but gravity (and the
+        # adhesive well, whose depth F_ad delta is ~1 % of the inlet energy): a particle far
+        # faster than that means the integration created energy.
+        fastest = float(np.sqrt(np.max(np.einsum("ij,ij->i", vel, vel)))) if len(vel) else 0.0
+        limit = EJECT_FACTOR * self.p["inlet_speed"] + math.sqrt(
+            2.0 * self.p["gravity"] * self.inlet.far_distance)
+        if fastest > limit:
+            raise Unstable("a particle reached %.3g m/s at t=%.4g s, beyond the %.3g m/s the "
+                           "inlet speed and gravity allow: the integration created energy"
+                           % (fastest, O.time, limit))
         t = self.target
         if t["type"] == "tube":
             inside = np.hypot(pos[:, 1], pos[:, 2]) < t["radius"] - rad
@@ -547,7 +584,7 @@ class Deposit:
             fresh = [i for i in self.ids if O.iter - self.born[i] < physics.FRESH_CHECKS * self.chunk_steps]
             physics.run_check(p, self.chunk_steps, fresh)
             pos, vel, rad = self.positions()
-            self.check_stable(pos, rad)
+            self.check_stable(pos, rad, vel)
             pos, vel, rad = self.update_domain(pos, vel, rad)
             if p["lean"] and p["freeze"]:
                 self.freeze_buried(pos, vel, rad)
@@ -625,7 +662,7 @@ class Deposit:
             "wall_time_s": wall,
             "yade_version": version,
             "model_beta": physics.model_beta(p),
-            "yade_betan": physics.model_beta(p) / math.sqrt(physics.TANGENT_OVER_SECANT),
+            "yade_betan": physics.yade_betan(p),
             "inlet": {"far_distance_m": self.inlet.far_distance, "width_m": self.inlet.width,
                       "flow_dir": list(self.inlet.flow), "speed_m_s": p["inlet_speed"]},
             "contacts": stats,

@@ -121,47 +121,65 @@ def ray_hit_spheres(p0, direction, reach, centres, radii):
     return max(0.0, float(s.min()))
 
 
+def ray_hit_slab_interval(origin, direction, low, high):
+    """Interval [t_in, t_out] of a ray's distance inside low <= origin + t direction <= high,
+    per coordinate arrays of shape (k,); (inf, -inf) when it never is."""
+    t_in, t_out = -math.inf, math.inf
+    for o, d, lo, hi in zip(origin, direction, low, high):
+        if d == 0.0:
+            if not lo <= o <= hi:
+                return math.inf, -math.inf
+            continue
+        t1, t2 = (lo - o) / d, (hi - o) / d
+        t_in, t_out = max(t_in, min(t1, t2)), min(t_out, max(t1, t2))
+    return t_in, t_out
+
+
 def ray_hit_tube(p0, direction, reach, radius, x_range):
-    """Distance along a ray to the tube (axis along x through y=z=0), or inf on a miss."""
+    """Distance along a ray to where a sphere of radius ``reach`` first touches the tube (axis
+    along x through y=z=0, x in ``x_range``), or inf on a miss.
+
+    The tube is taken as the solid cylinder of radius ``radius + reach`` between the ends
+    widened by ``reach``, so a sphere that comes at an open end or runs along the rim counts as
+    a hit (conservative: it is then integrated step by step from there).
+    """
     q0 = p0[1:]
     e = direction[1:]
     a = float(e @ e)
-    if a == 0.0:
-        return math.inf
     b = float(q0 @ e)
     c = float(q0 @ q0) - (radius + reach) ** 2
-    disc = b * b - a * c
-    if disc < 0.0:
+    if a == 0.0:  # parallel to the axis: inside the cylinder for all t, or never
+        if c > 0.0:
+            return math.inf
+        t_in, t_out = -math.inf, math.inf
+    else:
+        disc = b * b - a * c
+        if disc < 0.0:
+            return math.inf
+        t_in, t_out = (-b - math.sqrt(disc)) / a, (-b + math.sqrt(disc)) / a
+    x_in, x_out = ray_hit_slab_interval([p0[0]], [direction[0]], [x_range[0] - reach],
+                                        [x_range[1] + reach])
+    t_in, t_out = max(t_in, x_in), min(t_out, x_out)
+    if t_in > t_out or t_out < 0.0:
         return math.inf
-    s = (-b - math.sqrt(disc)) / a
-    if s < 0.0:
-        return 0.0 if c < 0.0 else math.inf
-    x = p0[0] + s * direction[0]
-    if not (x_range[0] - reach <= x <= x_range[1] + reach):
-        return math.inf
-    return s
+    return max(t_in, 0.0)
 
 
 def ray_hit_plate(p0, direction, reach, point, normal, in_plane, half_extents):
-    """Distance along a ray to a finite rectangular plate facing ``normal``, or inf on a miss.
+    """Distance along a ray to where a sphere of radius ``reach`` first touches a finite
+    rectangular plate facing ``normal``, or inf on a miss.
 
     ``in_plane`` is a (2, 3) array of the plate's in-plane unit axes, ``half_extents`` their
-    half lengths (m); the rectangle is widened by ``reach`` so grazing the rim counts as a hit.
+    half lengths (m). The plate is taken as the box of its rectangle widened by ``reach`` and
+    ``reach`` either side of its plane, so a sphere that comes at the rim from the side, or
+    grazes it, counts as a hit (conservative: it is then integrated step by step from there).
     """
-    height = float((p0 - point) @ normal)
-    dn = float(direction @ normal)
-    if height < reach:  # already within reach of the plane: a contact unless beside the plate
-        s = 0.0 if height > -reach else math.inf
-    elif dn < 0.0:
-        s = (reach - height) / dn
-    else:
+    axes = np.vstack([in_plane, normal])
+    half = np.append(np.asarray(half_extents, dtype=float) + reach, reach)
+    t_in, t_out = ray_hit_slab_interval(axes @ (p0 - point), axes @ direction, -half, half)
+    if t_in > t_out or t_out < 0.0:
         return math.inf
-    if s == math.inf:
-        return s
-    q = p0 + s * direction - point
-    if np.any(np.abs(in_plane @ q) > np.asarray(half_extents) + reach):
-        return math.inf
-    return s
+    return max(t_in, 0.0)
 
 
 def overlaps(point, reach, centres, radii):
