@@ -439,7 +439,13 @@ class Deposit:
                            % (fastest, O.time, limit))
         t = self.target
         if t["type"] == "tube":
+            # inside the wall's circle, along the built section, and (lean) on the side of the
+            # axis plane where the sector is built: a grain that fell past the open back of the
+            # sector or beyond a tube end is not through the wall
             inside = np.hypot(pos[:, 1], pos[:, 2]) < t["radius"] - rad
+            inside &= (pos[:, 0] > t["x_range"][0]) & (pos[:, 0] < t["x_range"][1])
+            if self.p["lean"]:
+                inside &= self.inlet.upstream(pos) > 0.0
         else:
             inside = (pos - np.array(t["point"])) @ np.array(t["normal"]) < -rad
             inside &= np.all(np.abs((pos - np.array(t["point"])) @ np.array(t["in_plane_axes"]).T)
