@@ -14,7 +14,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from validation import resistance
+from validation import contact_suite, resistance
 
 pytestmark = pytest.mark.skipif(shutil.which("yade") is None, reason="yade not installed")
 
@@ -35,13 +35,12 @@ def run(tmp_path, mode, values, checks=None):
     return record, rows
 
 
-def slope_to_stop(t, x, start):
-    """Mean rate of fall (units/s) from the first check until x first drops below 5 % of start:
-    the elastic rolling/twisting spring adds an oscillation of a few percent per check, which a
-    slope over the whole stop averages out."""
-    stop = int(np.argmax(x < 0.05 * start))
-    assert stop > 3, "stopped within %d checks: too fast to measure a rate" % stop
-    return (x[0] - x[stop]) / (t[stop] - t[0])
+def slope_to_stop(t, x):
+    """validation.contact_suite.stopping_rate, which the contact report uses too: the mean rate
+    of fall over the whole stop averages out the elastic springs' per-check oscillation."""
+    rate = contact_suite.stopping_rate(t, x)
+    assert rate is not None, "never stopped, or within three checks: too fast to time"
+    return rate
 
 
 @pytest.mark.parametrize("size", SIZES)
@@ -49,7 +48,7 @@ def test_rolling_sphere_stops_at_the_rate_of_its_rolling_cap(tmp_path, size):
     record, rows = run(tmp_path, "roll", dict(size, rolling_resistance=0.2))
     expected = resistance.rolling_deceleration(record["mass"], record["radius"], 0.2,
                                                record["load"])
-    measured = slope_to_stop(rows[:, 0], rows[:, 1], size["inlet_speed"])
+    measured = slope_to_stop(rows[:, 0], rows[:, 1])
     # the cap lags the contact by up to WATCH_STEPS steps at the start, and the per-check
     # oscillation of the rolling spring (about +-12 %) averages over the ~10 checks of the stop:
     # measured -3.7 % at d 30 um, -1.6 % at 60 um
@@ -76,7 +75,7 @@ def test_twisting_resistance_stops_a_spinning_sphere_at_the_rate_of_its_cap(tmp_
         return
     expected = resistance.twisting_deceleration(record["mass"], record["radius"], eta_twist,
                                                 record["load"])
-    measured = slope_to_stop(rows[:, 0], rows[:, 3], spin0)
+    measured = slope_to_stop(rows[:, 0], rows[:, 3])
     # the twisting moment is cut back to its cap between checks after growing at most
     # TWIST_OVERSHOOT = 5 % past it: the mean torque is up to 5 % high
     assert expected <= measured <= 1.05 * expected
