@@ -497,10 +497,14 @@ class Deposit:
             for k in np.asarray(candidates)[deep]:
                 self.set_frozen(self.ids[k], True)
         spheres = set(self.ids)
+        # update_domain removes a particle outside the domain once it touches nothing, which a
+        # buried one does not: a particle resting past the domain's planes stays unburied
+        outside = self.outside(pos)
         for i in self.frozen.difference(self.buried):
             others = [c.id2 if c.id1 == i else c.id1 for c in O.bodies[i].intrs() if c.isReal]
             # a particle with no contact yet (just given its radius back) waits for them
-            if others and all(j in self.frozen or j not in spheres for j in others):
+            if others and not outside[index[i]] and \
+                    all(j in self.frozen or j not in spheres for j in others):
                 self.buried[i] = O.bodies[i].shape.radius
                 O.bodies[i].shape.radius *= BURIED_RADIUS_FRACTION
                 self.freeze_counts["buried"] += 1
