@@ -64,10 +64,12 @@ _PARAMS = [
        "their first possible contact, rebounding/missing particles are removed as they leave; "
        "false = particles fed from the far inlet plane, every step of the flight integrated",
        "scene"),
-    _p("freeze", bool, "-", True, "with lean: deposit particles at rest for 20 checks and 3 d_max "
+    _p("freeze", bool, "-", False, "with lean: deposit particles at rest for 20 checks and 3 d_max "
        "under the outermost particle of their column along the flow stop being integrated, and "
        "those touching only such particles drop out of the contact search, until a moving "
-       "particle comes within reach; false = every particle integrated to the end", "scene"),
+       "particle comes within reach; false = every particle integrated to the end (the default: "
+       "a 150-particle tube deposit with freezing threw a particle off at 1500 m/s, "
+       "docs/performance.md)", "scene"),
     # --- particles ---
     _p("size_dist", str, "-", "uniform", "diameter distribution between d_min and d_max: uniform, "
        "or log-normal (median sqrt(d_min*d_max), spread d_log_sigma) truncated to [d_min, d_max]",
