@@ -28,7 +28,7 @@ NOT_FACTORS = ("scene", "seed", "d_min", "d_max")
 DERIVED_FACTORS = {
     "d_mean_um": ("mean diameter (d_min+d_max)/2", "um",
                   lambda r: 0.5e6 * (r["d_min"] + r["d_max"])),
-    "d_spread": ("relative diameter spread (d_max-d_min)/(d_max+d_min)", "-",
+    "d_spread": ("diameter spread (d_max-d_min)/(d_max+d_min)", "-",
                  lambda r: (r["d_max"] - r["d_min"]) / (r["d_max"] + r["d_min"])),
 }
 SCENE_STYLE = {"tube": ("tab:blue", "o"), "plate": ("tab:orange", "s")}
@@ -241,6 +241,21 @@ QUANTITY_LABEL = {"porosity": "porosity (-)", "fd_pore_contour": "pore-contour d
                   "fd_surface_profile": "surface-profile dimension (-)"}
 
 
+def panel_series(groups, key, factor):
+    """What one panel of figure_against_factors plots: {scene: (factor values, values of ``key``)}
+    over the rows of that factor's sweep that have a value; a scene without any is left out (so
+    a panel whose rows all lack it shows the note, not an empty legend)."""
+    series = {}
+    for scene, rows in groups.items():
+        local = swept_factors(rows)
+        if factor not in local:
+            continue
+        rows = [r for r in sweep_of(rows, factor, local) if r.get(key) is not None]
+        if rows:
+            series[scene] = ([factor_value(r, factor) for r in rows], [r[key] for r in rows])
+    return series
+
+
 def figure_against_factors(records, keys, factors, path):
     """A panel per (quantity, factor): the quantity against the factor, a colour per scene.
 
@@ -254,14 +269,9 @@ def figure_against_factors(records, keys, factors, path):
     nrow = math.ceil(len(panels) / ncol)
     fig, axes = plt.subplots(nrow, ncol, figsize=(4.3 * ncol, 3.3 * nrow), squeeze=False)
     for ax, (key, factor) in zip(axes.flat, panels):
-        for scene, rows in groups.items():
-            local = swept_factors(rows)
-            if factor not in local:
-                continue
-            rows = [r for r in sweep_of(rows, factor, local) if r.get(key) is not None]
+        for scene, (xs, ys) in panel_series(groups, key, factor).items():
             color, marker = SCENE_STYLE.get(scene, ("tab:gray", "^"))
-            _scatter_mean(ax, [factor_value(r, factor) for r in rows], [r[key] for r in rows],
-                          color, marker, scene)
+            _scatter_mean(ax, xs, ys, color, marker, scene)
         ax.set_xlabel(factor_label(factor))
         ax.set_ylabel(QUANTITY_LABEL[key])
         ax.grid(alpha=0.3)

@@ -13,9 +13,9 @@ import pytest
 from scipy import stats
 
 import study_doubles
-from fouling import cli
+from fouling import cli, schema
 from studies import runner
-from studies.report import verdict, weighted_slope
+from studies.report import by_scene, panel_series, verdict, weighted_slope
 
 TESTS = os.path.dirname(os.path.abspath(__file__))
 
@@ -104,6 +104,17 @@ def test_report_reads_the_stand_ins_built_in_trend_signs(study):
     for dimension in ("pore-contour dimension", "surface-profile dimension"):
         row = re.search(r"<tr><td>tube</td><td>%s</td>.*?</tr>" % dimension, page).group(0)
         assert 'class="confirmed"' in row
+
+
+def test_panel_series_leaves_out_a_scene_whose_rows_have_no_value():
+    # tube rows without a surface-profile dimension (deposits too thin), plate rows with one
+    records = [dict(schema.defaults(), scene=scene, restitution=e, porosity=0.4 + e,
+                    fd_surface_profile=None if scene == "tube" else 1.2 + e)
+               for scene in ("tube", "plate") for e in (0.2, 0.5, 0.8)]
+    series = panel_series(by_scene(records), "fd_surface_profile", "restitution")
+    assert series == {"plate": ([0.2, 0.5, 0.8], [1.4, 1.7, 2.0])}
+    assert panel_series(by_scene(records[:3]), "fd_surface_profile", "restitution") == {}
+    assert sorted(panel_series(by_scene(records), "porosity", "restitution")) == ["plate", "tube"]
 
 
 def test_weighted_slope_matches_numpy_polyfit_with_scaled_covariance():
