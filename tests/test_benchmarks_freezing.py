@@ -3,9 +3,11 @@
 Two touching spheres on YADE 2023.02a, with the deposit's contact law: a non-dynamic sphere stays
 put under a contact force, but YADE still computes the contact between two non-dynamic spheres,
 and a contact erased between overlapping spheres is made again the next step; so a buried
-particle is taken out of the contact search by shrinking its radius
-(BURIED_RADIUS_FRACTION), and gets its contacts back when the radius is restored and the
-collider sorts from scratch (a body added). One YADE subprocess of a few seconds.
+particle is taken out of the contact search by shrinking its radius (BURIED_RADIUS_FRACTION).
+Once the collider has sorted with it shrunk, a radius given back stays out of the contact
+search, even with the spheres overlapping, until the collider sorts again, which nothing
+triggers while no body moves (setting its doSort alone does not either); so deposit.py's
+Deposit.resort sets doSort and calls the collider at once. One YADE subprocess of a few seconds.
 """
 
 import json
@@ -24,7 +26,8 @@ SCRIPT = r"""
 import json, sys
 from yade import *
 BURIED_RADIUS_FRACTION = %(fraction)s
-O.engines = [ForceResetter(), InsertionSortCollider([Bo1_Sphere_Aabb()], verletDist=1e-6),
+collider = InsertionSortCollider([Bo1_Sphere_Aabb()], verletDist=1e-6)
+O.engines = [ForceResetter(), collider,
              InteractionLoop([Ig2_Sphere_Sphere_ScGeom()], [Ip2_FrictMat_FrictMat_MindlinPhys()],
                              [Law2_ScGeom_MindlinPhys_Mindlin()]),
              NewtonIntegrator(damping=0.0)]
@@ -54,12 +57,21 @@ out["both_frozen_after_erase"] = force()
 O.bodies[b].shape.radius = BURIED_RADIUS_FRACTION * r
 O.step()
 out["shrunk"] = force()
-O.bodies[b].shape.radius = r
-marker = sphere((1, 1, 1), r, fixed=True)
-marker.groupMask = 0
-O.bodies.append(marker)
+collider.doSort = True  # the collider sorts while a particle is buried, forgetting the pair
+collider()
 O.step()
-out["restored"] = force()
+out["shrunk_sorted"] = force()
+O.bodies[b].shape.radius = r
+for k in range(100):
+    O.step()
+out["restored_100_steps"] = force()
+collider.doSort = True
+O.step()
+out["restored_do_sort_flag"] = force()
+collider.doSort = True  # deposit.py's Deposit.resort
+collider()
+O.step()
+out["restored_resorted"] = force()
 json.dump(out, open(sys.argv[1], "w"))
 """
 
@@ -82,7 +94,10 @@ def outcome(tmp_path_factory):
 
 @pytest.mark.parametrize("case, computed", [("frozen_and_active", True), ("both_frozen", True),
                                             ("both_frozen_after_erase", True), ("shrunk", False),
-                                            ("restored", True)])
+                                            ("shrunk_sorted", False),
+                                            ("restored_100_steps", False),
+                                            ("restored_do_sort_flag", False),
+                                            ("restored_resorted", True)])
 def test_which_contacts_yade_computes_when_spheres_are_frozen_erased_or_shrunk(outcome, case,
                                                                              computed):
     assert (outcome[case] > 0.0) is computed

@@ -69,6 +69,25 @@ FREEZE_REST_CHECKS, FREEZE_DEPTH_DMAX = 20, 3.0
 # keeps computing contacts between non-dynamic bodies, and an erased contact between
 # overlapping bodies is made again the next step: tests/test_benchmarks_freezing.py).
 BURIED_RADIUS_FRACTION = 1e-6
+# A buried particle gets its radius back before a check in which a dynamic particle could reach
+# it: within this many times the distance the speed limit of check_stable allows in one check
+# (the limit is tested only between checks, so a particle may briefly exceed it within one).
+UNBURY_TRAVEL_FACTOR = 2.0
+
+
+def smallest_gaps(centres, radii, others, other_radii):
+    """Smallest surface gap (m) of each sphere ``centres`` (n, 3), ``radii`` (n,) to the spheres
+    ``others`` (m, 3), ``other_radii`` (m,): shape (n,), negative for an overlap, inf if m = 0.
+    Rows go in blocks of about 2^20 pairs, to bound the memory."""
+    gaps = np.full(len(radii), np.inf)
+    if len(other_radii) == 0:
+        return gaps
+    block = max(1, 2 ** 20 // len(other_radii))
+    for start in range(0, len(radii), block):
+        rows = slice(start, start + block)
+        distance = np.linalg.norm(centres[rows, None, :] - others[None, :, :], axis=2)
+        gaps[rows] = np.min(distance - other_radii[None, :], axis=1) - radii[rows]
+    return gaps
 
 
 class Unstable(Exception):
@@ -126,6 +145,7 @@ class Deposit:
         self.ids = []  # sphere body ids in the domain, in insertion order
         self.frozen = set()  # body ids made non-dynamic by freeze_buried
         self.buried = {}  # frozen body id -> its true radius (m), shrunk in the scene
+        self.just_thawed = set()  # thawed after the last check: still where they were frozen
         self.rest_checks = {}  # body id -> consecutive checks it has been at rest
         self.freeze_counts = {"frozen": 0, "thawed": 0, "buried": 0, "unburied": 0,
                               "frozen_at_end": 0, "buried_at_end": 0}
@@ -153,10 +173,11 @@ class Deposit:
         else:
             self.low_s, self.target_front = -p["d_max"], 0.0
         ig2, ip2, law2 = physics.contact_functors(p, self.particle_mat, self.target_mat)
+        self.collider = InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Facet_Aabb()],
+                                              verletDist=0.2 * self.r_min)
         O.engines = [
             ForceResetter(),
-            InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Facet_Aabb()],
-                                  verletDist=0.2 * self.r_min),
+            self.collider,
             InteractionLoop(ig2, ip2, law2),
             NewtonIntegrator(damping=0.0, gravity=tuple(self.inlet.gravity)),
         ]
@@ -179,14 +200,16 @@ class Deposit:
 
     # --- feed --------------------------------------------------------------------------------
     def positions(self):
-        """Centres (n, 3), velocities (n, 3), radii (n,) of the spheres in the domain."""
+        """Centres (n, 3), velocities (n, 3), radii (n,) of the spheres in the domain; a buried
+        particle's true radius, not its shrunk one (the flight casts and overlap tests must see
+        it: measured, a particle fast-forwarded past a shrunk one landed 1.4 radii inside it)."""
         n = len(self.ids)
         pos, vel, rad = np.empty((n, 3)), np.empty((n, 3)), np.empty(n)
         for k, i in enumerate(self.ids):
             b = O.bodies[i]
             pos[k] = b.state.pos
             vel[k] = b.state.vel
-            rad[k] = b.shape.radius
+            rad[k] = self.buried.get(i, b.shape.radius)
         return pos, vel, rad
 
     def chord_hit(self, centres, radii):
@@ -424,6 +447,11 @@ class Deposit:
             return float(np.hypot(point[1], point[2])) - t["radius"]
         return float((point - np.array(t["point"])) @ np.array(t["normal"]))
 
+    def speed_limit(self):
+        """Fastest a particle may move (m/s) before check_stable calls the run unstable."""
+        return EJECT_FACTOR * self.p["inlet_speed"] + math.sqrt(
+            2.0 * self.p["gravity"] * self.inlet.far_distance)
+
     def check_stable(self, pos, rad, vel):
         if not np.all(np.isfinite(pos)):
             raise Unstable("a particle position became NaN/inf at t=%.4g s" % O.time)
@@ -431,8 +459,7 @@ class Deposit:
         # adhesive well, whose depth F_ad delta is ~1 % of the inlet energy): a particle far
         # faster than that means the integration created energy.
         fastest = float(np.sqrt(np.max(np.einsum("ij,ij->i", vel, vel)))) if len(vel) else 0.0
-        limit = EJECT_FACTOR * self.p["inlet_speed"] + math.sqrt(
-            2.0 * self.p["gravity"] * self.inlet.far_distance)
+        limit = self.speed_limit()
         if fastest > limit:
             raise Unstable("a particle reached %.3g m/s at t=%.4g s, beyond the %.3g m/s the "
                            "inlet speed and gravity allow: the integration created energy"
@@ -455,18 +482,24 @@ class Deposit:
                            % (int(inside.sum()), O.time))
 
     # --- freezing ----------------------------------------------------------------------------
+    def unbury_travel(self):
+        """Gap (m) a dynamic particle may close in the next check: UNBURY_TRAVEL_FACTOR times
+        the speed limit of check_stable times the check's duration."""
+        return UNBURY_TRAVEL_FACTOR * self.speed_limit() * self.chunk_steps * O.dt
+
     def freeze_buried(self, pos, vel, rad):
-        """Thaw what a moving particle reaches, then freeze and bury resting deep particles.
+        """Thaw what a moving particle touches, then freeze and bury resting deep particles.
 
         Impacts come along the flow, so a particle deep in its column is mostly reached only
         through the particles above it. Resting and deep, it is frozen (non-dynamic, at rest);
-        frozen and touching only frozen particles or the target, it is buried (radius shrunk,
-        so its contacts vanish and cost nothing). A frozen particle touched by a moving one is
-        thawed, and the buried particles within contact reach of a thawed or moving particle
-        get their radius back (the collider then makes their contacts again; each starts with
+        frozen, touching only frozen particles or the target, and farther than a check's travel
+        (unbury_travel) from every dynamic particle, it is buried (radius shrunk, so its
+        contacts vanish and cost nothing). A frozen particle touched by a moving one is thawed;
+        unbury_reachable gives a buried one its radius back before any check that could bring
+        a dynamic particle to it (the collider then makes its contacts again; each starts with
         no tangential force: in a resting deposit that force holds only the particles' weight,
         ~1e-5 of the adhesive pull-off force). ``pos``, ``vel``, ``rad``: (n, 3), (n, 3), (n,)
-        arrays in ``self.ids`` order (m, m/s, m; buried particles at their shrunk radius).
+        arrays in ``self.ids`` order (m, m/s, m; true radii, as positions gives them).
         """
         moving = np.einsum("ij,ij->i", vel, vel) > (MOVING_FRACTION * self.inlet.speed) ** 2
         thaw = set()
@@ -475,12 +508,9 @@ class Deposit:
                 other = contact.id2 if contact.id1 == self.ids[k] else contact.id1
                 if contact.isReal and other in self.frozen and other not in self.buried:
                     thaw.add(other)
-        index = {i: k for k, i in enumerate(self.ids)}
         for i in thaw:
             self.set_frozen(i, False)
-        reach = [index[i] for i in thaw] + list(np.flatnonzero(moving))
-        if self.buried and reach:
-            self.unbury_near(pos[reach], rad[reach], pos, index)
+        self.just_thawed = thaw
         for k, i in enumerate(self.ids):
             self.rest_checks[i] = 0 if moving[k] else self.rest_checks.get(i, 0) + 1
         candidates = [k for k, i in enumerate(self.ids) if i not in self.frozen
@@ -496,31 +526,66 @@ class Deposit:
                                                        column[candidates, 1]]
             for k in np.asarray(candidates)[deep]:
                 self.set_frozen(self.ids[k], True)
+        index = {i: k for k, i in enumerate(self.ids)}
         spheres = set(self.ids)
         # update_domain removes a particle outside the domain once it touches nothing, which a
         # buried one does not: a particle resting past the domain's planes stays unburied
         outside = self.outside(pos)
+        ready = []
         for i in self.frozen.difference(self.buried):
             others = [c.id2 if c.id1 == i else c.id1 for c in O.bodies[i].intrs() if c.isReal]
             # a particle with no contact yet (just given its radius back) waits for them
             if others and not outside[index[i]] and \
                     all(j in self.frozen or j not in spheres for j in others):
-                self.buried[i] = O.bodies[i].shape.radius
-                O.bodies[i].shape.radius *= BURIED_RADIUS_FRACTION
-                self.freeze_counts["buried"] += 1
+                ready.append(index[i])
+        if not ready:
+            return
+        dynamic = [k for k, i in enumerate(self.ids) if i not in self.frozen]
+        gaps = smallest_gaps(pos[ready], rad[ready], pos[dynamic], rad[dynamic])
+        for k in np.asarray(ready)[gaps >= self.unbury_travel()]:
+            i = self.ids[k]
+            self.buried[i] = O.bodies[i].shape.radius
+            O.bodies[i].shape.radius *= BURIED_RADIUS_FRACTION
+            self.freeze_counts["buried"] += 1
 
-    def unbury_near(self, centres, radii, pos, index):
-        """Give back their radius to the buried particles within contact reach (1.1 x the sum
-        of the radii: a check's travel) of any of the spheres ``centres`` (n, 3), ``radii`` (n,);
-        ``pos`` holds every centre, ``index`` maps body id -> row of ``pos``."""
+    def unbury_reachable(self, pos, rad):
+        """Before a check: give their radius back to the buried particles that a dynamic
+        particle could reach during it (gap below unbury_travel), and make the collider see
+        them at once (resort). ``pos`` (n, 3), ``rad`` (n,): every centre and true radius in
+        ``self.ids`` order (m).
+
+        Raises Unstable if one already overlaps a dynamic particle other than a neighbour
+        thawed after the last check (which has not moved since both were frozen, resting in
+        contact): nothing may reach a buried particle unseen (it has no contacts, so a particle
+        inside it feels nothing until its radius comes back, and then a force that can throw
+        both off: measured, 1500 m/s from 1.4 radii of overlap).
+        """
+        index = {i: k for k, i in enumerate(self.ids)}
         ids = list(self.buried)
-        true_radii = np.array([self.buried[i] for i in ids])
-        at = pos[[index[i] for i in ids]]
-        gap = np.linalg.norm(at[:, None, :] - centres[None, :, :], axis=2) - \
-            1.1 * (true_radii[:, None] + radii[None, :])
-        for k in np.flatnonzero(np.any(gap < 0.0, axis=1)):
+        at = [index[i] for i in ids]
+        dynamic = [k for k, i in enumerate(self.ids) if i not in self.frozen]
+        gaps = smallest_gaps(pos[at], rad[at], pos[dynamic], rad[dynamic])
+        near = np.flatnonzero(gaps < self.unbury_travel())
+        moved = [k for k in dynamic if self.ids[k] not in self.just_thawed]
+        inside = smallest_gaps(pos[at], rad[at], pos[moved], rad[moved])
+        if inside.size and inside.min() < 0.0:
+            k = int(np.argmin(inside))
+            raise Unstable("buried particle %d overlaps a moving one by %.3g of its radius at "
+                           "t=%.4g s: a particle reached it unseen"
+                           % (ids[k], -inside[k] / rad[at[k]], O.time))
+        for k in near:
             O.bodies[ids[k]].shape.radius = self.buried.pop(ids[k])
             self.freeze_counts["unburied"] += 1
+        if len(near):
+            self.resort()
+
+    def resort(self):
+        """Make the collider sort from scratch now. It runs only when a body has moved beyond
+        its Verlet distance or the body count changed, so without this a radius given back
+        stays out of the contact search, possibly for many checks in a resting deposit
+        (tests/test_benchmarks_freezing.py)."""
+        self.collider.doSort = True
+        self.collider()
 
     def set_frozen(self, body_id, frozen):
         """Freeze (non-dynamic, at rest) or thaw a body (dynamic again, its radius back)."""
@@ -537,23 +602,15 @@ class Deposit:
         self.freeze_counts["frozen" if frozen else "thawed"] += 1
 
     def thaw_all(self):
-        """Thaw every frozen particle and run one step in which the collider makes the contacts
-        of the buried ones again (the contact statistics count them).
-
-        Within a run the collider finds a grown sphere's contacts at its next pass, which the
-        moving particle that caused the unburying soon triggers; in a deposit at rest it may not
-        pass for long. A body added (far upstream, in no group, so it meets nothing) makes it
-        sort from scratch in the next step."""
+        """Thaw every frozen particle, give the buried ones their radius back, and run one step
+        in which the collider, made to sort (resort), makes their contacts again (the contact
+        statistics count them)."""
         self.freeze_counts["frozen_at_end"] = len(self.frozen)
         self.freeze_counts["buried_at_end"] = len(self.buried)
         for i in list(self.frozen):
             self.set_frozen(i, False)
-        far = self.inlet.centre - 10.0 * self.inlet.far_distance * self.inlet.flow
-        marker = utils.sphere(tuple(far), self.r_min, material=self.particle_mat, fixed=True)
-        marker.groupMask = 0
-        marker_id = O.bodies.append(marker)
+        self.resort()
         O.step()
-        O.bodies.erase(marker_id)
 
     # --- contacts ----------------------------------------------------------------------------
     def contact_statistics(self):
@@ -591,6 +648,9 @@ class Deposit:
         kinetic = self.translational_energy(vel)
         while stop is None:
             self.feed(pos, rad, quiet=kinetic < FEED_KE_FRACTION * self.ke_in)
+            if self.buried:  # the particles just fed or fast-forwarded included
+                now, _, now_rad = self.positions()
+                self.unbury_reachable(now, now_rad)
             fresh = [i for i in self.ids if O.iter - self.born[i] < physics.FRESH_CHECKS * self.chunk_steps]
             physics.run_check(p, self.chunk_steps, fresh)
             pos, vel, rad = self.positions()
@@ -711,4 +771,5 @@ def main():
     sys.exit(0 if stop == "rest" else EXIT_INCOMPLETE)
 
 
-main()
+if __name__ == "__main__":  # yade -x and yade-batch; tests import the module
+    main()
