@@ -2,7 +2,7 @@
 
 Usage (from the repository root, with the project's venv)::
 
-    .venv/bin/python benchmarks/fractal_accuracy.py [--quick] [--no-porespy] [--ablation]
+    .venv/bin/python benchmarks/fractal_accuracy.py [--quick] [--no-porespy] [--ablation] [--steiner]
 
 Every exact set of validation/fractals.py is drawn at 4096 px (1024 px with ``--quick``), on the
 pixel grid and off it (shifted by fractions of a pixel, rotated, scaled), and measured three ways
@@ -33,7 +33,10 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
-from analysis.boxcount import box_count_dimension  # noqa: E402
+from scipy import optimize, stats  # noqa: E402
+
+from analysis.boxcount import (PIXEL_OFFSET_MAX, box_count_dimension,  # noqa: E402
+                               fit_dilation_law, fit_range_mask)
 from analysis.contours import contour_dimension, draw_contours, find_contours  # noqa: E402
 from analysis.profile import profile_dimension  # noqa: E402
 from validation import fractals as F  # noqa: E402
@@ -346,16 +349,176 @@ def ablation(n):
         print("| %s | %+.4f | %+.4f | %+.4f |" % (name, *d))
 
 
+# Session 3 tried the Steiner-type terms of a bounded set's dilation (docs/fractal-dimension.md,
+# "The extent and outline terms: tried, not adopted"): A(t) = N s^2 = C t^(2 - D) + b1 t + b2 t^2,
+# t = s + delta, b1 from straight outline, b2 from the extent, corners and curve ends. The rule
+# fixed before any row was fitted: backward elimination from both terms, a term dropped when its
+# coefficient sits on its bound 0 or its partial F-test has p >= STEINER_ALPHA.
+STEINER_ALPHA = 0.01
+
+
+def steiner_fit(sizes, counts, terms, max_offset_px=PIXEL_OFFSET_MAX):
+    """Least squares of ln(N s^2) against ln(C t^(2 - D) + b1 t + b2 t^2), t = s + delta.
+
+    ``terms`` is a subset of ("b1", "b2") (the others are 0); C > 0, b1, b2 >= 0,
+    |delta| <= ``max_offset_px`` (and s + delta > s_min / 2). Started from a few deltas, D and
+    term fractions (the fit is not convex); the best is kept.
+
+    Returns
+    -------
+    dimension, delta, sse, (c, b1, b2) : float, float, float, tuple
+        c, b1, b2 in units of the geometric-mean area at the geometric-mean size.
+    """
+    s = np.asarray(sizes, float)
+    y = np.log(np.asarray(counts, float) * s ** 2)
+    s_ref, y_ref = math.exp(np.mean(np.log(s))), float(np.mean(y))
+    k = len(terms)
+    lo = -min(max_offset_px, 0.5 * s.min())
+
+    def coefficients(p):
+        extra = dict(zip(terms, p[3:]))
+        return math.exp(p[2]), extra.get("b1", 0.0), extra.get("b2", 0.0)
+
+    def residual(p):
+        c, b1, b2 = coefficients(p)
+        u = (s + p[1]) / s_ref
+        return y - y_ref - np.log(c * u ** (2.0 - p[0]) + b1 * u + b2 * u * u)
+
+    d0, _, _, delta0 = fit_dilation_law(s, counts, np.ones(len(s), bool), max_offset_px)
+    best = None
+    for delta in sorted({delta0, lo, 0.5 * lo, 0.0, 0.5 * max_offset_px, max_offset_px}):
+        for frac in ((0.0,) if not k else (0.01, 0.1, 0.3)):
+            for dim in (d0, d0 + 0.03):
+                p0 = [dim, min(max(delta, 0.99 * lo), 0.99 * max_offset_px),
+                      math.log(1.0 - frac)] + [frac / max(k, 1)] * k
+                fit = optimize.least_squares(
+                    residual, p0, bounds=([0.0, lo, -50.0] + [0.0] * k,
+                                          [2.5, max_offset_px, 50.0] + [np.inf] * k),
+                    xtol=1e-14, ftol=1e-14, gtol=1e-14)
+                sse = float(fit.fun @ fit.fun)
+                if best is None or sse < best[0]:
+                    best = (sse, fit.x)
+    sse, p = best
+    return float(p[0]), float(p[1]), sse, coefficients(p)
+
+
+def steiner_select(sizes, counts):
+    """Rule fixed in advance: backward elimination from ("b1", "b2"); a term goes when it sits on
+    its bound or its partial F-test has p >= STEINER_ALPHA. Returns (terms, steiner_fit(...))."""
+    n, terms, fits = len(sizes), ("b1", "b2"), {}
+
+    def fit(t):
+        if t not in fits:
+            fits[t] = steiner_fit(sizes, counts, t)
+        return fits[t]
+
+    while terms:
+        full = fit(terms)
+        coef = dict(zip(("b1", "b2"), full[3][1:]))
+        on_bound = [t for t in terms if coef[t] <= 1e-12]
+        if on_bound:
+            terms = tuple(t for t in terms if t != on_bound[0])
+            continue
+        dof = n - 3 - len(terms)
+        p = {t: float(stats.f.sf((fit(tuple(u for u in terms if u != t))[2] - full[2])
+                                 / (full[2] / dof), 1, dof)) for t in terms}
+        worst = max(p, key=p.get)
+        if p[worst] < STEINER_ALPHA:
+            break
+        terms = tuple(t for t in terms if t != worst)
+    return terms, fit(terms)
+
+
+def steiner_aicc(sizes, counts):
+    """The subset of ("b1", "b2") with the least AICc (a term on its bound 0 is no term)."""
+    n, best = len(sizes), None
+    for terms in ((), ("b2",), ("b1",), ("b1", "b2")):
+        fit = steiner_fit(sizes, counts, terms)
+        if any(c <= 1e-12 for t, c in zip(("b1", "b2"), fit[3][1:]) if t in terms):
+            continue
+        k = 3 + len(terms)
+        aicc = n * math.log(fit[2] / n) + 2 * k + 2 * k * (k + 1) / (n - k - 1)
+        if best is None or aicc < best[0]:
+            best = (aicc, terms, fit)
+    return best[1], best[2]
+
+
+def carpet_exact_area(side_px, levels, t):
+    """|C (+) B_t| of a Sierpinski carpet of side ``side_px`` (``levels`` levels of holes):
+    (L + t)^2 less (a - t)^2 for each hole of side a > t, 8^(j - 1) holes of side L 3^-j."""
+    holes = [(8 ** (j - 1), side_px / 3.0 ** j) for j in range(1, levels + 1)]
+    return (side_px + t) ** 2 - sum(m * (a - t) ** 2 for m, a in holes if a > t)
+
+
+def steiner(n):
+    """D - exact under the Steiner-type law (module comment above) and the current law, on every
+    benchmark set; and the law on the carpet's exact count, with and without its log-periodic
+    factor. Prints markdown tables; writes nothing."""
+    sets = exact_sets(n)
+    print("| set | current law, to extent/32 | rule, to extent/32 | rule, to extent/16 | "
+          "rule, to extent/8 | AICc, to extent/32 | b2 always, to extent/32 | b1 and b2 always, "
+          "to extent/32 |")
+    print("|---|---|---|---|---|---|---|---|")
+    for name, exact, kind, image in sets:
+        if kind == "contour":
+            fit = contour_dimension(image, n_offsets=0)
+            image = draw_contours(image.shape, find_contours(image), inside=image)
+        else:
+            fit = box_count_dimension(image, window="frame" if kind == "frame" else "object",
+                                      n_offsets=0)
+        # the extent box_count_dimension used (the drawn contour for contour rows)
+        rows, cols = np.flatnonzero(image.any(axis=1)), np.flatnonzero(image.any(axis=0))
+        extent = (min(image.shape) if kind == "frame" else
+                  max(rows[-1] - rows[0] + 1, cols[-1] - cols[0] + 1))
+
+        def fitted(stop):
+            mask = fit_range_mask(fit.sizes, extent, fit_stop=stop)
+            return fit.sizes[mask].astype(float), fit.counts[mask]
+
+        cells = ["%+.4f" % (fit.dimension - exact)]
+        for choose, stop in ((steiner_select, 32), (steiner_select, 16), (steiner_select, 8),
+                             (steiner_aicc, 32)):
+            terms, law = choose(*fitted(stop))
+            cells.append("%+.4f (%s)" % (law[0] - exact, ", ".join(terms) or "none"))
+        for terms in (("b2",), ("b1", "b2")):
+            cells.append("%+.4f" % (steiner_fit(*fitted(32), terms)[0] - exact))
+        print("| %s | %s |" % (name, " | ".join(cells)), flush=True)
+    # the 2187-px grid carpet's count is exactly the law in t = s - 1 but for the factor
+    # A = u^-D (u^2 + 0.4 u - 1/7), which moves by 0.3 % with u (hole above s over s)
+    side, levels = 3 ** 7, 7
+    s = np.array([4, 6, 8, 12, 16, 24, 32, 48, 64], float)
+    t = s - 1.0
+    exact_area = np.array([carpet_exact_area(side, levels, x) for x in t])
+    u = np.array([min(side / 3.0 ** j for j in range(1, levels + 1) if side / 3.0 ** j > x) / x
+                  for x in t])
+    factor = u ** -F.DIM_CARPET * (u * u + 0.4 * u - 1.0 / 7.0)
+    smooth = np.mean(factor) * side ** F.DIM_CARPET * t ** (2 - F.DIM_CARPET) \
+        + 1.6 * side * t + 8.0 / 7.0 * t * t
+    print("\nexact count of the 2187-px carpet, t = s - 1, s = 4-64 px: A from %.5f to %.5f"
+          % (factor.min(), factor.max()))
+    print("| law | D - exact, exact count | D - exact, A held at its mean |")
+    print("|---|---|---|")
+    for terms in ((), ("b2",), ("b1",), ("b1", "b2")):
+        d = [steiner_fit(s, area / s ** 2, terms)[0] - F.DIM_CARPET
+             for area in (exact_area, smooth)]
+        print("| %s | %+.6f | %+.6f |" % (", ".join(("C t^(2-D)",) + terms), *d))
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="1024-px sets, 4096-sample profiles")
     ap.add_argument("--no-porespy", action="store_true", help="skip the porespy comparison")
     ap.add_argument("--ablation", action="store_true",
                     help="only print what each session-2 change did to the session-1 misses")
+    ap.add_argument("--steiner", action="store_true",
+                    help="only print D - exact with the outline and extent terms (not adopted)")
     args = ap.parse_args(argv)
     n = 1024 if args.quick else 4096
     if args.ablation:
         ablation(n)
+        return 0
+    if args.steiner:
+        steiner(n)
         return 0
     sets = exact_sets(n)
     # the naive count and porespy see the image we count: the drawn contour for contour rows
