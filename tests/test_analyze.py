@@ -10,7 +10,7 @@ import pytest
 
 from analysis import analyze
 from analysis.analyze import analyze_run, plane_positions
-from analysis.boxcount import FractalFit, default_sizes, fit_power_law
+from analysis.boxcount import FractalFit, default_sizes, fit_dilation_law, fit_power_law
 from analysis.contours import contour_dimension
 from analysis.packing import Packing, ballistic_deposit, write_csv
 from fouling.cli import main
@@ -265,6 +265,28 @@ def test_planes_side_by_side_count_as_the_sum_of_the_planes():
     assert pooled.dimension == contour_dimension(
         analyze.side_by_side([m[0] for m in masks], 13), region=analyze.side_by_side(
             [m[1] for m in masks], 13), sizes=sizes[sizes >= 3]).dimension
+
+
+
+def test_pooled_contour_counts_are_fitted_by_the_box_count_law():
+    # disks' pore contours (D = 1) on two planes of different sizes, pooled and fitted
+    masks = [_rings((300, 360), [(90, 100), (200, 250)], [40.5, 70.0]),
+             _rings((280, 260), [(140, 130)], [95.0])]
+    sizes = np.array([2, 3, 4, 6, 8, 12, 16, 24, 32, 48])
+    fit_mask = (sizes >= 4) & (sizes <= 32)
+    pooled = analyze.pooled_contour_fit(masks, sizes, fit_mask)
+    # the pooled counts fitted by box counting's own law (N s^2 = C (s + delta)^(2 - D)): the
+    # same function on the same numbers, so equal to rounding
+    dim, ci, r2, delta = fit_dilation_law(pooled.sizes, pooled.counts, pooled.fit_mask)
+    assert pooled.dimension == pytest.approx(dim, rel=1e-12)
+    assert pooled.pixel_offset == pytest.approx(delta, abs=1e-12)
+    np.testing.assert_allclose(pooled.ci95, ci, rtol=1e-12)
+    assert pooled.r2 == pytest.approx(r2, rel=1e-12)
+    # ... which a plain power law would not reproduce (measured: 1.0108 against 1.0041), so the
+    # check above tells the two laws apart
+    assert abs(fit_power_law(pooled.sizes, pooled.counts, pooled.fit_mask)[0] - dim) > 2e-3
+    # disks of 40-95 px radius over 4-32 px boxes: measured +0.011 (few octaves, small disks)
+    assert abs(pooled.dimension - 1.0) <= 0.02
 
 
 def test_side_by_side_pads_and_separates():
