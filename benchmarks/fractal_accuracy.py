@@ -355,6 +355,8 @@ def ablation(n):
 # fixed before any row was fitted: backward elimination from both terms, a term dropped when its
 # coefficient sits on its bound 0 or its partial F-test has p >= STEINER_ALPHA.
 STEINER_ALPHA = 0.01
+# Five parameters, and the AICc of the full law needs n - 6 > 0: fewer fitted sizes are not tried.
+STEINER_MIN_SIZES = 7
 
 
 def steiner_fit(sizes, counts, terms, max_offset_px=PIXEL_OFFSET_MAX):
@@ -478,10 +480,14 @@ def steiner(n):
         cells = ["%+.4f" % (fit.dimension - exact)]
         for choose, stop in ((steiner_select, 32), (steiner_select, 16), (steiner_select, 8),
                              (steiner_aicc, 32)):
+            if len(fitted(stop)[0]) < STEINER_MIN_SIZES:
+                cells.append("- (%d sizes)" % len(fitted(stop)[0]))
+                continue
             terms, law = choose(*fitted(stop))
             cells.append("%+.4f (%s)" % (law[0] - exact, ", ".join(terms) or "none"))
         for terms in (("b2",), ("b1", "b2")):
-            cells.append("%+.4f" % (steiner_fit(*fitted(32), terms)[0] - exact))
+            cells.append("%+.4f" % (steiner_fit(*fitted(32), terms)[0] - exact)
+                         if len(fitted(32)[0]) >= STEINER_MIN_SIZES else "-")
         print("| %s | %s |" % (name, " | ".join(cells)), flush=True)
     # the 2187-px grid carpet's count is exactly the law in t = s - 1 but for the factor
     # A = u^-D (u^2 + 0.4 u - 1/7), which moves by 0.3 % with u (hole above s over s)
