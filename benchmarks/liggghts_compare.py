@@ -1,10 +1,10 @@
 """Benchmark: time-to-deposit of the lean YADE scene against a straightforward LIGGGHTS 3.8 run.
 
 The same scene and parameters (benchmarks/liggghts/deck.py writes the LIGGGHTS deck from the
-schema), one after the other on one core, for each seed: LIGGGHTS inserting particles at the
-inlet plane far upstream (again while fewer than n are in the domain) and integrating every
-step until n are at rest (the same kinetic-energy rule), then YADE's lean deposit of n
-particles, stopped at a multiple of LIGGGHTS' CPU time if it has not come to rest by then. The default scene is the one both codes model the same way (``EQUAL_PHYSICS``): a
+schema), one after the other on one core, for each seed: LIGGGHTS inserting n particles at the
+inlet plane far upstream and integrating every step until those that stay are at rest (the
+same kinetic-energy rule), then YADE's lean deposit of n particles (YADE feeds until n are
+present), stopped at a multiple of LIGGGHTS' CPU time if it has not come to rest by then. The default scene is the one both codes model the same way (``EQUAL_PHYSICS``): a
 horizontal plate under a flow along gravity, no adhesion, no twisting resistance, restitution
 0.3 (the lowest LIGGGHTS' hertz dashpot reaches with the model's damping is 0.214). The table
 gives wall and CPU time, steps and steps per CPU second of each, then the deposit statistics of
@@ -48,7 +48,6 @@ EQUAL_PHYSICS = {"scene": "plate", "surface_energy": 0.0, "twisting_resistance":
                  "restitution": 0.3, "inlet_speed": 0.1}
 
 STOP_LINE = re.compile(r"^STOP time (\S+) atoms (\d+) ke (\S+) bound (\S+)", re.M)
-REFEED_LINE = re.compile(r"^REFEED time \S+ atoms \d+ need (\d+)", re.M)
 STEP_LINE = re.compile(r"^\s*(\d+)\s+\S+\s+\d+\s+\S+\s*$", re.M)
 LOOP_LINE = re.compile(r"^Loop time of (\S+) on")
 
@@ -98,17 +97,15 @@ def liggghts_record(params, work_dir):
                                                               os.path.join(work_dir, "run.log")))
     sim_time, atoms, ke, bound = float(stop[1]), int(stop[2]), float(stop[3]), float(stop[4])
     steps = max(int(m) for m in STEP_LINE.findall(text))
-    refed = [int(m) for m in REFEED_LINE.findall(text)]
     loop_s = sum(float(m[1]) for m in map(LOOP_LINE.match, text.splitlines()) if m)
     run_dir = os.path.join(work_dir, "packing")
     p = schema.resolve(params)
     deposited = packing_run_dir(os.path.join(work_dir, "post", "deposit.dump"),
                                 target_description(p, values), run_dir)
-    at_rest = ke <= bound and atoms >= p["n_particles"]
-    record = {"stop_reason": "rest" if at_rest else "sim_time_limit", "wall_time_s": wall,
+    record = {"stop_reason": "rest" if ke <= bound else "sim_time_limit", "wall_time_s": wall,
               "cpu_time_s": cpu, "loop_time_s": loop_s, "sim_time_s": sim_time, "steps": steps,
-              "dt_s": values["dt_s"], "fed": p["n_particles"] + sum(refed),
-              "refeeds": len(refed), "deposited": deposited,
+              "dt_s": values["dt_s"], "fed": p["n_particles"], "atoms_at_stop": atoms,
+              "deposited": deposited,
               "kinetic_energy_over_rest_bound": ke / bound,
               "steps_per_cpu_s": steps / cpu,
               "cpu_s_per_deposited": cpu / deposited if deposited else None,

@@ -147,8 +147,7 @@ def test_the_equal_physics_plate_deck_has_the_models_contact_and_feed(tmp_path):
             "limitForce on tangential_damping off")
     assert "fix target all mesh/surface file plate.stl type 2" in lines
     assert (tmp_path / "plate.stl").is_file() and not (tmp_path / "tube.stl").exists()
-    # fed again while fewer than n_particles are in the domain, as YADE's feed
-    assert 'if "$(atoms) < 100" then "jump SELF refeed"' in lines
+    assert "fix ins nve_group insert/stream" in text and "nparticles 100 " in text
     e_l = deck.liggghts_restitution(schema.resolve(EQUAL_PHYSICS))
     assert "coefficientRestitution peratomtypepair 2 %.17g" % e_l in text
 

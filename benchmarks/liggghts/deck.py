@@ -3,8 +3,7 @@
 The scene is the one ``fouling deposit --set lean=false`` runs in YADE, from the same schema
 parameters: the whole facet tube (an ASCII STL of the same number of segments) or the plate,
 particles of the same material and size range fed at the feed rate from an inlet plane at the
-same distance upstream with the inlet velocity (fed again while fewer than n_particles are in
-the domain), Hertz contacts with the model's normal dashpot, Coulomb friction, the rolling
+same distance upstream with the inlet velocity, Hertz contacts with the model's normal dashpot, Coulomb friction, the rolling
 moment's cap, and the same fixed time step. What LIGGGHTS cannot do the same way is in
 benchmarks/liggghts/README.md; what it cannot express at all (a restitution below what its
 dashpot reaches, twisting resistance) is refused. Needs numpy and scipy (the model's damping
@@ -35,7 +34,7 @@ SIZE_CLASSES = 8
 SAG_FRACTION = 0.02
 # Largest-particle diameters of slab the inserter fills each time it runs.
 INSERT_SLAB_DMAX = 3.0
-# Steps between checks of the stop rule (removal of particles below the domain, refeed, rest).
+# Steps between checks of the stop rule (removal of particles below the domain, rest test).
 CHECK_STEPS = 2000
 # LIGGGHTS' hertz dashpot is 2 sqrt(5/6) beta_L sqrt(m* S_n), S_n the tangent stiffness
 # 1.5 kn sqrt(delta); the model's is 2 beta sqrt(m* kn sqrt(delta)) (secant): the same
@@ -43,8 +42,6 @@ CHECK_STEPS = 2000
 LIGGGHTS_BETA_PER_MODEL_BETA = 1.0 / math.sqrt(1.5 * 5.0 / 6.0)
 # LIGGGHTS 3.8 refuses a coefficientRestitution outside (0.05, 1].
 LIGGGHTS_LOWEST_RESTITUTION = 0.05
-# Random seeds kept for the inserters made while the domain holds fewer than n_particles.
-REFEED_SEEDS = 100
 
 
 def tube_segments(radius_m, r_min_m):
@@ -244,8 +241,7 @@ def wall_line(p, d, mesh):
 def deck_text(p, d):
     """The LIGGGHTS input deck (text) for parameters ``p`` and derived values ``d``."""
     n_sizes = len(d["size_class_diameters_m"])
-    seeds = primes_from(15485863 + 1000 * p["seed"], n_sizes + 2 + REFEED_SEEDS)
-    insert_seed, refeed_seeds = seeds[n_sizes + 1], seeds[n_sizes + 2:]
+    seeds = primes_from(15485863 + 1000 * p["seed"], n_sizes + 2)
     templates = []
     for i, diameter in enumerate(d["size_class_diameters_m"], 1):
         templates.append("fix pts%d all particletemplate/sphere %d atom_type 1 density constant "
@@ -253,16 +249,6 @@ def deck_text(p, d):
                          % (i, seeds[i - 1], p["density"], 0.5 * diameter))
     weights = " ".join("pts%d %.17g" % (i, 1.0 / n_sizes) for i in range(1, n_sizes + 1))
     target = "tube" if p["scene"] == "tube" else "plate"
-    n, rate = p["n_particles"], p["feed_rate"]
-    # the inserter fills a slab INSERT_SLAB_DMAX d_max deep each time it runs: a batch of m
-    # particles is all in once m / rate and one more slab have passed
-    slab_s = 2.0 * INSERT_SLAB_DMAX * p["d_max"] / p["inlet_speed"]
-
-    def inserter(seed, count):
-        return ("fix ins nve_group insert/stream seed %s distributiontemplate pdd nparticles %s "
-                "particlerate %.17g overlapcheck yes all_in no "
-                "vel constant 0.0 0.0 %.17g insertion_face face extrude_length %.17g"
-                % (seed, count, rate, -p["inlet_speed"], INSERT_SLAB_DMAX * p["d_max"]))
     lines = contact_lines(p, d, "Straightforward LIGGGHTS run of the %s scene" % target,
                           d["box_m"])
     lines += [
@@ -272,9 +258,13 @@ def deck_text(p, d):
         "fix face all mesh/surface/planar file face.stl type 1",
     ] + templates + [
         "fix pdd all particledistribution/discrete/numberbased %d %d %s"
-        % (seeds[n_sizes], n_sizes, weights),
+        % (seeds[-2], n_sizes, weights),
         "group nve_group region domain",
-        inserter(insert_seed, n),
+        "fix ins nve_group insert/stream seed %d distributiontemplate pdd nparticles %d "
+        "particlerate %.17g overlapcheck yes all_in no "
+        "vel constant 0.0 0.0 %.17g insertion_face face extrude_length %.17g"
+        % (seeds[-1], p["n_particles"], p["feed_rate"], -p["inlet_speed"],
+           INSERT_SLAB_DMAX * p["d_max"]),
         "fix integr nve_group nve/sphere",
         "# particles past the plane YADE's domain ends at have missed the %s" % target,
         "region below block INF INF INF INF INF %.17g units box" % d["delete_below_z_m"],
@@ -282,8 +272,6 @@ def deck_text(p, d):
         "compute ket all reduce sum c_kea",
         "variable ke equal c_ket",
         "variable bound equal %.17g*atoms" % (p["rest_ke_fraction"] * d["ke_in_J"]),
-        "variable seeds index %s" % " ".join(str(q) for q in refeed_seeds),
-        "variable feed_end equal %.17g" % (n / rate + slab_s),
         "thermo_style custom step time atoms c_ket",
         "thermo %d" % (10 * CHECK_STEPS),
         "thermo_modify lost ignore norm no",
@@ -292,19 +280,12 @@ def deck_text(p, d):
         "run %d post no" % CHECK_STEPS,
         "delete_atoms region below",
         "if \"$(time) > %.17g\" then \"jump SELF done\"" % p["max_sim_time"],
-        "if \"$(time) < ${feed_end}\" then \"jump SELF loop\"",
-        # as YADE's feed: while fewer than n_particles are in the domain, feed the difference
-        "if \"$(atoms) < %d\" then \"jump SELF refeed\"" % n,
+        # the inserter fills a slab INSERT_SLAB_DMAX d_max deep each time it runs: all are in
+        # once the feed time and one more slab have passed
+        "if \"$(time) < %.17g\" then \"jump SELF loop\""
+        % (p["n_particles"] / p["feed_rate"] + 2.0 * INSERT_SLAB_DMAX * p["d_max"]
+           / p["inlet_speed"]),
         "if \"$(c_ket) > $(v_bound)\" then \"jump SELF loop\"",
-        "jump SELF done",
-        "label refeed",
-        "next seeds",
-        "unfix ins",
-        "variable need equal %d-atoms" % n,
-        inserter("${seeds}", "${need}"),
-        "variable feed_end equal $(time+v_need/%.17g+%.17g)" % (rate, slab_s),
-        "print \"REFEED time $(time) atoms $(atoms) need ${need}\"",
-        "jump SELF loop",
         "label done",
         "print \"STOP time $(time) atoms $(atoms) ke $(c_ket) bound $(v_bound)\"",
         "write_dump all custom post/deposit.dump id type x y z vx vy vz radius",
