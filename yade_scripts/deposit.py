@@ -199,13 +199,15 @@ class Deposit:
         return reach + thickness + 10.0 * p["d_max"]
 
     # --- feed --------------------------------------------------------------------------------
-    def positions(self):
-        """Centres (n, 3), velocities (n, 3), radii (n,) of the spheres in the domain; a buried
-        particle's true radius, not its shrunk one (the flight casts and overlap tests must see
-        it: measured, a particle fast-forwarded past a shrunk one landed 1.4 radii inside it)."""
-        n = len(self.ids)
+    def positions(self, start=0):
+        """Centres (n, 3), velocities (n, 3), radii (n,) of the spheres in the domain (of
+        ``self.ids[start:]``); a buried particle's true radius, not its shrunk one (the flight
+        casts and overlap tests must see it: measured, a particle fast-forwarded past a shrunk
+        one landed 1.4 radii inside it)."""
+        ids = self.ids[start:]
+        n = len(ids)
         pos, vel, rad = np.empty((n, 3)), np.empty((n, 3)), np.empty(n)
-        for k, i in enumerate(self.ids):
+        for k, i in enumerate(ids):
             b = O.bodies[i]
             pos[k] = b.state.pos
             vel[k] = b.state.vel
@@ -648,9 +650,9 @@ class Deposit:
         kinetic = self.translational_energy(vel)
         while stop is None:
             self.feed(pos, rad, quiet=kinetic < FEED_KE_FRACTION * self.ke_in)
-            if self.buried:  # the particles just fed or fast-forwarded included
-                now, _, now_rad = self.positions()
-                self.unbury_reachable(now, now_rad)
+            if self.buried:  # pos, rad: the state since the last check, and the particles fed
+                fed, _, fed_rad = self.positions(start=len(rad))
+                self.unbury_reachable(np.vstack([pos, fed]), np.append(rad, fed_rad))
             fresh = [i for i in self.ids if O.iter - self.born[i] < physics.FRESH_CHECKS * self.chunk_steps]
             physics.run_check(p, self.chunk_steps, fresh)
             pos, vel, rad = self.positions()
