@@ -1,15 +1,25 @@
 """Benchmark: the lean scene (lean=true) against the straightforward one (lean=false).
 
-The same small tube deposits (same seeds; stiffness_scale 0.01 by default, so they fit a few
-minutes) are run both ways, one after the other on one core; the table gives wall time, time per deposited
-particle, throughput, and the deposit statistics (porosity, coordination number, pore-contour and
-surface-profile dimension) of each, with the lean scene's difference from the straightforward
-scene as mean and seed-to-seed spread. A straightforward run that does not finish within
-``--max-wall`` seconds is stopped there (stop_reason wall_time_limit) and compared by throughput
-only. Run:
+The same tube deposits (same seeds, same parameters) are run each way, one after the other on
+one core: the lean scene as deposited by default (``lean``: flights skipped, the reachable sector
+of the tube only, leaving particles removed), optionally the lean scene with ``freeze`` too, and
+the straightforward scene (``lean=false``: particles fed on the far inlet plane, every step of
+their flight integrated, the whole tube). For each run the table gives YADE's steps, the CPU time
+of the YADE process, YADE's wall time, the capture efficiency, and the deposit statistics of the
+analysis (porosity, coordination number, pore-contour and surface-profile dimension, or the
+analysis' reason for refusing a dimension); then each lever's difference from the
+straightforward scene, seed by seed, as mean, sample SD and 95 % confidence interval over the
+seeds, beside the straightforward scene's own seed-to-seed spread. A run that does not come to
+rest within ``--max-wall`` seconds is stopped there (stop_reason wall_time_limit) and not
+analysed. A plot puts each scene at its CPU time per deposited particle against its
+|porosity - straightforward|. Run:
 
     .venv/bin/python benchmarks/deposit_levers.py [--quick] [--particles N] [--seeds 3]
-        [--stiffness-scale 0.01] [--max-wall S] [--out docs/performance/levers.json]
+        [--stiffness-scale 0.01] [--max-wall S] [--rest-ke-fraction F]
+        [--levers lean lean_freeze] [--analyse-unfinished] [--out docs/performance/levers.json]
+
+``--quick``: 15 particles, 40 s wall limit per run (about 3 minutes for 3 seeds). The plot is
+written beside ``--out`` with the extension .png.
 """
 
 import argparse
@@ -20,6 +30,7 @@ import os
 import platform
 import resource
 import statistics
+import sys
 import tempfile
 
 from analysis.analyze import analyze_run
@@ -27,6 +38,15 @@ from fouling.errors import UserError
 from fouling.rundeposit import run_deposit
 
 STATISTICS = ("porosity", "coordination_number", "fd_pore_contour", "fd_surface_profile")
+FRACTAL = ("fd_pore_contour", "fd_surface_profile")
+# Issue 5's target: the lean deposit's statistics within these of the straightforward scene's.
+TOLERANCE = {"porosity": 0.01, "fd_pore_contour": 0.02, "fd_surface_profile": 0.02}
+# The scenes compared: parameters each sets on top of the common ones.
+SCENES = {"lean": {"lean": True, "freeze": False}, "lean_freeze": {"lean": True, "freeze": True},
+          "straightforward": {"lean": False, "freeze": False}}
+REFERENCE = "straightforward"
+SPEED = ("steps", "cpu_time_s", "wall_time_s", "capture_efficiency", "cpu_s_per_deposited",
+         "wall_s_per_deposited")
 
 
 def machine():
@@ -72,12 +92,14 @@ def save_figure(fig, path):
     os.replace(tmp, path)
 
 
-def deposit_record(params, work_dir):
+def deposit_record(params, work_dir, analyse_unfinished=False):
     """Run one deposit and analyse it; return its times, counts and statistics.
 
     A run stopped at a time or feed limit (exit code 3) keeps its files and is recorded with its
-    stop reason; the statistics of an unfinished or too sparse deposit are None with the
-    analysis' reason in ``analysis_note``.
+    stop reason; its statistics are None with the reason in ``analysis_note`` unless
+    ``analyse_unfinished``, and those of a too sparse deposit are None with the analysis'
+    reason. ``ke_over_rest_bound`` is the final translational kinetic energy over the rest
+    test's bound (below 1 at rest by kinetic energy). A failed or unstable run raises UserError.
     """
     out = tempfile.mkdtemp(prefix="run-", dir=work_dir)
     cpu_before = children_cpu_s()
@@ -88,9 +110,11 @@ def deposit_record(params, work_dir):
             raise
         with open(os.path.join(out, "scene.json")) as f:
             scene = json.load(f)
-    record = {"stop_reason": scene["stop_reason"], "wall_time_s": scene["wall_time_s"],
+    record = {"stop_reason": scene["stop_reason"], "rest_by": scene.get("rest_by"),
+              "wall_time_s": scene["wall_time_s"],
               "sim_time_s": scene["sim_time_s"], "steps": scene["steps"], "dt_s": scene["dt"],
               "fed": scene["counts"]["fed"], "deposited": scene["counts"]["deposited"],
+              "capture_efficiency": scene["capture_efficiency"],
               "max_overlap_over_radius": scene["contacts"]["max_overlap_over_radius"],
               "freezing": scene.get("freezing"), "cpu_time_s": children_cpu_s() - cpu_before}
     record["wall_s_per_deposited"] = (record["wall_time_s"] / record["deposited"]
@@ -99,7 +123,10 @@ def deposit_record(params, work_dir):
                                      if record["deposited"] else None)
     record["deposited_per_wall_s"] = record["deposited"] / record["wall_time_s"]
     record["deposited_per_sim_s"] = record["deposited"] / record["sim_time_s"]
-    if scene["stop_reason"] != "rest":
+    bound = scene["params"]["rest_ke_fraction"] * scene["ke_in_J"] * record["deposited"]
+    record["ke_over_rest_bound"] = (scene["translational_kinetic_energy_J"] / bound
+                                    if bound else None)
+    if scene["stop_reason"] != "rest" and not analyse_unfinished:
         record.update({k: None for k in STATISTICS})
         record["analysis_note"] = "not analysed: stopped at %s" % scene["stop_reason"]
         return record
@@ -108,7 +135,9 @@ def deposit_record(params, work_dir):
 
 def add_statistics(record, run_dir):
     """Fill ``record`` with the STATISTICS of the packing in ``run_dir`` (analyze_run, default
-    settings); None with the analysis' reason in ``analysis_note`` where it refuses. Returns it."""
+    settings) and, for each dimension, ``<name>_note``: None, or why the analysis refused it.
+    None with the analysis' reason in ``analysis_note`` where it refuses the whole packing.
+    Returns ``record``."""
     record.update({k: None for k in STATISTICS})
     try:
         result = analyze_run(run_dir, figures=False)
@@ -117,8 +146,10 @@ def add_statistics(record, run_dir):
         return record
     record["porosity"] = result["porosity"]
     record["coordination_number"] = result["coordination_number"]
-    for key in ("fd_pore_contour", "fd_surface_profile"):
+    record["mean_thickness_m"] = result["analysed"]["mean_thickness_m"]
+    for key in FRACTAL:
         record[key] = result[key]["dimension"]
+        record[key + "_note"] = result[key]["note"]
     return record
 
 
@@ -138,7 +169,7 @@ def difference_summary(records, reference_records, keys=STATISTICS):
 
 def value_summary(records, key):
     """Mean and sample SD over seeds of one recorded quantity (None values left out)."""
-    values = [r[key] for r in records if r[key] is not None]
+    values = [r[key] for r in records if r.get(key) is not None]
     return {"mean": statistics.mean(values) if values else None,
             "sd": statistics.stdev(values) if len(values) > 1 else None, "n": len(values)}
 
@@ -151,62 +182,212 @@ def fmt(summary, digits=4):
     return "%.*g%s (n=%d)" % (digits, summary["mean"], sd, summary["n"])
 
 
+def verdict(diff, tolerance):
+    """Judge a difference_summary entry against a tolerance through its 95 % confidence
+    interval over the seeds (Student's t, n - 1 degrees of freedom).
+
+    Returns (ci95 half-width or None, verdict text): "within" when the whole interval lies
+    within +-tolerance, "outside" when it lies wholly beyond, "undecided" otherwise."""
+    from scipy.stats import t as student_t
+    if diff["mean"] is None or diff["sd"] is None:
+        return None, "not measured" if diff["mean"] is None else "undecided (one seed)"
+    half = float(student_t.ppf(0.975, diff["n"] - 1)) * diff["sd"] / math.sqrt(diff["n"])
+    lo, hi = diff["mean"] - half, diff["mean"] + half
+    if tolerance is None:
+        return half, "no target"
+    if -tolerance <= lo and hi <= tolerance:
+        return half, "within"
+    if lo > tolerance or hi < -tolerance:
+        return half, "outside"
+    return half, "undecided"
+
+
+def run_scenes(base, names, seeds, work, analyse_unfinished=False):
+    """Run every scene of ``names`` for every seed, the scenes of one seed one after the other.
+
+    Returns {name: [record per seed]}; a failed or unstable run is recorded with its error and
+    stop_reason "failed", and the other runs are still made."""
+    runs = {name: [] for name in names}
+    for seed in range(1, seeds + 1):
+        for name in names:
+            try:
+                rec = deposit_record(dict(base, seed=seed, **SCENES[name]), work,
+                                     analyse_unfinished)
+            except UserError as exc:
+                rec = dict({k: None for k in SPEED + STATISTICS}, error=str(exc),
+                           stop_reason="failed", deposited=0)
+                print("%-15s seed %d: failed: %s" % (name, seed, exc), flush=True)
+            else:
+                print("%-15s seed %d: %s, %d/%d deposited, %d steps, cpu %.1f s, wall %.1f s, "
+                      "sim %.3g s, KE/rest bound %.3g, porosity %s, Z %s" % (
+                          name, seed, rec["stop_reason"], rec["deposited"], rec["fed"],
+                          rec["steps"], rec["cpu_time_s"], rec["wall_time_s"],
+                          rec["sim_time_s"], rec["ke_over_rest_bound"], rec["porosity"],
+                          rec["coordination_number"]),
+                      flush=True)
+            rec["seed"] = seed
+            runs[name].append(rec)
+    return runs
+
+
+def summarise(runs):
+    """Per-scene means of SPEED and STATISTICS, each lever's difference from the reference with
+    its verdict, and the per-seed speed-ups (reference / lever) of steps and CPU per deposited.
+    """
+    ref = runs[REFERENCE]
+    out = {"values": {name: {k: value_summary(recs, k) for k in SPEED + STATISTICS}
+                      for name, recs in runs.items()}, "levers": {}}
+    for name, recs in runs.items():
+        if name == REFERENCE:
+            continue
+        diff = difference_summary(recs, ref)
+        for key, entry in diff.items():
+            entry["ci95_half"], entry["verdict"] = verdict(entry, TOLERANCE.get(key))
+        speedup = {}
+        for key in ("steps", "cpu_s_per_deposited", "wall_s_per_deposited"):
+            ratios = [p[key] / q[key] for p, q in zip(ref, recs) if p[key] and q[key]]
+            speedup[key] = {"per_seed": ratios, "geometric_mean": math.exp(statistics.mean(
+                math.log(x) for x in ratios)) if ratios else None}
+        out["levers"][name] = {"minus_" + REFERENCE: diff, "speedup_vs_" + REFERENCE: speedup}
+    return out
+
+
+def plot_time_error(result, path):
+    """CPU time per deposited particle (mean over seeds, bars: SD) against |porosity -
+    straightforward| (mean over seeds, bars: the 95 % interval), the reference at 0 with its
+    seed-to-seed spread shaded and the 0.01 target dashed."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    summary = result["summary"]
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    ref = summary["values"][REFERENCE]
+    spread = ref["porosity"]["sd"]
+    if spread:
+        ax.axvspan(0.0, spread, color="0.85", label="straightforward seed SD of porosity")
+    ax.axvline(TOLERANCE["porosity"], color="k", ls="--", lw=0.8, label="target 0.01")
+    points = [(REFERENCE, 0.0, 0.0)]
+    for name, lever in summary["levers"].items():
+        d = lever["minus_" + REFERENCE]["porosity"]
+        if d["mean"] is not None:
+            points.append((name, abs(d["mean"]), d["ci95_half"] or 0.0))
+    for k, ((name, err, bar), marker) in enumerate(zip(points, "so^Dv")):
+        t = summary["values"][name]["cpu_s_per_deposited"]
+        if t["mean"] is None:
+            continue
+        ax.errorbar([err], [t["mean"]], xerr=[[min(bar, err)], [bar]], yerr=[[0], [0]]
+                    if t["sd"] is None else [[min(t["sd"], 0.9 * t["mean"])], [t["sd"]]],
+                    fmt=marker, ms=8, capsize=3, label=name)
+        if name != REFERENCE:
+            speedup = summary["levers"][name]["speedup_vs_" + REFERENCE]["cpu_s_per_deposited"]
+            if speedup["geometric_mean"]:
+                ax.annotate("%s: %.3gx less CPU" % (name, speedup["geometric_mean"]),
+                            (err, t["mean"]), xytext=(8, 10 if k % 2 else -14),
+                            textcoords="offset points", fontsize=8)
+    ax.set_yscale("log")
+    right = ax.get_xlim()[1]
+    ax.set_xlim(-0.03 * right, right)  # the reference, at 0, stays inside the frame
+    ax.set_xlabel("|porosity - straightforward| (mean over seeds; bar: 95 % interval)")
+    ax.set_ylabel("CPU s of YADE per deposited particle")
+    base = result["base_params"]
+    rest = base.get("rest_ke_fraction")
+    ax.set_title("tube, %d particles, stiffness_scale %g, %d seeds%s"
+                 % (base["n_particles"], base["stiffness_scale"], result["seeds"],
+                    ", rest_ke_fraction %g" % rest if rest else ""), fontsize=10)
+    ax.legend(fontsize=8, loc="best")
+    save_figure(fig, path)
+
+
+def print_tables(result):
+    """The markdown tables of one result: per run, then per scene, then lever - reference."""
+    print("\n| scene | seed | stop | steps | CPU s | wall s | sim ms | fed | deposited | capture | "
+          "KE / rest bound | porosity | Z | fd contour | fd profile |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for name, recs in result["runs"].items():
+        for r in recs:
+            if r["stop_reason"] == "failed":
+                print("| %s | %d | failed: %s |" % (name, r["seed"], r["error"]))
+                continue
+            print("| %s | %d | %s | %d | %.1f | %.1f | %.3g | %d | %d | %.3f | %s | %s | %s | %s "
+                  "| %s |" % (name, r["seed"], r["stop_reason"], r["steps"], r["cpu_time_s"],
+                             r["wall_time_s"], 1e3 * r["sim_time_s"], r["fed"], r["deposited"],
+                             r["capture_efficiency"], _num(r.get("ke_over_rest_bound"), 3),
+                             _num(r["porosity"]), _num(r["coordination_number"]),
+                             _num(r["fd_pore_contour"]), _num(r["fd_surface_profile"])))
+    summary = result["summary"]
+    print("\n| quantity | " + " | ".join(summary["values"]) + " |")
+    print("|---|" + "---|" * len(summary["values"]))
+    for key in SPEED + STATISTICS:
+        print("| %s | %s |" % (key, " | ".join(fmt(v[key]) for v in summary["values"].values())))
+    for name, lever in summary["levers"].items():
+        print("\n%s - %s (mean +- SD over seeds, 95 %% interval half-width, verdict against "
+              "the target):" % (name, REFERENCE))
+        for key, d in lever["minus_" + REFERENCE].items():
+            print("  %-20s %s  ci95 +-%s  %s" % (key, fmt(d), _num(d["ci95_half"]), d["verdict"]))
+        for key, s in lever["speedup_vs_" + REFERENCE].items():
+            print("  speed-up %-20s per seed %s, geometric mean %s"
+                  % (key, ", ".join("%.3g" % x for x in s["per_seed"]), _num(s["geometric_mean"])))
+    notes = {r.get(k + "_note") or r.get("analysis_note") for recs in result["runs"].values()
+             for r in recs for k in FRACTAL if r.get(k) is None}
+    for note in sorted(n for n in notes if n):
+        print("dimension not given:", note)
+
+
+def _num(x, digits=4):
+    return "-" if x is None else "%.*g" % (digits, x)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="15 particles, 40 s wall limit")
-    parser.add_argument("--particles", type=int, default=None)
+    parser.add_argument("--particles", type=int, default=None, help="deposit size (30, quick 15)")
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--max-wall", type=float, default=None,
                         help="wall-time limit of each run, s (default 240, quick 40)")
     parser.add_argument("--stiffness-scale", type=float, default=0.01)
+    parser.add_argument("--rest-ke-fraction", type=float, default=None,
+                        help="the rest test's bound (schema rest_ke_fraction; default the "
+                        "schema's), the same for every scene")
+    parser.add_argument("--levers", nargs="*", default=["lean", "lean_freeze"],
+                        choices=[n for n in SCENES if n != REFERENCE],
+                        help="lean scenes to run beside the straightforward one")
+    parser.add_argument("--analyse-unfinished", action="store_true",
+                        help="analyse the packings of runs stopped at a limit too (they are "
+                        "marked by their stop reason and kinetic energy over the rest bound)")
     parser.add_argument("--out", default="docs/performance/levers.json")
+    parser.add_argument("--replot", metavar="JSON",
+                        help="no runs: redraw the plot (beside JSON) and print the tables of a "
+                        "result file written by this benchmark")
     args = parser.parse_args()
+    if args.replot:
+        with open(args.replot) as f:
+            result = json.load(f)
+        plot_time_error(result, os.path.splitext(args.replot)[0] + ".png")
+        print_tables(result)
+        return
+    if args.seeds < 1 or (args.particles is not None and args.particles < 1):
+        raise SystemExit("deposit_levers.py: error: --seeds and --particles: allowed integers >= 1")
     n = args.particles or (15 if args.quick else 30)
     max_wall = args.max_wall or (40.0 if args.quick else 240.0)
     base = {"scene": "tube", "n_particles": n, "stiffness_scale": args.stiffness_scale,
             "vtk": False, "max_wall_time": max_wall}
-    runs = {"lean": [], "straightforward": []}
+    if args.rest_ke_fraction is not None:
+        base["rest_ke_fraction"] = args.rest_ke_fraction
+    names = list(dict.fromkeys(args.levers)) + [REFERENCE]
     with tempfile.TemporaryDirectory(prefix="levers-") as work:
-        for seed in range(1, args.seeds + 1):
-            for name, lean in (("lean", True), ("straightforward", False)):
-                rec = deposit_record(dict(base, seed=seed, lean=lean), work)
-                rec["seed"] = seed
-                runs[name].append(rec)
-                print("%-15s seed %d: %s, %d/%d deposited, wall %.1f s, cpu %.1f s, sim %.3g s, "
-                      "phi %s" % (name, seed, rec["stop_reason"], rec["deposited"], rec["fed"],
-                                  rec["wall_time_s"], rec["cpu_time_s"], rec["sim_time_s"],
-                                  rec["porosity"]), flush=True)
-    lean, plain = runs["lean"], runs["straightforward"]
-    speed = {key: {"lean": value_summary(lean, key), "straightforward": value_summary(plain, key)}
-             for key in ("wall_time_s", "cpu_time_s", "wall_s_per_deposited",
-                        "cpu_s_per_deposited", "deposited_per_wall_s",
-                         "deposited_per_sim_s")}
-    ratios = {key: [p[key] / q[key] for p, q in zip(plain, lean) if p[key] and q[key]]
-              for key in ("wall_s_per_deposited", "cpu_s_per_deposited")}
+        runs = run_scenes(base, names, args.seeds, work, args.analyse_unfinished)
     result = {
-        "command": "benchmarks/deposit_levers.py" + (" --quick" if args.quick else "") +
-                   " --particles %d --seeds %d --max-wall %g --stiffness-scale %g"
-                   % (n, args.seeds, max_wall, args.stiffness_scale),
+        "command": " ".join(["benchmarks/deposit_levers.py"] + sys.argv[1:]),
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-        "machine": machine(), "base_params": base, "runs": runs, "speed": speed,
-        "speedup_per_deposited": {key: {"values": r, "geometric_mean": (math.exp(statistics.mean(
-            math.log(x) for x in r)) if r else None)} for key, r in ratios.items()},
-        "lean_minus_straightforward": difference_summary(lean, plain),
-        "values": {k: {"lean": value_summary(lean, k), "straightforward": value_summary(plain, k)}
-                   for k in STATISTICS},
+        "machine": machine(), "base_params": base, "seeds": args.seeds, "scenes":
+        {name: SCENES[name] for name in names}, "tolerance": TOLERANCE, "runs": runs,
+        "summary": summarise(runs),
     }
     write_json_atomic(args.out, result)
-    print("\n| quantity | lean | straightforward | lean - straightforward |")
-    print("|---|---|---|---|")
-    for key in speed:
-        print("| %s | %s | %s | |" % (key, fmt(speed[key]["lean"]),
-                                       fmt(speed[key]["straightforward"])))
-    for key in STATISTICS:
-        print("| %s | %s | %s | %s |" % (key, fmt(result["values"][key]["lean"]),
-                                          fmt(result["values"][key]["straightforward"]),
-                                          fmt(result["lean_minus_straightforward"][key])))
-    print("speed-up per deposited particle (straightforward/lean):", ratios)
-    print("written", args.out)
+    plot = os.path.splitext(args.out)[0] + ".png"
+    plot_time_error(result, plot)
+    print_tables(result)
+    print("written", args.out, plot)
 
 
 if __name__ == "__main__":
