@@ -56,6 +56,15 @@ SECTION_AXIS = "x"
 # smaller extent, never fit s >= L/4).
 CONTOUR_S_MIN_PX = 4
 THICKNESS_PER_S_MAX = 8
+# The smallest fitted scale of a deposit's dimensions is a length, not a pixel count: FIT_MIN_RMIN
+# times the smallest particle radius (4 px at the default pixel r_min/10). Fitted from a fixed
+# number of pixels instead, the band reached further below the grain size at every finer pixel
+# and D fell with it: 1.61, 1.51, 1.43, 1.36, 1.31 at r_min/2.5 ... r_min/40 on a 20 000-sphere
+# ballistic deposit (benchmarks/analysis_resolution.py). A pixel coarser than r_min/10 cannot
+# resolve the band: the fit then starts at CONTOUR_S_MIN_PX (and k = 4 samples), noted.
+FIT_MIN_RMIN = 0.4
+# Higuchi's lags span a decade from HIGUCHI_MIN_RMIN r_min (lags 1-10 at the default pixel).
+HIGUCHI_MIN_RMIN = 0.1
 # Counted (and shown) beyond the fit: up to 4x its largest size, at least 64 px.
 DISPLAY_SIZE_FACTOR = 4
 DISPLAY_MIN_PX = 64
@@ -153,13 +162,15 @@ def _tube_layer(cuts, sector, min_thickness_m, smooth_m):
     return float(s[keep.start] - 0.5 * step), float(s[keep.stop - 1] + 0.5 * step)
 
 
-def contour_box_sizes(thickness_px):
+def contour_box_sizes(thickness_px, s_min_px=CONTOUR_S_MIN_PX):
     """Box sizes counted on the pore contours and which of them are fitted.
 
     Parameters
     ----------
     thickness_px : float
         The deposit's mean thickness, px.
+    s_min_px : float
+        The smallest fitted box size, px (``fit_lower_bounds``).
 
     Returns
     -------
@@ -168,12 +179,32 @@ def contour_box_sizes(thickness_px):
         the largest fitted size (at least ``DISPLAY_MIN_PX``): the counts around the fit are
         shown.
     fit_mask : (k,) bool
-        ``CONTOUR_S_MIN_PX <= s <= thickness / THICKNESS_PER_S_MAX``.
+        ``s_min_px <= s <= thickness / THICKNESS_PER_S_MAX``.
     """
     s_max = thickness_px / THICKNESS_PER_S_MAX
     sizes = default_sizes(max(DISPLAY_SIZE_FACTOR * s_max, DISPLAY_MIN_PX), 1)
     sizes = sizes[sizes >= 2]  # 1-px boxes count the curve's pixels, nothing of its shape
-    return sizes, (sizes >= CONTOUR_S_MIN_PX) & (sizes <= s_max)
+    return sizes, (sizes >= s_min_px - 1e-9) & (sizes <= s_max)
+
+
+def fit_lower_bounds(r_min_m, px_m):
+    """The smallest fitted scales at pixel ``px_m`` for smallest radius ``r_min_m`` (both m).
+
+    Returns
+    -------
+    dict
+        ``contour_s_min_px`` (float, px): FIT_MIN_RMIN r_min, at least CONTOUR_S_MIN_PX;
+        ``profile_k_min`` (int, samples): the same length for the profile's box count, at
+        least 4; ``higuchi_k`` ((int, int), samples): HIGUCHI_MIN_RMIN r_min (at least 1) to
+        ten times it; ``coarse`` (bool): the pixel is too coarse for the band (the bounds are
+        then the pixel minima, longer than the band's).
+    """
+    per_px = r_min_m / px_m
+    k_higuchi = max(1, int(round(HIGUCHI_MIN_RMIN * per_px)))
+    return {"contour_s_min_px": max(float(CONTOUR_S_MIN_PX), FIT_MIN_RMIN * per_px),
+            "profile_k_min": max(4, int(round(FIT_MIN_RMIN * per_px))),
+            "higuchi_k": (k_higuchi, 10 * k_higuchi),
+            "coarse": FIT_MIN_RMIN * per_px < CONTOUR_S_MIN_PX - 1e-9}
 
 
 def judge_fit(fit):
@@ -205,7 +236,7 @@ def _plane_disks(packing, x_m, target, s_range, px_m):
             "profile_s_m": s, "profile_h_m": h}
 
 
-def _plane(packing, target, cut, window, px_m, s_range, bin_m, sizes, fit_mask):
+def _plane(packing, target, cut, window, px_m, s_range, bin_m, sizes, fit_mask, bounds):
     """Everything measured on one plane (and the arrays its figures need)."""
     x_m = cut["x_m"]
     sec = porosity.section_region(packing.centres_m, packing.radii_m, target, SECTION_AXIS, x_m,
@@ -240,9 +271,11 @@ def _plane(packing, target, cut, window, px_m, s_range, bin_m, sizes, fit_mask):
     s, h = cut["profile_s_m"], cut["profile_h_m"]
     art.update(profile_s=s, profile_h=h)
     out["profile_samples"] = len(s)
-    for key, method in (("fd_surface_profile", "boxcount"),
-                        ("fd_surface_profile_higuchi", "higuchi")):
-        out[key] = _fit_or_reason(profile_dimension, s, h, method=method)
+    out["fd_surface_profile"] = _fit_or_reason(profile_dimension, s, h, method="boxcount",
+                                               k_min=bounds["profile_k_min"])
+    k_lo, k_hi = bounds["higuchi_k"]
+    out["fd_surface_profile_higuchi"] = _fit_or_reason(profile_dimension, s, h,
+                                                       method="higuchi", k_min=k_lo, k_max=k_hi)
     return out, art
 
 
@@ -436,13 +469,15 @@ def analyze_run(run_dir, px_m=None, figures=True):
         s_range = _tube_layer(cuts, s_range, 2.0 * float(np.mean(radii)), d_max)
     # One fit range for every plane, from their mean thickness, so their counts pool.
     thickness_m = float(np.mean([np.mean(c["profile_h_m"]) for c in cuts])) if cuts else 0.0
-    sizes, fit_mask = contour_box_sizes(thickness_m / px)
+    bounds = fit_lower_bounds(float(radii.min()), px)
+    s_min_px = bounds["contour_s_min_px"]
+    sizes, fit_mask = contour_box_sizes(thickness_m / px, s_min_px)
     thin = None
     top = float(sizes[fit_mask].max()) if fit_mask.any() else 0.0
-    if fit_mask.sum() < 3 or top < 10 ** MIN_DECADES * CONTOUR_S_MIN_PX:
+    if fit_mask.sum() < 3 or top < 10 ** MIN_DECADES * s_min_px:
         thin = ("too_few_scales", "the deposit's mean thickness %.3g um is %.0f px: the box "
-                "sizes from %d px up to thickness/%d = %.1f px (%s) span less than %g decade"
-                % (thickness_m * 1e6, thickness_m / px, CONTOUR_S_MIN_PX, THICKNESS_PER_S_MAX,
+                "sizes from %.3g px up to thickness/%d = %.1f px (%s) span less than %g decade"
+                % (thickness_m * 1e6, thickness_m / px, s_min_px, THICKNESS_PER_S_MAX,
                    thickness_m / px / THICKNESS_PER_S_MAX,
                    "largest %d px" % top if top else "none", MIN_DECADES))
     cover = float(np.mean([np.mean(c["profile_h_m"] > 0.0) for c in cuts])) if cuts else 0.0
@@ -454,7 +489,7 @@ def analyze_run(run_dir, px_m=None, figures=True):
     planes, arts = [], []
     for cut in cuts:
         out, art = _plane(packing, target, cut, window, px, s_range, bin_m, sizes,
-                          np.zeros_like(fit_mask) if thin else fit_mask)
+                          np.zeros_like(fit_mask) if thin else fit_mask, bounds)
         if out is None:
             skipped.append({"x_m": cut["x_m"], "reason": art})
         else:
@@ -498,7 +533,11 @@ def analyze_run(run_dir, px_m=None, figures=True):
                      "profile_samples": len(cuts[0]["profile_s_m"]),
                      "profile_cover": cover,
                      "mean_thickness_per_plane_m": [p["mean_thickness_m"] for p in planes],
-                     "contour_fit_px": [CONTOUR_S_MIN_PX, thickness_m / px / THICKNESS_PER_S_MAX],
+                     "contour_fit_px": [s_min_px, thickness_m / px / THICKNESS_PER_S_MAX],
+                     "fit_lower_bounds_m": {
+                         "contour": s_min_px * px, "profile": bounds["profile_k_min"] * px,
+                         "higuchi": [k * px for k in bounds["higuchi_k"]]},
+                     "pixel_coarser_than_fit_band": bounds["coarse"],
                      "fit_rules": {"min_decades": MIN_DECADES, "min_r2": MIN_R2,
                                    "min_dimension": 1.0},
                      "bulk_sections_x_m": [float(x) for x in bulk_x],

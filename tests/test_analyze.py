@@ -137,6 +137,36 @@ def test_thick_deposit_fits_pore_contours_from_4_px_to_an_eighth_of_its_thicknes
     assert fit["planes_pooled"] == 5
 
 
+@pytest.mark.parametrize("per_rmin, contour_px, profile_k, higuchi_k, coarse", [
+    (10, 4.0, 4, (1, 10), False),     # the default pixel r_min/10
+    (20, 8.0, 8, (2, 20), False),
+    (40, 16.0, 16, (4, 40), False),
+    (5, 4.0, 4, (1, 10), True),       # too coarse for the band: the pixel minima
+])
+def test_fit_lower_bounds_are_a_length_in_smallest_radii(per_rmin, contour_px, profile_k,
+                                                         higuchi_k, coarse):
+    bounds = analyze.fit_lower_bounds(2e-5, 2e-5 / per_rmin)
+    assert bounds == {"contour_s_min_px": pytest.approx(contour_px, rel=1e-12),
+                      "profile_k_min": profile_k, "higuchi_k": higuchi_k, "coarse": coarse}
+
+
+def test_a_finer_pixel_fits_the_same_lengths(thick_run, tmp_path):
+    run, result = thick_run
+    fine_run = make_run(tmp_path / "fine", analyze.read_packing(os.path.join(run, "packing.csv")),
+                        THICK_PLATE, {"scene": "plate"})
+    px = result["analysed"]["px_m"]
+    fine = analyze_run(fine_run, px_m=px / 2, figures=False)
+    # the lower ends in metres are the same (0.4 r_min; Higuchi's 0.1-1 r_min), the pixel
+    # counts double (4 px -> 8 px)
+    r_min = analyze.read_packing(os.path.join(run, "packing.csv")).radii_m.min()
+    for analysis in (result, fine):
+        bounds = analysis["analysed"]["fit_lower_bounds_m"]
+        assert bounds["contour"] == pytest.approx(0.4 * r_min, rel=1e-12)
+        assert bounds["profile"] == pytest.approx(0.4 * r_min, rel=1e-12)
+        assert bounds["higuchi"] == pytest.approx([0.1 * r_min, r_min], rel=1e-12)
+    assert fine["fd_pore_contour"]["fit_range"][0] == 2 * result["fd_pore_contour"]["fit_range"][0]
+
+
 def _check_profile_sampling(result):
     analysed = result["analysed"]
     lo, hi = analysed["wall_range_m"]
