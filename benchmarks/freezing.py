@@ -1,4 +1,4 @@
-"""Benchmark: freezing buried resting particles (freeze=true, default) against freeze=false.
+"""Benchmark: freezing buried resting particles (freeze=true) against freeze=false (default).
 
 The same lean tube deposits (same seeds) are run both ways, one after the other on one core, at
 each deposit size; the table gives steps, CPU time and steps per CPU second of the YADE
@@ -8,10 +8,12 @@ statistics of each with the frozen run's difference from the unfrozen one. A sma
 particles, so particles get buried; stiffness_scale 0.01 keeps each run within minutes on the
 shared 2-core machine. A second part (benchmarks/freezing_steps.py) times the deposits' check on
 blocks of n^3 resting spheres with their lowest layers frozen or buried, which is what freezing
-saves in a deposit that many particles deep. Run:
+saves in a deposit that many particles deep. ``--set NAME=VALUE`` changes the deposits' scene,
+e.g. ``--set stiffness_scale=1 --set section_length=5e-4`` for the studies' tube rows. Run:
 
     .venv/bin/python benchmarks/freezing.py [--quick] [--particles 400 1000] [--seeds 2]
-        [--block-sides 10 16] [--out docs/performance/freezing.json]   (an empty list skips a part)
+        [--block-sides 10 16] [--set NAME=VALUE ...] [--out docs/performance/freezing.json]
+        (an empty list skips a part)
 """
 
 import argparse
@@ -26,6 +28,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from deposit_levers import (STATISTICS, deposit_record, difference_summary, fmt,  # noqa: E402
                             machine, save_figure, value_summary, write_json_atomic)
 
+from fouling import schema  # noqa: E402
 from fouling.errors import UserError  # noqa: E402
 
 SCENE = {"scene": "tube", "tube_diameter": 1e-3, "section_length": 3e-4, "stiffness_scale": 0.01,
@@ -83,8 +86,14 @@ def main():
     parser.add_argument("--block-sides", type=int, nargs="*", default=None,
                         help="sides n of the n^3 blocks timed (default 10 16, quick 6)")
     parser.add_argument("--block-checks", type=int, default=5)
+    parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                        help="change a parameter of the deposits' scene (repeatable)")
     parser.add_argument("--out", default="docs/performance/freezing.json")
     args = parser.parse_args()
+    try:
+        scene = dict(SCENE, **dict(schema.parse_assignment(a) for a in args.set))
+    except schema.ParamError as exc:
+        parser.error(str(exc))
     sides = args.block_sides if args.block_sides is not None else ([6] if args.quick else [10, 16])
     sizes = args.particles if args.particles is not None else ([150] if args.quick else [400, 1000])
     seeds = args.seeds or (1 if args.quick else 2)
@@ -95,7 +104,7 @@ def main():
             runs = {"freeze": [], "no_freeze": []}
             for seed in range(1, seeds + 1):
                 for name, freeze in (("freeze", True), ("no_freeze", False)):
-                    params = dict(SCENE, n_particles=n, seed=seed, freeze=freeze,
+                    params = dict(scene, n_particles=n, seed=seed, freeze=freeze,
                                   max_wall_time=args.max_wall)
                     try:
                         rec = deposit_record(params, work)
@@ -125,9 +134,10 @@ def main():
                 "freeze_minus_no_freeze": difference_summary(on, off)})
     result = {"command": "benchmarks/freezing.py" + (" --quick" if args.quick else "")
               + " --particles %s --seeds %d --block-sides %s --block-checks %d"
-              % (" ".join(map(str, sizes)), seeds, " ".join(map(str, sides)), args.block_checks),
+              % (" ".join(map(str, sizes)), seeds, " ".join(map(str, sides)), args.block_checks)
+              + "".join(" --set " + a for a in args.set),
               "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-              "machine": machine(), "scene": SCENE, "sizes": sizes_out, "blocks": blocks}
+              "machine": machine(), "scene": scene, "sizes": sizes_out, "blocks": blocks}
     write_json_atomic(args.out, result)
     if blocks:
         plot_blocks(blocks, os.path.splitext(args.out)[0] + ".png")

@@ -68,8 +68,9 @@ _PARAMS = [
        "under the outermost particle of their column along the flow stop being integrated, and "
        "those touching only such particles drop out of the contact search, until a moving "
        "particle comes within reach; false = every particle integrated to the end (the default: "
-       "a 150-particle tube deposit with freezing threw a particle off at 1500 m/s, "
-       "docs/performance.md)", "scene"),
+       "the studies' 200-particle deposits bury nothing, so freezing only adds bookkeeping; a "
+       "resting block's check is 2x cheaper with half of it buried, docs/performance.md section 4)",
+       "scene"),
     # --- particles ---
     _p("size_dist", str, "-", "uniform", "diameter distribution between d_min and d_max: uniform, "
        "or log-normal (median sqrt(d_min*d_max), spread d_log_sigma) truncated to [d_min, d_max]",
