@@ -133,7 +133,15 @@ def compare_seed(params, work, keep, yade_wall_factor):
             shutil.rmtree(dest)
         shutil.copytree(lig_dir, dest)
     yade_params = dict(params, max_wall_time=max(60.0, yade_wall_factor * lig["cpu_time_s"]))
-    yade = deposit_record(yade_params, work)
+    yade_work = os.path.join(work, "yade-seed%d" % params["seed"])
+    os.makedirs(yade_work)
+    yade = deposit_record(yade_params, yade_work)
+    if yade["stop_reason"] != "rest":
+        # the packing as it was at the stop (deposit_record's only run directory), so that a
+        # reader can set it beside LIGGGHTS' at rest
+        run_dir = next(os.path.join(yade_work, name) for name in os.listdir(yade_work)
+                       if name.startswith("run-"))
+        yade["at_stop_not_at_rest"] = add_statistics({}, run_dir)
     yade["steps_per_cpu_s"] = yade["steps"] / yade["cpu_time_s"]
     print("seed %d YADE lean: %s, %d deposited of %d fed, %d steps, wall %.1f s, cpu %.1f s, "
           "phi %s" % (params["seed"], yade["stop_reason"], yade["deposited"], yade["fed"],
