@@ -525,3 +525,22 @@ def test_no_pores_is_reported_not_a_number(tmp_path):
     assert "no pores" in result["fd_pore_contour"]["note"]
     assert result["porosity"] == 0.0
     json.dumps(result, allow_nan=False)
+
+
+def test_reference_yade_deposit_reproduces_its_committed_analysis(tmp_path):
+    # docs/deposits/plate1800: the 1800-particle YADE plate deposit of docs/analysis.md; a change
+    # to the analysis that moves its numbers must come with the folder's analysis.json remade
+    ref_dir = os.path.join(os.path.dirname(__file__), "..", "docs", "deposits", "plate1800")
+    with open(os.path.join(ref_dir, "analysis.json")) as fh:
+        ref = json.load(fh)
+    run = tmp_path / "plate1800"
+    run.mkdir()
+    for name in ("packing.csv", "scene.json"):
+        (run / name).write_bytes(open(os.path.join(ref_dir, name), "rb").read())
+    result = analyze_run(str(run), figures=False)
+    assert result["fd_pore_contour"]["status"] == "ok"
+    for key in ("porosity", "bulk_porosity", "coordination_number"):
+        assert result[key] == pytest.approx(ref[key], rel=1e-9)
+    for key in ("fd_pore_contour", "fd_surface_profile_higuchi"):
+        assert result[key]["dimension"] == pytest.approx(ref[key]["dimension"], rel=1e-9)
+        assert result[key]["fit_range"] == ref[key]["fit_range"]
