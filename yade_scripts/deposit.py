@@ -141,6 +141,8 @@ class Deposit:
                        "removed_missed": 0, "fast_forwarded": 0}
         self.born = {}  # body id -> iteration it entered at
         self.mass = {}  # body id -> mass (kg), kept for the kinetic-energy tests
+        self.states = {}  # body id -> its State (live: YADE moves it), for positions
+        self.radius = {}  # body id -> true radius (m), for positions
         self.rest_by = None  # which rest test ended the run
         self.ids = []  # sphere body ids in the domain, in insertion order
         self.frozen = set()  # body ids made non-dynamic by freeze_buried
@@ -203,15 +205,16 @@ class Deposit:
         """Centres (n, 3), velocities (n, 3), radii (n,) of the spheres in the domain (of
         ``self.ids[start:]``); a buried particle's true radius, not its shrunk one (the flight
         casts and overlap tests must see it: measured, a particle fast-forwarded past a shrunk
-        one landed 1.4 radii inside it)."""
-        ids = self.ids[start:]
-        n = len(ids)
-        pos, vel, rad = np.empty((n, 3)), np.empty((n, 3)), np.empty(n)
-        for k, i in enumerate(ids):
-            b = O.bodies[i]
-            pos[k] = b.state.pos
-            vel[k] = b.state.vel
-            rad[k] = self.buried.get(i, b.shape.radius)
+        one landed 1.4 radii inside it).
+
+        Every check reads every particle, so the per-body work is kept small: each body's
+        State is looked up once, at insertion (``self.states``), radii come from
+        ``self.radius`` (a radius changes only while buried), and minieigen vectors become
+        tuples, which numpy converts faster than it reads a Vector3 as a sequence."""
+        states = [self.states[i] for i in self.ids[start:]]
+        pos = np.array([tuple(s.pos) for s in states], dtype=float).reshape(-1, 3)
+        vel = np.array([tuple(s.vel) for s in states], dtype=float).reshape(-1, 3)
+        rad = np.array([self.radius[i] for i in self.ids[start:]], dtype=float)
         return pos, vel, rad
 
     def chord_hit(self, centres, radii):
@@ -262,6 +265,8 @@ class Deposit:
         self.ids.append(O.bodies.append(body))
         self.born[self.ids[-1]] = O.iter
         self.mass[self.ids[-1]] = body.state.mass
+        self.states[self.ids[-1]] = body.state
+        self.radius[self.ids[-1]] = radius
 
     def feed(self, centres, radii, quiet):
         """Insert the particles due now, as long as fewer than n_particles are present.
@@ -304,9 +309,6 @@ class Deposit:
             due = O.time >= self.next_feed_time
 
     # --- domain ------------------------------------------------------------------------------
-    def in_contact(self, body_id):
-        return any(i.isReal for i in O.bodies[body_id].intrs())
-
     def remove(self, k, velocity):
         """Erase particle ``k`` (index into ids), counted as a rebound if ``velocity`` (3,)
         points upstream, else as a miss."""
@@ -342,8 +344,11 @@ class Deposit:
         # 20 um into each other, and the contact threw them off at 700 m/s)
         placed, alive = pos.copy(), np.ones(len(self.ids), dtype=bool)
         moved = []
+        # real contacts per body id, counted in one C++ loop instead of walking each body's
+        # interactions from Python; a body erased below had none, so the others' counts hold
+        contacts = utils.numIntrsOfEachBody()
         for k in np.flatnonzero(outside | (moving if self.p["lean"] else False)):
-            if self.in_contact(self.ids[k]) or O.iter - self.born[self.ids[k]] < 2 * self.chunk_steps:
+            if contacts[self.ids[k]] or O.iter - self.born[self.ids[k]] < 2 * self.chunk_steps:
                 continue
             if outside[k]:
                 self.remove(k, vel[k])
@@ -366,7 +371,7 @@ class Deposit:
                 keep[k] = False
                 moved.append((new_pos, new_vel, rad[k], ang_vel))
                 self.counts["fast_forwarded"] += 1
-        for group in self.free_clusters(moving, keep):
+        for group in self.free_clusters(moving, keep, contacts):
             self.fly_cluster(group, pos, vel, rad, keep, placed, alive)
         if not keep.all():
             self.ids = [i for i, k in zip(self.ids, keep) if k]
@@ -377,14 +382,15 @@ class Deposit:
             rad = np.append(rad, radius)
         return pos, vel, rad
 
-    def free_clusters(self, moving, keep):
+    def free_clusters(self, moving, keep, contacts):
         """Groups of two or more moving particles (indices into ``self.ids``) that touch only
         each other: clusters that rebounded and fly, which the single-particle rules above never
-        see because their particles are in contact."""
+        see because their particles are in contact. ``contacts``: real contacts per body id
+        (``utils.numIntrsOfEachBody``); a particle with none is no cluster's member."""
         index = {i: k for k, i in enumerate(self.ids)}
         seen, clusters = set(), []
         for start in np.flatnonzero(moving & keep):
-            if start in seen:
+            if start in seen or not contacts[self.ids[start]]:
                 continue
             seen.add(start)
             group, stack, attached = [], [start], False
