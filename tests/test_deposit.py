@@ -162,3 +162,59 @@ def test_the_cli_reports_an_incomplete_run_with_exit_code_3(tmp_path):
     with open(out / "scene.json") as f:
         scene = json.load(f)
     assert scene["complete"] is False and scene["stop_reason"] == "feed_limit"
+
+
+# Run inside YADE: a small lean deposit whose every check compares Deposit's cached
+# bookkeeping (positions() from the States kept at insertion, contacts from one
+# utils.numIntrsOfEachBody call) with YADE's bodies read one by one, as the code did before.
+BOOKKEEPING_SCRIPT = r"""
+import json, sys
+sys.path[:0] = [%(scripts)r, %(repo)r]
+import numpy as np
+from yade import O, utils
+import deposit
+from fouling import schema
+
+seen = {"checks": 0, "position_mismatches": 0, "contact_mismatches": 0}
+update_domain = deposit.Deposit.update_domain
+
+
+def compared(self, pos, vel, rad):
+    cached = self.positions()
+    bodies = [O.bodies[i] for i in self.ids]
+    direct = (np.array([tuple(b.state.pos) for b in bodies]).reshape(-1, 3),
+              np.array([tuple(b.state.vel) for b in bodies]).reshape(-1, 3),
+              np.array([self.buried.get(i, O.bodies[i].shape.radius) for i in self.ids]))
+    seen["position_mismatches"] += sum(not np.array_equal(a, b) for a, b in zip(cached, direct))
+    counts = utils.numIntrsOfEachBody()
+    seen["contact_mismatches"] += sum(bool(counts[i]) != any(c.isReal for c in O.bodies[i].intrs())
+                                      for i in self.ids)
+    seen["checks"] += 1
+    return update_domain(self, pos, vel, rad)
+
+
+deposit.Deposit.update_domain = compared
+d = deposit.Deposit(schema.resolve(json.loads(sys.argv[2])))
+seen["stop"] = d.run()[0]
+seen["counts"] = d.counts
+json.dump(seen, open(sys.argv[1], "w"))
+"""
+
+
+def test_cached_bookkeeping_matches_yade_through_removals_and_fast_forwards(tmp_path):
+    # 20 particles on the default tube, seed 2: rebounds removed and particles fast-forwarded
+    # (measured: 8 removed, 5 fast-forwarded, ~4 s)
+    params = {"scene": "tube", "n_particles": 20, "seed": 2, "vtk": False, "max_wall_time": 300.0}
+    repo = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    script, out = tmp_path / "bookkeeping.py", tmp_path / "out.json"
+    script.write_text(BOOKKEEPING_SCRIPT % {"scripts": os.path.join(repo, "yade_scripts"),
+                                            "repo": repo})
+    done = subprocess.run(["yade", "-n", "-x", str(script), str(out), json.dumps(params)],
+                          capture_output=True, text=True, timeout=300, cwd=tmp_path)
+    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
+    seen = json.loads(out.read_text())
+    assert seen["stop"] == "rest" and seen["checks"] > 10
+    # the cache must have lived through bodies erased and re-added (fast-forward) and removed
+    assert seen["counts"]["fast_forwarded"] > 0
+    assert seen["counts"]["removed_rebound"] + seen["counts"]["removed_missed"] > 0
+    assert seen["position_mismatches"] == 0 and seen["contact_mismatches"] == 0
