@@ -44,14 +44,6 @@ MAX_CONTACT_TIMES = 50.0
 FACET_SIZE_RADII = 20.0
 
 
-def hertz_contact_time_estimate(impact):
-    """Hertz elastic contact time (s) of ``impact`` = (R*, E*, m*, normal speed), for sizing the
-    run only (validation/hertz.py is the reference)."""
-    r_star, e_star, m_star, vn = impact
-    overlap = (15.0 * m_star * vn ** 2 / (16.0 * e_star * math.sqrt(r_star))) ** 0.4
-    return 2.94 * overlap / vn
-
-
 def pair_constants(contact, m1, m2):
     """(R* m, E* Pa, m* kg, normal speed m/s) of the case's impact; ``m2`` None for a wall or
     facet (an infinite body)."""
@@ -141,7 +133,7 @@ def _vec(v):
 def run(contact):
     """Run one impact; return the JSON-ready result (see the module docstring)."""
     id1, id2, masses, dt, params, impact = build_scene(contact)
-    max_steps = int(MAX_CONTACT_TIMES * hertz_contact_time_estimate(impact) / dt) + 100
+    max_steps = int(MAX_CONTACT_TIMES * physics.hertz_impact(impact)[1] / dt) + 100
     names = ("t", "overlap", "overlap_yade", "fn", "ft", "pos1", "vel1", "angvel1", "pos2", "vel2",
              "angvel2")
     series = {k: [] for k in names}

@@ -361,6 +361,19 @@ def mean_pair(params):
     return r, 0.5 * r, e_star, m_star
 
 
+# Hertz contact time over (peak overlap / impact speed): (4/5) B(2/5, 1/2), as validation/hertz.py.
+HERTZ_TIME_FACTOR = 2.9432
+
+
+def hertz_impact(impact):
+    """Elastic Hertz impact ``impact`` = (R* m, E* Pa, m* kg, normal speed m/s): (peak overlap m,
+    contact time s). Peak overlap (15 m* v^2 / (16 E* sqrt(R*)))^(2/5)."""
+    r_star, e_star, m_star, speed = impact
+    kno = 4.0 / 3.0 * e_star * math.sqrt(r_star)
+    overlap = (1.25 * m_star * speed ** 2 / kno) ** 0.4
+    return overlap, HERTZ_TIME_FACTOR * overlap / speed
+
+
 def rolling_stiffness(params):
     """Rolling stiffness krot (N m/rad) for the elastic part of rolling resistance.
 
@@ -370,15 +383,14 @@ def rolling_stiffness(params):
     """
     r, r_star, e_star, m_star = mean_pair(params)
     kno = 4.0 / 3.0 * e_star * math.sqrt(r_star)
-    overlap = (1.25 * m_star * params["inlet_speed"] ** 2 / kno) ** 0.4
+    overlap, _ = hertz_impact((r_star, e_star, m_star, params["inlet_speed"]))
     return TANGENT_OVER_SECANT * kno * math.sqrt(overlap) * r ** 2
 
 
 def hertz_contact_time(params):
-    """Elastic Hertz contact time (s) of two mean-size particles meeting at the inlet speed:
-    2.87 (m*^2 / (R* E*^2 v))^(1/5)."""
+    """Elastic Hertz contact time (s) of two mean-size particles meeting at the inlet speed."""
     _, r_star, e_star, m_star = mean_pair(params)
-    return 2.87 * (m_star ** 2 / (r_star * e_star ** 2 * params["inlet_speed"])) ** 0.2
+    return hertz_impact((r_star, e_star, m_star, params["inlet_speed"]))[1]
 
 
 def check_steps(params, r_min):
