@@ -572,10 +572,13 @@ class Deposit:
         ids = list(self.buried)
         at = [index[i] for i in ids]
         dynamic = [k for k, i in enumerate(self.ids) if i not in self.frozen]
-        gaps = smallest_gaps(pos[at], rad[at], pos[dynamic], rad[dynamic])
-        near = np.flatnonzero(gaps < self.unbury_travel())
         moved = [k for k in dynamic if self.ids[k] not in self.just_thawed]
+        thawed = [k for k in dynamic if self.ids[k] in self.just_thawed]
+        # each dynamic particle's distances computed once: the moved ones for the overlap test,
+        # both kinds for the reach
         inside = smallest_gaps(pos[at], rad[at], pos[moved], rad[moved])
+        gaps = np.minimum(inside, smallest_gaps(pos[at], rad[at], pos[thawed], rad[thawed]))
+        near = np.flatnonzero(gaps < self.unbury_travel())
         if inside.size and inside.min() < 0.0:
             k = int(np.argmin(inside))
             raise Unstable("buried particle %d overlaps a moving one by %.3g of its radius at "
