@@ -36,11 +36,9 @@ sys.path.insert(0, ROOT)
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 from analysis.analyze import analyze_run  # noqa: E402
-from analysis.boxcount import box_count_dimension  # noqa: E402
-from analysis.contours import contour_dimension  # noqa: E402
 from analysis.packing import ballistic_deposit, read_csv, write_csv  # noqa: E402
 from analysis_speed import RADIUS_RANGE_M, TARGETS  # noqa: E402
-from fractal_accuracy import exact_sets  # noqa: E402
+from fractal_accuracy import exact_sets, set_dimension  # noqa: E402
 
 # Pixel sizes as r_min / PX_DIVISOR; the last is the reference. 10 is the analysis's default.
 PX_DIVISORS = (2.5, 5.0, 10.0, 20.0, 40.0)
@@ -49,13 +47,6 @@ CANVASES = (1024, 2048, 4096)
 CANVASES_QUICK = (1024, 2048)
 QUANTITIES = ("porosity", "bulk_porosity", "specific_surface_per_m", "fd_pore_contour",
               "fd_surface_profile")
-
-
-def set_dimension(kind, image):
-    """The dimension the project reports for an exact-set row of ``exact_sets``."""
-    if kind == "contour":
-        return contour_dimension(image)
-    return box_count_dimension(image, window="frame" if kind == "frame" else "object")
 
 
 def best_time(fn, repeat=2):

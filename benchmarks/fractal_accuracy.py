@@ -281,17 +281,19 @@ def plot(results, path):
     os.replace(tmp, path)
 
 
+def set_dimension(kind, image):
+    """The project's dimension of an ``exact_sets`` row: contour_dimension for "contour" rows,
+    else box_count_dimension (window "frame" for "frame" rows)."""
+    if kind == "contour":
+        return contour_dimension(image)
+    return box_count_dimension(image, window="frame" if kind == "frame" else "object")
+
+
 def measure_set(name, exact, kind, image, counted, ps):
     """One row: our fit of ``image``, the naive count and porespy (``ps``, or None) of the
     image porespy gets (``counted``: the drawn contour for contour rows). Our box count of it is
     timed just before and just after porespy's, so both see the machine's load of the moment."""
-    if kind == "contour":
-        fn = (lambda: contour_dimension(image))
-    elif kind == "frame":
-        fn = (lambda: box_count_dimension(image, window="frame"))
-    else:
-        fn = (lambda: box_count_dimension(image))
-    fit, dt = timed(fn, OURS_REPEAT)
+    fit, dt = timed(lambda: set_dimension(kind, image), OURS_REPEAT)
 
     def count():
         # the box count alone on the image porespy gets (for contour rows: without tracing)
