@@ -23,6 +23,7 @@ written beside ``--out`` with the extension .png.
 """
 
 import argparse
+import concurrent.futures
 import datetime
 import json
 import math
@@ -34,6 +35,7 @@ import sys
 import tempfile
 
 from analysis.analyze import analyze_run
+from fouling import schema
 from fouling.errors import UserError
 from fouling.rundeposit import run_deposit
 
@@ -101,8 +103,9 @@ def deposit_record(params, work_dir, analyse_unfinished=False):
     reason. ``ke_over_rest_bound`` is the final translational kinetic energy over the rest
     test's bound (below 1 at rest by kinetic energy). A failed or unstable run raises UserError.
     """
-    out = tempfile.mkdtemp(prefix="run-", dir=work_dir)
-    cpu_before = children_cpu_s()
+    out = os.path.join(work_dir, "%s-seed%d" % ("lean" if params["lean"] else "straightforward",
+                                                 params["seed"]) + ("-freeze" if params["freeze"]
+                                                                    else ""))
     try:
         scene = run_deposit(params, out, force=True)
     except UserError as exc:
@@ -116,7 +119,7 @@ def deposit_record(params, work_dir, analyse_unfinished=False):
               "fed": scene["counts"]["fed"], "deposited": scene["counts"]["deposited"],
               "capture_efficiency": scene["capture_efficiency"],
               "max_overlap_over_radius": scene["contacts"]["max_overlap_over_radius"],
-              "freezing": scene.get("freezing"), "cpu_time_s": children_cpu_s() - cpu_before}
+              "freezing": scene.get("freezing"), "cpu_time_s": scene["yade_cpu_s"]}
     record["wall_s_per_deposited"] = (record["wall_time_s"] / record["deposited"]
                                       if record["deposited"] else None)
     record["cpu_s_per_deposited"] = (record["cpu_time_s"] / record["deposited"]
@@ -202,31 +205,37 @@ def verdict(diff, tolerance):
     return half, "undecided"
 
 
-def run_scenes(base, names, seeds, work, analyse_unfinished=False):
-    """Run every scene of ``names`` for every seed, the scenes of one seed one after the other.
+def run_scenes(base, names, seeds, work, analyse_unfinished=False, jobs=1):
+    """Run every scene of ``names`` for every seed, ``jobs`` runs at a time (each timed by its
+    own YADE process' CPU, so parallel runs do not blur each other's cost).
 
-    Returns {name: [record per seed]}; a failed or unstable run is recorded with its error and
-    stop_reason "failed", and the other runs are still made."""
+    Returns {name: [record per seed, in seed order]}; a failed or unstable run is recorded with
+    its error and stop_reason "failed", and the other runs are still made."""
+    def one(task):
+        seed, name = task
+        try:
+            rec = deposit_record(dict(base, seed=seed, **SCENES[name]), work, analyse_unfinished)
+        except UserError as exc:
+            rec = dict({k: None for k in SPEED + STATISTICS}, error=str(exc),
+                       stop_reason="failed", deposited=0)
+            print("%-15s seed %d: failed: %s" % (name, seed, exc), flush=True)
+        else:
+            print("%-15s seed %d: %s, %d/%d deposited, %d steps, cpu %.1f s, wall %.1f s, "
+                  "sim %.3g s, KE/rest bound %.3g, porosity %s, Z %s, D contours %s" % (
+                      name, seed, rec["stop_reason"], rec["deposited"], rec["fed"],
+                      rec["steps"], rec["cpu_time_s"], rec["wall_time_s"],
+                      rec["sim_time_s"], rec["ke_over_rest_bound"], rec["porosity"],
+                      rec["coordination_number"], rec.get("fd_pore_contour")),
+                  flush=True)
+        rec["seed"] = seed
+        return rec
+
+    tasks = [(seed, name) for seed in range(1, seeds + 1) for name in names]
+    with concurrent.futures.ThreadPoolExecutor(max_workers=jobs) as pool:
+        records = list(pool.map(one, tasks))
     runs = {name: [] for name in names}
-    for seed in range(1, seeds + 1):
-        for name in names:
-            try:
-                rec = deposit_record(dict(base, seed=seed, **SCENES[name]), work,
-                                     analyse_unfinished)
-            except UserError as exc:
-                rec = dict({k: None for k in SPEED + STATISTICS}, error=str(exc),
-                           stop_reason="failed", deposited=0)
-                print("%-15s seed %d: failed: %s" % (name, seed, exc), flush=True)
-            else:
-                print("%-15s seed %d: %s, %d/%d deposited, %d steps, cpu %.1f s, wall %.1f s, "
-                      "sim %.3g s, KE/rest bound %.3g, porosity %s, Z %s" % (
-                          name, seed, rec["stop_reason"], rec["deposited"], rec["fed"],
-                          rec["steps"], rec["cpu_time_s"], rec["wall_time_s"],
-                          rec["sim_time_s"], rec["ke_over_rest_bound"], rec["porosity"],
-                          rec["coordination_number"]),
-                      flush=True)
-            rec["seed"] = seed
-            runs[name].append(rec)
+    for (seed, name), rec in zip(tasks, records):
+        runs[name].append(rec)
     return runs
 
 
@@ -354,6 +363,13 @@ def main():
     parser.add_argument("--analyse-unfinished", action="store_true",
                         help="analyse the packings of runs stopped at a limit too (they are "
                         "marked by their stop reason and kinetic energy over the rest bound)")
+    parser.add_argument("--scene", choices=("tube", "plate"), default="tube")
+    parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                        help="a schema parameter common to every scene (repeatable)")
+    parser.add_argument("--jobs", type=int, default=1,
+                        help="runs at a time (each is timed by its own CPU time)")
+    parser.add_argument("--keep", metavar="DIR",
+                        help="keep every run's files in DIR (default: a temporary directory)")
     parser.add_argument("--out", default="docs/performance/levers.json")
     parser.add_argument("--replot", metavar="JSON",
                         help="no runs: redraw the plot (beside JSON) and print the tables of a "
@@ -365,17 +381,28 @@ def main():
         plot_time_error(result, os.path.splitext(args.replot)[0] + ".png")
         print_tables(result)
         return
-    if args.seeds < 1 or (args.particles is not None and args.particles < 1):
-        raise SystemExit("deposit_levers.py: error: --seeds and --particles: allowed integers >= 1")
+    if args.seeds < 1 or args.jobs < 1 or (args.particles is not None and args.particles < 1):
+        raise SystemExit("deposit_levers.py: error: --seeds, --jobs and --particles: allowed "
+                         "integers >= 1")
     n = args.particles or (15 if args.quick else 30)
     max_wall = args.max_wall or (40.0 if args.quick else 240.0)
-    base = {"scene": "tube", "n_particles": n, "stiffness_scale": args.stiffness_scale,
+    base = {"scene": args.scene, "n_particles": n, "stiffness_scale": args.stiffness_scale,
             "vtk": False, "max_wall_time": max_wall}
     if args.rest_ke_fraction is not None:
         base["rest_ke_fraction"] = args.rest_ke_fraction
+    try:
+        base.update(schema.parse_assignment(text) for text in args.set)
+        for lever in SCENES.values():
+            schema.resolve(dict(base, **lever))
+    except schema.ParamError as exc:
+        raise SystemExit("deposit_levers.py: error: %s" % exc)
     names = list(dict.fromkeys(args.levers)) + [REFERENCE]
-    with tempfile.TemporaryDirectory(prefix="levers-") as work:
-        runs = run_scenes(base, names, args.seeds, work, args.analyse_unfinished)
+    if args.keep:
+        os.makedirs(args.keep, exist_ok=True)
+        runs = run_scenes(base, names, args.seeds, args.keep, args.analyse_unfinished, args.jobs)
+    else:
+        with tempfile.TemporaryDirectory(prefix="levers-") as work:
+            runs = run_scenes(base, names, args.seeds, work, args.analyse_unfinished, args.jobs)
     result = {
         "command": " ".join(["benchmarks/deposit_levers.py"] + sys.argv[1:]),
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),

@@ -75,7 +75,8 @@ def run_deposit(params, out_dir, threads=1, force=False, progress=None):
     try:
         run_dir = os.path.join(work, "run")
         log_path = os.path.join(work, "yade.log")
-        code, tail = _run_yade(yade_command(params, run_dir, threads), log_path, progress)
+        code, tail, cpu_s = _run_yade(yade_command(params, run_dir, threads), log_path,
+                                      progress)
         if code not in (0, EXIT_INCOMPLETE) or not os.path.isfile(os.path.join(run_dir,
                                                                               "scene.json")):
             for line in tail:
@@ -89,6 +90,7 @@ def run_deposit(params, out_dir, threads=1, force=False, progress=None):
             raise UserError("YADE failed (exit code %d)%s; the log's last lines are above"
                             % (code, ": " + reason if reason else ""), exit_code=1)
         shutil.move(log_path, os.path.join(run_dir, "yade.log"))
+        _record_cpu(os.path.join(run_dir, "scene.json"), cpu_s)
         if os.path.exists(out_dir):
             shutil.rmtree(out_dir)
         os.replace(run_dir, out_dir)
@@ -105,10 +107,22 @@ def run_deposit(params, out_dir, threads=1, force=False, progress=None):
     return scene
 
 
+def _record_cpu(scene_path, cpu_s):
+    """Add ``yade_cpu_s`` (the YADE process' user + system CPU time, s) to scene.json: the
+    benchmarks' cost of a run, which other processes on a shared machine do not inflate as they
+    do its wall time."""
+    with open(scene_path) as f:
+        scene = json.load(f)
+    scene["yade_cpu_s"] = cpu_s
+    with open(scene_path, "w") as f:
+        json.dump(scene, f, indent=1, sort_keys=True)
+
+
 def _run_yade(command, log_path, progress):
     """Run YADE, writing its output to ``log_path`` and progress lines to ``progress``.
 
-    Returns the exit code and the last lines of output."""
+    Returns the exit code, the last lines of output and the process' CPU time (user + system,
+    s; of this child alone, so runs in parallel threads are each timed right)."""
     tail = deque(maxlen=LOG_TAIL_LINES)
     env = dict(os.environ, OMP_NUM_THREADS=command[command.index("-j") + 1])
     with open(log_path, "w") as log:
@@ -123,9 +137,10 @@ def _run_yade(command, log_path, progress):
                     tail.append(line)
                 if progress and line.startswith("[deposit]"):
                     progress(line)
-            code = proc.wait()
+            _, status, usage = os.wait4(proc.pid, 0)
+            proc.returncode = code = os.waitstatus_to_exitcode(status)
         except BaseException:
             proc.kill()
             proc.wait()
             raise
-    return code, list(tail)
+    return code, list(tail), usage.ru_utime + usage.ru_stime
