@@ -52,6 +52,8 @@ FEED_KE_FRACTION = 0.01
 MOVING_FRACTION = 1e-3
 # Chord sag of the parabola casts, of r_min: a particle enters ~3 sags before its contact.
 SAG_FRACTION = 0.01
+# Free particles tested at once by Deposit.within_reach (its memory: 24 bytes x this x n).
+REACH_BLOCK = 256
 # Second rest test: no centre moved more than REST_DISPLACEMENT * r_min over the last
 # REST_WINDOW_CHUNKS checks. It catches deposits whose only motion is the undamped rolling
 # spring of YADE's Mindlin law rocking a particle in place (amplitude ~1e-10 m), which the
@@ -221,14 +223,15 @@ class Deposit:
         """Function (point, unit direction, reach) -> distance to the first obstacle: the given
         spheres or the target."""
         t = self.target
+        if t["type"] == "plate":
+            plate = (np.array(t["point"]), np.array(t["normal"]), np.array(t["in_plane_axes"]),
+                     np.asarray(t["half_extents"], dtype=float))
 
         def hit(point, direction, reach):
             d = feed.ray_hit_spheres(point, direction, reach, centres, radii)
             if t["type"] == "tube":
                 return min(d, feed.ray_hit_tube(point, direction, reach, t["radius"], t["x_range"]))
-            return min(d, feed.ray_hit_plate(point, direction, reach, np.array(t["point"]),
-                                             np.array(t["normal"]), np.array(t["in_plane_axes"]),
-                                             t["half_extents"]))
+            return min(d, feed.ray_hit_plate(point, direction, reach, *plate))
         return hit
 
     def flight_time_left(self, pos, vel):
@@ -257,6 +260,36 @@ class Deposit:
             self.chord_hit(centres, radii), front, -self.inlet.flow,
             self.flight_time_left(np.asarray(pos, dtype=float), np.asarray(vel, dtype=float)),
             sag_m=SAG_FRACTION * self.r_min)
+
+    def within_reach(self, idx, pos, rad):
+        """Bool array (len(idx),): whether each particle ``idx`` (indices into ``pos``, (n, 3) m,
+        and ``rad``, (n,) m) lies within a flight cast's widened reach (its radius plus twice
+        the sag) of the target or of another particle where it is now; for such a particle
+        ``safe_flight_time`` is 0. One vectorised test for a check's free particles: a particle
+        chattering on a wall, out of contact at the check, is the common case (measured: such
+        casts were 37 % of the CPU of a 100-particle plate run without adhesion)."""
+        if len(idx) == 0:
+            return np.zeros(0, dtype=bool)
+        points = pos[idx]
+        reach = rad[idx] + 2.0 * SAG_FRACTION * self.r_min
+        t = self.target
+        if t["type"] == "tube":
+            axial = points[:, 0]
+            near = (np.einsum("ij,ij->i", points[:, 1:], points[:, 1:])
+                    <= (t["radius"] + reach) ** 2) & \
+                (axial >= t["x_range"][0] - reach) & (axial <= t["x_range"][1] + reach)
+        else:
+            axes = np.vstack([t["in_plane_axes"], t["normal"]])
+            local = np.abs((points - np.array(t["point"])) @ axes.T)
+            half = np.append(t["half_extents"], 0.0)[None, :] + reach[:, None]
+            near = np.all(local <= half, axis=1)
+        for start in range(0, len(idx), REACH_BLOCK):  # blocks bound the memory: (block, n, 3)
+            rows = slice(start, start + REACH_BLOCK)
+            w = points[rows, None, :] - pos[None, :, :]
+            gap2 = np.einsum("ijk,ijk->ij", w, w)
+            gap2[np.arange(len(gap2)), idx[rows]] = np.inf  # not itself
+            near[rows] |= np.any(gap2 < (rad[None, :] + reach[rows, None]) ** 2, axis=1)
+        return near
 
     def add_sphere(self, pos, vel, radius, ang_vel=(0.0, 0.0, 0.0)):
         body = utils.sphere(tuple(pos), radius, material=self.particle_mat)
@@ -347,12 +380,20 @@ class Deposit:
         # real contacts per body id, counted in one C++ loop instead of walking each body's
         # interactions from Python; a body erased below had none, so the others' counts hold
         contacts = utils.numIntrsOfEachBody()
-        for k in np.flatnonzero(outside | (moving if self.p["lean"] else False)):
-            if contacts[self.ids[k]] or O.iter - self.born[self.ids[k]] < 2 * self.chunk_steps:
-                continue
+        young = O.iter - 2 * self.chunk_steps
+        free = [k for k in np.flatnonzero(outside | (moving if self.p["lean"] else False))
+                if not contacts[self.ids[k]] and self.born[self.ids[k]] <= young]
+        # which free particles lie within a flight cast's reach of something, all in one go:
+        # their safe flight is 0 (nothing to do) while no particle has been moved or removed
+        near = self.within_reach(np.array(free, dtype=int), pos, rad)
+        changed = False
+        for k, near_k in zip(free, near):
             if outside[k]:
                 self.remove(k, vel[k])
                 keep[k] = alive[k] = False
+                changed = True
+                continue
+            if near_k and not changed:
                 continue
             others = alive.copy()
             others[k] = False
@@ -360,6 +401,7 @@ class Deposit:
             if t == math.inf:
                 self.remove(k, vel[k])
                 keep[k] = alive[k] = False
+                changed = True
             elif t > 2.0 * self.chunk_steps * O.dt:
                 new_pos = pos[k] + vel[k] * t + 0.5 * inlet.gravity * t * t
                 if feed.overlaps(new_pos, rad[k], placed[others], rad[others]):
@@ -371,6 +413,7 @@ class Deposit:
                 keep[k] = False
                 moved.append((new_pos, new_vel, rad[k], ang_vel))
                 self.counts["fast_forwarded"] += 1
+                changed = True
         for group in self.free_clusters(moving, keep, contacts):
             self.fly_cluster(group, pos, vel, rad, keep, placed, alive)
         if not keep.all():
