@@ -262,22 +262,38 @@ def summarise(runs):
 
 
 def plot_time_error(result, path):
-    """CPU time per deposited particle (mean over seeds, bars: SD) against |porosity -
-    straightforward| (mean over seeds, bars: the 95 % interval), the reference at 0 with its
-    seed-to-seed spread shaded and the 0.01 target dashed."""
+    """CPU time per deposited particle (mean over seeds, bars: SD) against |statistic -
+    straightforward| (mean over seeds, bars: the 95 % interval), one panel per statistic with a
+    target (porosity, and each dimension where one was measured), the reference at 0 with its
+    seed-to-seed spread shaded and the target dashed."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     summary = result["summary"]
-    fig, ax = plt.subplots(figsize=(6.4, 4.4))
-    ref = summary["values"][REFERENCE]
-    spread = ref["porosity"]["sd"]
+    keys = [k for k in TOLERANCE if any(lever["minus_" + REFERENCE][k]["mean"] is not None
+                                        for lever in summary["levers"].values())] or ["porosity"]
+    fig, axes = plt.subplots(1, len(keys), figsize=(6.4 * len(keys), 4.4), sharey=True,
+                             squeeze=False)
+    for ax, key in zip(axes[0], keys):
+        _time_error_panel(ax, summary, key)
+    axes[0][0].set_ylabel("CPU s of YADE per deposited particle")
+    base = result["base_params"]
+    rest = base.get("rest_ke_fraction")
+    fig.suptitle("%s, %d particles, stiffness_scale %g, %d seeds%s"
+                 % (base["scene"], base["n_particles"], base["stiffness_scale"], result["seeds"],
+                    ", rest_ke_fraction %g" % rest if rest else ""), fontsize=10)
+    save_figure(fig, path)
+
+
+def _time_error_panel(ax, summary, key):
+    """One panel of plot_time_error: every scene at (|``key`` - reference|, CPU per particle)."""
+    spread = summary["values"][REFERENCE][key]["sd"]
     if spread:
-        ax.axvspan(0.0, spread, color="0.85", label="straightforward seed SD of porosity")
-    ax.axvline(TOLERANCE["porosity"], color="k", ls="--", lw=0.8, label="target 0.01")
+        ax.axvspan(0.0, spread, color="0.85", label="straightforward seed SD")
+    ax.axvline(TOLERANCE[key], color="k", ls="--", lw=0.8, label="target %g" % TOLERANCE[key])
     points = [(REFERENCE, 0.0, 0.0)]
     for name, lever in summary["levers"].items():
-        d = lever["minus_" + REFERENCE]["porosity"]
+        d = lever["minus_" + REFERENCE][key]
         if d["mean"] is not None:
             points.append((name, abs(d["mean"]), d["ci95_half"] or 0.0))
     for k, ((name, err, bar), marker) in enumerate(zip(points, "so^Dv")):
@@ -296,15 +312,8 @@ def plot_time_error(result, path):
     ax.set_yscale("log")
     right = ax.get_xlim()[1]
     ax.set_xlim(-0.03 * right, right)  # the reference, at 0, stays inside the frame
-    ax.set_xlabel("|porosity - straightforward| (mean over seeds; bar: 95 % interval)")
-    ax.set_ylabel("CPU s of YADE per deposited particle")
-    base = result["base_params"]
-    rest = base.get("rest_ke_fraction")
-    ax.set_title("tube, %d particles, stiffness_scale %g, %d seeds%s"
-                 % (base["n_particles"], base["stiffness_scale"], result["seeds"],
-                    ", rest_ke_fraction %g" % rest if rest else ""), fontsize=10)
+    ax.set_xlabel("|%s - straightforward| (mean over seeds; bar: 95 %% interval)" % key)
     ax.legend(fontsize=8, loc="best")
-    save_figure(fig, path)
 
 
 def print_tables(result):

@@ -1,0 +1,111 @@
+"""Benchmark: where one deposit's CPU goes, YADE's engines against deposit.py's Python work.
+
+Runs yade_scripts/deposit.py's ``Deposit`` in one YADE process for a wall-time limit, with YADE's
+own engine timers (``O.timingEnabled``) and Python's cProfile on together, and writes a JSON of
+the process' CPU time, the engines' time, and the Python functions that took the most time
+of their own (cProfile's tottime; a Boost.Python call such as ``O.step`` is not profiled, so
+YADE's steps show up in the tottime of ``physics.run_check``, which calls them).
+
+    .venv/bin/python benchmarks/deposit_profile.py --set scene=plate --set n_particles=100 \\
+        --max-wall 150 --out docs/performance/profile-plate-100.json
+
+``--repo DIR`` profiles another checkout's deposit.py (its yade_scripts/ and fouling/) with the
+same parameters, for side-by-side runs. The profiler slows the Python part a little
+(cProfile's hooks); the shares, not the absolute times, are the result.
+"""
+
+import argparse
+import datetime
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.dirname(HERE))
+
+from deposit_levers import machine, write_json_atomic  # noqa: E402
+from fouling import schema  # noqa: E402
+
+TOP_FUNCTIONS = 15
+
+SCRIPT = r"""
+import cProfile, json, pstats, sys, time
+sys.path[:0] = [%(scripts)r, %(repo)r]
+from yade import O, timing
+import deposit
+from fouling import schema
+params = schema.resolve(json.loads(%(params)r))
+d = deposit.Deposit(params)
+O.timingEnabled = True
+profile = cProfile.Profile()
+cpu0 = time.process_time()
+profile.enable()
+stop, wall, stats = d.run()
+profile.disable()
+cpu = time.process_time() - cpu0
+engines = {type(e).__name__: e.execTime * 1e-9 for e in O.engines}
+rows = sorted(pstats.Stats(profile).stats.items(), key=lambda kv: -kv[1][2])
+functions = [{"function": "%%s:%%d(%%s)" %% (k[0].split("/")[-1], k[1], k[2]), "calls": v[1],
+              "tottime_s": v[2], "cumtime_s": v[3]} for k, v in rows[:%(top)d]]
+json.dump({"stop_reason": stop, "steps": O.iter, "sim_time_s": O.time, "cpu_s": cpu,
+           "particles": len(d.ids), "interactions": len(O.interactions),
+           "engines_s": engines, "functions": functions}, open(sys.argv[1], "w"), indent=1)
+"""
+
+
+def profile(params, repo, work):
+    """Run the profiled deposit; return its record (see SCRIPT)."""
+    script, out = os.path.join(work, "profile.py"), os.path.join(work, "profile.json")
+    with open(script, "w") as f:
+        f.write(SCRIPT % {"scripts": os.path.join(repo, "yade_scripts"), "repo": repo,
+                          "params": json.dumps(params), "top": TOP_FUNCTIONS})
+    done = subprocess.run(["yade", "-n", "-j", "1", "-x", script, out], capture_output=True,
+                          text=True, cwd=work)
+    if done.returncode != 0 or not os.path.isfile(out):
+        tail = (done.stdout + done.stderr).strip().splitlines()[-1:] or ["no output"]
+        raise SystemExit("deposit_profile.py: error: the profiled run failed: %s" % tail[0])
+    with open(out) as f:
+        return json.load(f)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                        help="a schema parameter (repeatable); vtk is off")
+    parser.add_argument("--max-wall", type=float, default=60.0,
+                        help="wall-time limit of the run, s (schema max_wall_time)")
+    parser.add_argument("--repo", default=os.path.dirname(HERE),
+                        help="checkout whose deposit.py is profiled (default this one)")
+    parser.add_argument("--out", required=True, help="JSON result")
+    args = parser.parse_args()
+    try:
+        params = dict(schema.parse_assignment(text) for text in args.set)
+        params.update(vtk=False, max_wall_time=args.max_wall)
+        params = schema.resolve(params)
+    except schema.ParamError as exc:
+        raise SystemExit("deposit_profile.py: error: %s" % exc)
+    with tempfile.TemporaryDirectory(prefix="profile-") as work:
+        record = profile(params, os.path.abspath(args.repo), work)
+    engines = sum(record["engines_s"].values())
+    result = {"command": " ".join(["benchmarks/deposit_profile.py"] + sys.argv[1:]),
+              "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+              "machine": machine(), "params": params, "engines_share": engines / record["cpu_s"],
+              **record}
+    write_json_atomic(args.out, result)
+    print("%s: %d steps, %d particles, %.1f s CPU; YADE's engines %.1f s (%.0f %%, %.1f us per "
+          "step)" % (record["stop_reason"], record["steps"], record["particles"],
+                     record["cpu_s"], engines, 100 * result["engines_share"],
+                     1e6 * engines / max(record["steps"], 1)))
+    for name, seconds in record["engines_s"].items():
+        print("  engine %-24s %7.2f s" % (name, seconds))
+    print("| function | calls | own s | with callees s |\n|---|---|---|---|")
+    for row in record["functions"]:
+        print("| %s | %d | %.2f | %.2f |" % (row["function"], row["calls"], row["tottime_s"],
+                                             row["cumtime_s"]))
+    print("written", args.out)
+
+
+if __name__ == "__main__":
+    main()
