@@ -10,8 +10,11 @@ YADE's steps show up in the tottime of ``physics.run_check``, which calls them).
         --max-wall 150 --out docs/performance/profile-plate-100.json
 
 ``--repo DIR`` profiles another checkout's deposit.py (its yade_scripts/ and fouling/) with the
-same parameters, for side-by-side runs. The profiler slows the Python part a little
-(cProfile's hooks); the shares, not the absolute times, are the result.
+same parameters, for side-by-side runs. YADE's engine timers and cProfile both measure
+wall-clock time: on a shared machine a process that waits for a core is charged for the wait,
+so the split is clean only on an otherwise idle core; the robust figure is the steps per CPU
+second of the process (``steps_per_cpu_s``). The profiler slows the Python part a little
+(cProfile's hooks).
 """
 
 import argparse
@@ -45,7 +48,7 @@ profile.enable()
 stop, wall, stats = d.run()
 profile.disable()
 cpu = time.process_time() - cpu0
-engines = {type(e).__name__: e.execTime * 1e-9 for e in O.engines}
+engines = {type(e).__name__: e.execTime * 1e-9 for e in O.engines}  # ns of wall clock
 rows = sorted(pstats.Stats(profile).stats.items(), key=lambda kv: -kv[1][2])
 functions = [{"function": "%%s:%%d(%%s)" %% (k[0].split("/")[-1], k[1], k[2]), "calls": v[1],
               "tottime_s": v[2], "cumtime_s": v[3]} for k, v in rows[:%(top)d]]
@@ -92,12 +95,13 @@ def main():
     result = {"command": " ".join(["benchmarks/deposit_profile.py"] + sys.argv[1:]),
               "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
               "machine": machine(), "params": params, "engines_share": engines / record["cpu_s"],
-              **record}
+              "steps_per_cpu_s": record["steps"] / record["cpu_s"], **record}
     write_json_atomic(args.out, result)
-    print("%s: %d steps, %d particles, %.1f s CPU; YADE's engines %.1f s (%.0f %%, %.1f us per "
-          "step)" % (record["stop_reason"], record["steps"], record["particles"],
-                     record["cpu_s"], engines, 100 * result["engines_share"],
-                     1e6 * engines / max(record["steps"], 1)))
+    print("%s: %d steps, %d particles, %.1f s CPU (%.3g steps per CPU s); YADE's engines "
+          "%.1f s of wall-clock time (%.0f %% of the CPU time, %.1f us per step)"
+          % (record["stop_reason"], record["steps"], record["particles"], record["cpu_s"],
+             result["steps_per_cpu_s"], engines, 100 * result["engines_share"],
+             1e6 * engines / max(record["steps"], 1)))
     for name, seconds in record["engines_s"].items():
         print("  engine %-24s %7.2f s" % (name, seconds))
     print("| function | calls | own s | with callees s |\n|---|---|---|---|")

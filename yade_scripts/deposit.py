@@ -154,6 +154,7 @@ class Deposit:
         self.freeze_counts = {"frozen": 0, "thawed": 0, "buried": 0, "unburied": 0,
                               "frozen_at_end": 0, "buried_at_end": 0}
         self.next_feed_time = 0.0
+        self.last_insert_time = 0.0  # simulated time of the last particle inserted, s
         self.build()
 
     # --- the scene -------------------------------------------------------------------------
@@ -187,6 +188,15 @@ class Deposit:
         ]
         O.dt = physics.time_step(p, self.r_min)
         self.chunk_steps = physics.check_steps(p, self.r_min)
+
+    def stream_solid_fraction(self):
+        """Solid fraction of the particle stream the feed rate stands for: feed_rate x mean
+        particle volume / (inlet area x inlet speed). Well above a few per cent the flow is not
+        dilute: the straightforward scene's inlet plane cannot take particles that fast, and a
+        deposit depends on the rate (measured: docs/performance.md section 1)."""
+        p = self.p
+        volume = feed.mean_particle_mass(p) / p["density"]
+        return p["feed_rate"] * volume / (self.inlet.width * p["section_length"] * p["inlet_speed"])
 
     def far_distance(self):
         """Distance of the inlet plane upstream of the target centre (m): beyond the target and
@@ -335,6 +345,7 @@ class Deposit:
             radii = np.append(radii, radius)
             self.counts["fed"] += 1
             self.counts["inserted"] += 1
+            self.last_insert_time = O.time
             if p["lean"]:
                 self.next_feed_time = O.time + 1.0 / p["feed_rate"]
                 return
@@ -788,7 +799,10 @@ class Deposit:
             "model_beta": physics.model_beta(p),
             "yade_betan": physics.yade_betan(p),
             "inlet": {"far_distance_m": self.inlet.far_distance, "width_m": self.inlet.width,
-                      "flow_dir": list(self.inlet.flow), "speed_m_s": p["inlet_speed"]},
+                      "flow_dir": list(self.inlet.flow), "speed_m_s": p["inlet_speed"],
+                      "solid_fraction": self.stream_solid_fraction(),
+                      "inserted_per_s": (self.counts["inserted"] / self.last_insert_time
+                                         if self.last_insert_time > 0.0 else None)},
             "contacts": stats,
             "freezing": dict(self.freeze_counts, depth_m=FREEZE_DEPTH_DMAX * p["d_max"],
                              rest_checks=FREEZE_REST_CHECKS),
