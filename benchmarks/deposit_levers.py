@@ -305,8 +305,10 @@ def _time_error_panel(ax, summary, key):
                     fmt=marker, ms=8, capsize=3, label=name)
         if name != REFERENCE:
             speedup = summary["levers"][name]["speedup_vs_" + REFERENCE]["cpu_s_per_deposited"]
-            if speedup["geometric_mean"]:
-                ax.annotate("%s: %.3gx less CPU" % (name, speedup["geometric_mean"]),
+            ratio = speedup["geometric_mean"]
+            if ratio:
+                ax.annotate("%s: %.3gx %s CPU" % (name, ratio if ratio >= 1 else 1 / ratio,
+                                                  "less" if ratio >= 1 else "more"),
                             (err, t["mean"]), xytext=(8, 10 if k % 2 else -14),
                             textcoords="offset points", fontsize=8)
     ax.set_yscale("log")

@@ -129,7 +129,9 @@ _PARAMS = [
     _p("gravity", float, "m/s^2", 9.81, "gravitational acceleration, along -z", "flow",
        lo=0.0, hi=1000.0),
     _p("feed_rate", float, "1/s", 5.0e6, "particles entering per second of simulated time, spread "
-       "uniformly over the inlet (with lean, also sooner: as soon as the last impact is over)",
+       "uniformly over the inlet (with lean, also sooner: as soon as the last impact is over); "
+       "scene.json gives the stream's solid fraction it stands for, well above a few per cent "
+       "not a dilute flow (0.53 on a 0.5 mm plate at the defaults: docs/performance.md)",
        "flow", lo=1.0, hi=1e9),
     # --- numerics and stop ---
     _p("dt_fraction", float, "-", 0.2, "time step as a fraction of the P-wave step "
