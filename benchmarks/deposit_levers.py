@@ -94,7 +94,7 @@ def save_figure(fig, path):
     os.replace(tmp, path)
 
 
-def deposit_record(params, work_dir, analyse_unfinished=False):
+def deposit_record(params, work_dir, analyse_unfinished=False, label=None):
     """Run one deposit and analyse it; return its times, counts and statistics.
 
     A run stopped at a time or feed limit (exit code 3) keeps its files and is recorded with its
@@ -102,10 +102,11 @@ def deposit_record(params, work_dir, analyse_unfinished=False):
     ``analyse_unfinished``, and those of a too sparse deposit are None with the analysis'
     reason. ``ke_over_rest_bound`` is the final translational kinetic energy over the rest
     test's bound (below 1 at rest by kinetic energy). A failed or unstable run raises UserError.
+    The run's files stay in ``work_dir``/``label``-seed<seed> (label: the scene's name).
     """
-    out = os.path.join(work_dir, "%s-seed%d" % ("lean" if params["lean"] else "straightforward",
-                                                 params["seed"]) + ("-freeze" if params["freeze"]
-                                                                    else ""))
+    out = os.path.join(work_dir, "%s-seed%d" % (label or ("lean" if params["lean"] else
+                                                          "straightforward"), params["seed"])
+                       + ("-freeze" if params["freeze"] and not label else ""))
     try:
         scene = run_deposit(params, out, force=True)
     except UserError as exc:
@@ -205,7 +206,7 @@ def verdict(diff, tolerance):
     return half, "undecided"
 
 
-def run_scenes(base, names, seeds, work, analyse_unfinished=False, jobs=1):
+def run_scenes(base, names, seeds, work, analyse_unfinished=False, jobs=1, scenes=SCENES):
     """Run every scene of ``names`` for every seed, ``jobs`` runs at a time (each timed by its
     own YADE process' CPU, so parallel runs do not blur each other's cost).
 
@@ -214,7 +215,8 @@ def run_scenes(base, names, seeds, work, analyse_unfinished=False, jobs=1):
     def one(task):
         seed, name = task
         try:
-            rec = deposit_record(dict(base, seed=seed, **SCENES[name]), work, analyse_unfinished)
+            rec = deposit_record(dict(base, seed=seed, **scenes[name]), work, analyse_unfinished,
+                                 name)
         except UserError as exc:
             rec = dict({k: None for k in SPEED + STATISTICS}, error=str(exc),
                        stop_reason="failed", deposited=0)
@@ -239,15 +241,15 @@ def run_scenes(base, names, seeds, work, analyse_unfinished=False, jobs=1):
     return runs
 
 
-def summarise(runs):
+def summarise(runs, reference=REFERENCE):
     """Per-scene means of SPEED and STATISTICS, each lever's difference from the reference with
     its verdict, and the per-seed speed-ups (reference / lever) of steps and CPU per deposited.
     """
-    ref = runs[REFERENCE]
+    ref = runs[reference]
     out = {"values": {name: {k: value_summary(recs, k) for k in SPEED + STATISTICS}
                       for name, recs in runs.items()}, "levers": {}}
     for name, recs in runs.items():
-        if name == REFERENCE:
+        if name == reference:
             continue
         diff = difference_summary(recs, ref)
         for key, entry in diff.items():
@@ -257,7 +259,7 @@ def summarise(runs):
             ratios = [p[key] / q[key] for p, q in zip(ref, recs) if p[key] and q[key]]
             speedup[key] = {"per_seed": ratios, "geometric_mean": math.exp(statistics.mean(
                 math.log(x) for x in ratios)) if ratios else None}
-        out["levers"][name] = {"minus_" + REFERENCE: diff, "speedup_vs_" + REFERENCE: speedup}
+        out["levers"][name] = {"minus_" + reference: diff, "speedup_vs_" + reference: speedup}
     return out
 
 
@@ -269,13 +271,13 @@ def plot_time_error(result, path):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    summary = result["summary"]
-    keys = [k for k in TOLERANCE if any(lever["minus_" + REFERENCE][k]["mean"] is not None
+    summary, ref = result["summary"], result.get("reference", REFERENCE)
+    keys = [k for k in TOLERANCE if any(lever["minus_" + ref][k]["mean"] is not None
                                         for lever in summary["levers"].values())] or ["porosity"]
     fig, axes = plt.subplots(1, len(keys), figsize=(6.4 * len(keys), 4.4), sharey=True,
                              squeeze=False)
     for ax, key in zip(axes[0], keys):
-        _time_error_panel(ax, summary, key)
+        _time_error_panel(ax, summary, key, ref)
     axes[0][0].set_ylabel("CPU s of YADE per deposited particle")
     base = result["base_params"]
     rest = base.get("rest_ke_fraction")
@@ -285,15 +287,15 @@ def plot_time_error(result, path):
     save_figure(fig, path)
 
 
-def _time_error_panel(ax, summary, key):
-    """One panel of plot_time_error: every scene at (|``key`` - reference|, CPU per particle)."""
-    spread = summary["values"][REFERENCE][key]["sd"]
+def _time_error_panel(ax, summary, key, ref):
+    """One panel of plot_time_error: every scene at (|``key`` - ``ref``|, CPU per particle)."""
+    spread = summary["values"][ref][key]["sd"]
     if spread:
-        ax.axvspan(0.0, spread, color="0.85", label="straightforward seed SD")
+        ax.axvspan(0.0, spread, color="0.85", label="%s seed SD" % ref)
     ax.axvline(TOLERANCE[key], color="k", ls="--", lw=0.8, label="target %g" % TOLERANCE[key])
-    points = [(REFERENCE, 0.0, 0.0)]
+    points = [(ref, 0.0, 0.0)]
     for name, lever in summary["levers"].items():
-        d = lever["minus_" + REFERENCE][key]
+        d = lever["minus_" + ref][key]
         if d["mean"] is not None:
             points.append((name, abs(d["mean"]), d["ci95_half"] or 0.0))
     for k, ((name, err, bar), marker) in enumerate(zip(points, "so^Dv")):
@@ -303,8 +305,8 @@ def _time_error_panel(ax, summary, key):
         ax.errorbar([err], [t["mean"]], xerr=[[min(bar, err)], [bar]], yerr=[[0], [0]]
                     if t["sd"] is None else [[min(t["sd"], 0.9 * t["mean"])], [t["sd"]]],
                     fmt=marker, ms=8, capsize=3, label=name)
-        if name != REFERENCE:
-            speedup = summary["levers"][name]["speedup_vs_" + REFERENCE]["cpu_s_per_deposited"]
+        if name != ref:
+            speedup = summary["levers"][name]["speedup_vs_" + ref]["cpu_s_per_deposited"]
             ratio = speedup["geometric_mean"]
             if ratio:
                 ax.annotate("%s: %.3gx %s CPU" % (name, ratio if ratio >= 1 else 1 / ratio,
@@ -314,7 +316,7 @@ def _time_error_panel(ax, summary, key):
     ax.set_yscale("log")
     right = ax.get_xlim()[1]
     ax.set_xlim(-0.03 * right, right)  # the reference, at 0, stays inside the frame
-    ax.set_xlabel("|%s - straightforward| (mean over seeds; bar: 95 %% interval)" % key)
+    ax.set_xlabel("|%s - %s| (mean over seeds; bar: 95 %% interval)" % (key, ref))
     ax.legend(fontsize=8, loc="best")
 
 
@@ -334,17 +336,17 @@ def print_tables(result):
                              r["capture_efficiency"], _num(r.get("ke_over_rest_bound"), 3),
                              _num(r["porosity"]), _num(r["coordination_number"]),
                              _num(r["fd_pore_contour"]), _num(r["fd_surface_profile"])))
-    summary = result["summary"]
+    summary, ref = result["summary"], result.get("reference", REFERENCE)
     print("\n| quantity | " + " | ".join(summary["values"]) + " |")
     print("|---|" + "---|" * len(summary["values"]))
     for key in SPEED + STATISTICS:
         print("| %s | %s |" % (key, " | ".join(fmt(v[key]) for v in summary["values"].values())))
     for name, lever in summary["levers"].items():
         print("\n%s - %s (mean +- SD over seeds, 95 %% interval half-width, verdict against "
-              "the target):" % (name, REFERENCE))
-        for key, d in lever["minus_" + REFERENCE].items():
+              "the target):" % (name, ref))
+        for key, d in lever["minus_" + ref].items():
             print("  %-20s %s  ci95 +-%s  %s" % (key, fmt(d), _num(d["ci95_half"]), d["verdict"]))
-        for key, s in lever["speedup_vs_" + REFERENCE].items():
+        for key, s in lever["speedup_vs_" + ref].items():
             print("  speed-up %-20s per seed %s, geometric mean %s"
                   % (key, ", ".join("%.3g" % x for x in s["per_seed"]), _num(s["geometric_mean"])))
     notes = {r.get(k + "_note") or r.get("analysis_note") for recs in result["runs"].values()

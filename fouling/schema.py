@@ -137,6 +137,11 @@ _PARAMS = [
     _p("dt_fraction", float, "-", 0.2, "time step as a fraction of the P-wave step "
        "r_min / sqrt(E_sim / rho) of the smallest particle", "numerics",
        lo=0.0, hi=1.0, lo_open=True, hi_open=True),
+    _p("check_contact_times", float, "-", 2.0, "a Python check (feed, removal, rest test, the "
+       "rolling and twisting caps) follows at most this many Hertz contact times of a mean pair "
+       "at the inlet speed (also at most one feed interval and the flight over r_min); the caps "
+       "act only at checks, so the deposit depends on it (benchmarks/check_length.py)",
+       "numerics", lo=0.0, hi=100.0, lo_open=True),
     _p("rest_ke_fraction", float, "-", 1e-4, "rest criterion: the deposit is at rest when the mean "
        "translational kinetic energy per particle is below this fraction of a mean particle's "
        "inlet kinetic energy (1e-4: mean speed ~1% of the inlet speed)",

@@ -397,10 +397,11 @@ def check_steps(params, r_min):
     """Steps run between two Python checks of a deposit (feed, removal, rest, moment caps).
 
     At most one feed interval, the time a particle needs to fly one smallest radius ``r_min``
-    (m), and two Hertz contact times of a mean particle, so a check follows each impact closely.
+    (m), and ``check_contact_times`` Hertz contact times of a mean particle, so a check follows
+    each impact closely.
     """
     check_time = min(1.0 / params["feed_rate"], r_min / params["inlet_speed"],
-                     2.0 * hertz_contact_time(params))
+                     params["check_contact_times"] * hertz_contact_time(params))
     return max(1, int(round(check_time / time_step(params, r_min))))
 
 

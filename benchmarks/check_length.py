@@ -1,0 +1,83 @@
+"""Benchmark: the length of deposit.py's checks (``check_contact_times``) against the deposit's error.
+
+The rolling and twisting caps of the model act only at checks (YADE's own caps rule between
+them), so the deposit depends on how often checks come. Runs the lean deposit at each
+``--fractions`` value of ``check_contact_times`` (Hertz contact times of a mean pair per check,
+at most) for each seed, two runs at a time if ``--jobs 2``, each timed by its own YADE process'
+CPU; the shortest checks are the reference. Prints the tables of deposit_levers.py, writes
+``--out`` (JSON) and a plot of CPU per deposited particle against |statistic - reference|
+beside it.
+
+    .venv/bin/python benchmarks/check_length.py --scene plate --set section_length=2.5e-4 \\
+        --set plate_width=2.5e-4 --particles 300 --seeds 3 --jobs 2 \\
+        --out docs/performance/check-length.json
+
+``--quick``: 40 particles, 2 seeds, a few minutes.
+"""
+
+import argparse
+import datetime
+import os
+import sys
+import tempfile
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.dirname(HERE))
+sys.path.insert(0, HERE)
+
+from deposit_levers import (machine, plot_time_error, print_tables, run_scenes,  # noqa: E402
+                            summarise, write_json_atomic, TOLERANCE)
+from fouling import schema  # noqa: E402
+
+
+def scene_name(fraction):
+    return "checks %g contact times" % fraction
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--fractions", type=float, nargs="+", default=[2.0, 0.5, 0.25],
+                        help="check_contact_times values (default 2, the schema's, 0.5, 0.25)")
+    parser.add_argument("--scene", choices=("tube", "plate"), default="plate")
+    parser.add_argument("--particles", type=int, default=None, help="deposit size (300, quick 40)")
+    parser.add_argument("--seeds", type=int, default=None, help="seeds 1..N (3, quick 2)")
+    parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                        help="a schema parameter common to every run (repeatable)")
+    parser.add_argument("--jobs", type=int, default=1)
+    parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--out", default="docs/performance/check-length.json")
+    args = parser.parse_args()
+    n = args.particles or (40 if args.quick else 300)
+    seeds = args.seeds or (2 if args.quick else 3)
+    if n < 1 or seeds < 1 or args.jobs < 1 or min(args.fractions) <= 0.0:
+        raise SystemExit("check_length.py: error: --particles, --seeds, --jobs: allowed integers "
+                         ">= 1; --fractions: allowed numbers > 0")
+    base = {"scene": args.scene, "n_particles": n, "vtk": False, "lean": True, "freeze": False}
+    try:
+        base.update(schema.parse_assignment(text) for text in args.set)
+        scenes = {scene_name(f): {"check_contact_times": f} for f in args.fractions}
+        for extra in scenes.values():
+            schema.resolve(dict(base, **extra))
+    except schema.ParamError as exc:
+        raise SystemExit("check_length.py: error: %s" % exc)
+    reference = scene_name(min(args.fractions))
+    names = list(scenes)
+    with tempfile.TemporaryDirectory(prefix="check-length-") as work:
+        runs = run_scenes(base, names, seeds, work, jobs=args.jobs, scenes=scenes)
+    result = {
+        "command": " ".join(["benchmarks/check_length.py"] + sys.argv[1:]),
+        "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "machine": machine(), "base_params": dict(base, stiffness_scale=schema.resolve(
+            base)["stiffness_scale"]), "seeds": seeds, "scenes": scenes,
+        "reference": reference, "tolerance": TOLERANCE, "runs": runs,
+        "summary": summarise(runs, reference),
+    }
+    write_json_atomic(args.out, result)
+    plot = os.path.splitext(args.out)[0] + ".png"
+    plot_time_error(result, plot)
+    print_tables(result)
+    print("written", args.out, plot)
+
+
+if __name__ == "__main__":
+    main()
