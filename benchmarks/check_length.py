@@ -25,8 +25,8 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.dirname(HERE))
 sys.path.insert(0, HERE)
 
-from deposit_levers import (machine, plot_time_error, print_tables, run_scenes,  # noqa: E402
-                            summarise, write_json_atomic, TOLERANCE)
+from deposit_levers import (machine, run_scenes, summarise, write_result,  # noqa: E402
+                            TOLERANCE)
 from fouling import schema  # noqa: E402
 
 
@@ -72,11 +72,7 @@ def main():
         "reference": reference, "tolerance": TOLERANCE, "runs": runs,
         "summary": summarise(runs, reference),
     }
-    write_json_atomic(args.out, result)
-    plot = os.path.splitext(args.out)[0] + ".png"
-    plot_time_error(result, plot)
-    print_tables(result)
-    print("written", args.out, plot)
+    write_result(result, args.out)
 
 
 if __name__ == "__main__":

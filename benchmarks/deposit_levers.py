@@ -423,11 +423,16 @@ def main():
         {name: SCENES[name] for name in names}, "tolerance": TOLERANCE, "runs": runs,
         "summary": summarise(runs),
     }
-    write_json_atomic(args.out, result)
-    plot = os.path.splitext(args.out)[0] + ".png"
+    write_result(result, args.out)
+
+
+def write_result(result, out):
+    """Write a result to ``out`` (JSON) and its plot beside it, and print its tables."""
+    write_json_atomic(out, result)
+    plot = os.path.splitext(out)[0] + ".png"
     plot_time_error(result, plot)
     print_tables(result)
-    print("written", args.out, plot)
+    print("written", out, plot)
 
 
 if __name__ == "__main__":

@@ -9,16 +9,13 @@ resting on the tube's windward point, frozen and buried by Deposit.freeze_buried
 particle A on the flow line upstream of it, and records what the deposit's own methods do.
 """
 
-import json
 import shutil
-import subprocess
-from pathlib import Path
 
 import pytest
 
-pytestmark = pytest.mark.skipif(shutil.which("yade") is None, reason="yade not installed")
+from yade_script import run_deposit_script
 
-REPO = Path(__file__).resolve().parent.parent
+pytestmark = pytest.mark.skipif(shutil.which("yade") is None, reason="yade not installed")
 
 SCRIPT = r"""
 import json, math, sys
@@ -119,13 +116,7 @@ json.dump(out, open(sys.argv[1], "w"))
 
 @pytest.fixture(scope="module")
 def outcome(tmp_path_factory):
-    tmp = tmp_path_factory.mktemp("deposit-freezing")
-    script, out = tmp / "freezing.py", tmp / "out.json"
-    script.write_text(SCRIPT % {"scripts": str(REPO / "yade_scripts"), "repo": str(REPO)})
-    done = subprocess.run(["yade", "-n", "-x", str(script), str(out)], capture_output=True,
-                          text=True, timeout=300, cwd=tmp)
-    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
-    return json.loads(out.read_text())
+    return run_deposit_script(tmp_path_factory.mktemp("deposit-freezing"), "freezing", SCRIPT)
 
 
 def test_a_buried_particle_is_shrunk_in_yade_but_has_its_true_radius_for_the_casts(outcome):

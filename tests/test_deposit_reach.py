@@ -8,16 +8,13 @@ diameters of the target, random velocities); it records, for each, the one-go an
 ``safe_flight_time``'s.
 """
 
-import json
 import shutil
-import subprocess
-from pathlib import Path
 
 import pytest
 
-pytestmark = pytest.mark.skipif(shutil.which("yade") is None, reason="yade not installed")
+from yade_script import run_deposit_script
 
-REPO = Path(__file__).resolve().parent.parent
+pytestmark = pytest.mark.skipif(shutil.which("yade") is None, reason="yade not installed")
 
 SCRIPT = r"""
 import json, sys
@@ -61,13 +58,7 @@ json.dump(out, open(sys.argv[1], "w"))
 
 @pytest.fixture(scope="module")
 def outcome(tmp_path_factory):
-    tmp = tmp_path_factory.mktemp("deposit-reach")
-    script, out = tmp / "reach.py", tmp / "out.json"
-    script.write_text(SCRIPT % {"scripts": str(REPO / "yade_scripts"), "repo": str(REPO)})
-    done = subprocess.run(["yade", "-n", "-x", str(script), str(out)], capture_output=True,
-                          text=True, timeout=300, cwd=tmp)
-    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
-    return json.loads(out.read_text())
+    return run_deposit_script(tmp_path_factory.mktemp("deposit-reach"), "reach", SCRIPT)
 
 
 @pytest.mark.parametrize("scene", ["plate", "tube"])
