@@ -171,6 +171,11 @@ class Deposit:
         else:
             self.target, self.facet_ids = targets.build_plate(
                 p, self.target_mat, self.inlet.flow, self.inlet.cross)
+        t = self.target
+        # the plate as the flight casts take it: point, normal, in-plane axes, half extents
+        self.plate = None if t["type"] == "tube" else (
+            np.array(t["point"]), np.array(t["normal"]), np.array(t["in_plane_axes"]),
+            np.asarray(t["half_extents"], dtype=float))
         # Upstream coordinates (along -flow, 0 at the target centre) of the domain's downstream
         # plane and of the target's front.
         if p["scene"] == "tube":
@@ -233,15 +238,12 @@ class Deposit:
         """Function (point, unit direction, reach) -> distance to the first obstacle: the given
         spheres or the target."""
         t = self.target
-        if t["type"] == "plate":
-            plate = (np.array(t["point"]), np.array(t["normal"]), np.array(t["in_plane_axes"]),
-                     np.asarray(t["half_extents"], dtype=float))
 
         def hit(point, direction, reach):
             d = feed.ray_hit_spheres(point, direction, reach, centres, radii)
             if t["type"] == "tube":
                 return min(d, feed.ray_hit_tube(point, direction, reach, t["radius"], t["x_range"]))
-            return min(d, feed.ray_hit_plate(point, direction, reach, *plate))
+            return min(d, feed.ray_hit_plate(point, direction, reach, *self.plate))
         return hit
 
     def flight_time_left(self, pos, vel):
@@ -284,15 +286,9 @@ class Deposit:
         reach = rad[idx] + 2.0 * SAG_FRACTION * self.r_min
         t = self.target
         if t["type"] == "tube":
-            axial = points[:, 0]
-            near = (np.einsum("ij,ij->i", points[:, 1:], points[:, 1:])
-                    <= (t["radius"] + reach) ** 2) & \
-                (axial >= t["x_range"][0] - reach) & (axial <= t["x_range"][1] + reach)
+            near = feed.within_widened_tube(points, reach, t["radius"], t["x_range"])
         else:
-            axes = np.vstack([t["in_plane_axes"], t["normal"]])
-            local = np.abs((points - np.array(t["point"])) @ axes.T)
-            half = np.append(t["half_extents"], 0.0)[None, :] + reach[:, None]
-            near = np.all(local <= half, axis=1)
+            near = feed.within_widened_plate(points, reach, *self.plate)
         for start in range(0, len(idx), REACH_BLOCK):  # blocks bound the memory: (block, n, 3)
             rows = slice(start, start + REACH_BLOCK)
             w = points[rows, None, :] - pos[None, :, :]
@@ -507,7 +503,8 @@ class Deposit:
         t = self.target
         if t["type"] == "tube":
             return float(np.hypot(point[1], point[2])) - t["radius"]
-        return float((point - np.array(t["point"])) @ np.array(t["normal"]))
+        plate_point, normal = self.plate[:2]
+        return float((point - plate_point) @ normal)
 
     def speed_limit(self):
         """Fastest a particle may move (m/s) before check_stable calls the run unstable."""
@@ -536,9 +533,9 @@ class Deposit:
             if self.p["lean"]:
                 inside &= self.inlet.upstream(pos) > 0.0
         else:
-            inside = (pos - np.array(t["point"])) @ np.array(t["normal"]) < -rad
-            inside &= np.all(np.abs((pos - np.array(t["point"])) @ np.array(t["in_plane_axes"]).T)
-                             < np.array(t["half_extents"]), axis=1)
+            plate_point, normal, in_plane, half_extents = self.plate
+            inside = (pos - plate_point) @ normal < -rad
+            inside &= np.all(np.abs((pos - plate_point) @ in_plane.T) < half_extents, axis=1)
         if np.any(inside):
             raise Unstable("%d particle(s) passed through the target wall at t=%.4g s"
                            % (int(inside.sum()), O.time))

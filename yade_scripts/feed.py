@@ -182,6 +182,22 @@ def ray_hit_plate(p0, direction, reach, point, normal, in_plane, half_extents):
     return max(t_in, 0.0)
 
 
+def within_widened_tube(points, reach, radius, x_range):
+    """Bool array (n,): whether each point of ``points`` (n, 3) m lies inside the tube's solid
+    cylinder widened by its ``reach`` (n,) m, as ray_hit_tube takes it (there its distance is 0)."""
+    axial = points[:, 0]
+    return (np.einsum("ij,ij->i", points[:, 1:], points[:, 1:]) <= (radius + reach) ** 2) & \
+        (axial >= x_range[0] - reach) & (axial <= x_range[1] + reach)
+
+
+def within_widened_plate(points, reach, point, normal, in_plane, half_extents):
+    """Bool array (n,): whether each point of ``points`` (n, 3) m lies inside the plate's box
+    widened by its ``reach`` (n,) m, as ray_hit_plate takes it (there its distance is 0)."""
+    axes = np.vstack([in_plane, normal])
+    half = np.append(np.asarray(half_extents, dtype=float), 0.0)[None, :] + reach[:, None]
+    return np.all(np.abs((points - point) @ axes.T) <= half, axis=1)
+
+
 def overlaps(point, reach, centres, radii):
     """Whether a sphere of radius ``reach`` at ``point`` overlaps any of the spheres."""
     if len(radii) == 0:
