@@ -281,9 +281,11 @@ def plot_time_error(result, path):
     axes[0][0].set_ylabel("CPU s of YADE per deposited particle")
     base = result["base_params"]
     rest = base.get("rest_ke_fraction")
-    fig.suptitle("%s, %d particles, stiffness_scale %g, %d seeds%s"
+    shown = ("feed_rate", "check_contact_times")  # set by some runs, and they change the scene
+    fig.suptitle("%s, %d particles, stiffness_scale %g, %d seeds%s%s"
                  % (base["scene"], base["n_particles"], base["stiffness_scale"], result["seeds"],
-                    ", rest_ke_fraction %g" % rest if rest else ""), fontsize=10)
+                    ", rest_ke_fraction %g" % rest if rest else "",
+                    "".join(", %s %g" % (k, base[k]) for k in shown if k in base)), fontsize=10)
     save_figure(fig, path)
 
 
