@@ -12,11 +12,14 @@ beside it.
         --set plate_width=2.5e-4 --particles 300 --seeds 3 --jobs 2 \\
         --out docs/performance/check-length.json
 
-``--quick``: 40 particles, 2 seeds, a few minutes.
+``--quick``: 40 particles, 2 seeds, a few minutes. ``--first-seed 4 --seeds 5`` runs seeds 4-8;
+``--merge A.json B.json ... --out C.json`` pools the runs of earlier results made with the same
+parameters and check lengths (other seeds) and summarises them together, with no new runs.
 """
 
 import argparse
 import datetime
+import json
 import os
 import sys
 import tempfile
@@ -40,18 +43,25 @@ def main():
                         help="check_contact_times values (default 2, the schema's, 0.5, 0.25)")
     parser.add_argument("--scene", choices=("tube", "plate"), default="plate")
     parser.add_argument("--particles", type=int, default=None, help="deposit size (300, quick 40)")
-    parser.add_argument("--seeds", type=int, default=None, help="seeds 1..N (3, quick 2)")
+    parser.add_argument("--seeds", type=int, default=None,
+                        help="number of seeds, from --first-seed (3, quick 2)")
+    parser.add_argument("--first-seed", type=int, default=1)
+    parser.add_argument("--merge", nargs="+", metavar="JSON",
+                        help="pool these results' runs (same parameters, other seeds); no runs")
     parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                         help="a schema parameter common to every run (repeatable)")
     parser.add_argument("--jobs", type=int, default=1)
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--out", default="docs/performance/check-length.json")
     args = parser.parse_args()
+    if args.merge:
+        write_result(merged(args.merge), args.out)
+        return
     n = args.particles or (40 if args.quick else 300)
     seeds = args.seeds or (2 if args.quick else 3)
-    if n < 1 or seeds < 1 or args.jobs < 1 or min(args.fractions) <= 0.0:
-        raise SystemExit("check_length.py: error: --particles, --seeds, --jobs: allowed integers "
-                         ">= 1; --fractions: allowed numbers > 0")
+    if min(n, seeds, args.jobs, args.first_seed) < 1 or min(args.fractions) <= 0.0:
+        raise SystemExit("check_length.py: error: --particles, --seeds, --first-seed, --jobs: "
+                         "allowed integers >= 1; --fractions: allowed numbers > 0")
     base = {"scene": args.scene, "n_particles": n, "vtk": False, "lean": True, "freeze": False}
     try:
         base.update(schema.parse_assignment(text) for text in args.set)
@@ -63,16 +73,44 @@ def main():
     reference = scene_name(min(args.fractions))
     names = list(scenes)
     with tempfile.TemporaryDirectory(prefix="check-length-") as work:
-        runs = run_scenes(base, names, seeds, work, jobs=args.jobs, scenes=scenes)
+        runs = run_scenes(base, names, range(args.first_seed, args.first_seed + seeds), work,
+                          jobs=args.jobs, scenes=scenes)
     result = {
         "command": " ".join(["benchmarks/check_length.py"] + sys.argv[1:]),
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         "machine": machine(), "base_params": dict(base, stiffness_scale=schema.resolve(
-            base)["stiffness_scale"]), "seeds": seeds, "scenes": scenes,
+            base)["stiffness_scale"]), "seeds": seeds, "first_seed": args.first_seed,
+        "scenes": scenes,
         "reference": reference, "tolerance": TOLERANCE, "runs": runs,
         "summary": summarise(runs, reference),
     }
     write_result(result, args.out)
+
+
+def merged(paths):
+    """One result of the runs of several (same base parameters and check lengths; each seed
+    once), summarised together; the parts' commands, dates and machines are kept."""
+    parts = []
+    for path in paths:
+        try:
+            with open(path) as f:
+                parts.append(json.load(f))
+        except (OSError, ValueError) as exc:
+            raise SystemExit("check_length.py: error: --merge: cannot read %s: %s" % (path, exc))
+    first = parts[0]
+    for path, part in zip(paths[1:], parts[1:]):
+        if part["base_params"] != first["base_params"] or part["scenes"] != first["scenes"]:
+            raise SystemExit("check_length.py: error: --merge: %s was run with other parameters "
+                             "or check lengths than %s" % (path, paths[0]))
+    runs = {name: sorted((r for part in parts for r in part["runs"][name]),
+                         key=lambda r: r["seed"]) for name in first["scenes"]}
+    seeds = [r["seed"] for r in runs[first["reference"]]]
+    if len(set(seeds)) != len(seeds):
+        raise SystemExit("check_length.py: error: --merge: a seed is in more than one result")
+    return dict(first, command=[part["command"] for part in parts],
+                date=[part["date"] for part in parts],
+                machine=[part["machine"] for part in parts], seeds=len(seeds), seed_list=seeds,
+                runs=runs, summary=summarise(runs, first["reference"]))
 
 
 if __name__ == "__main__":

@@ -207,7 +207,7 @@ def verdict(diff, tolerance):
 
 
 def run_scenes(base, names, seeds, work, analyse_unfinished=False, jobs=1, scenes=SCENES):
-    """Run every scene of ``names`` for every seed, ``jobs`` runs at a time (each timed by its
+    """Run every scene of ``names`` for every seed of ``seeds`` (ints), ``jobs`` runs at a time (each timed by its
     own YADE process' CPU, so parallel runs do not blur each other's cost).
 
     Returns {name: [record per seed, in seed order]}; a failed or unstable run is recorded with
@@ -232,7 +232,7 @@ def run_scenes(base, names, seeds, work, analyse_unfinished=False, jobs=1, scene
         rec["seed"] = seed
         return rec
 
-    tasks = [(seed, name) for seed in range(1, seeds + 1) for name in names]
+    tasks = [(seed, name) for seed in seeds for name in names]
     with concurrent.futures.ThreadPoolExecutor(max_workers=jobs) as pool:
         records = list(pool.map(one, tasks))
     runs = {name: [] for name in names}
@@ -412,12 +412,15 @@ def main():
     except schema.ParamError as exc:
         raise SystemExit("deposit_levers.py: error: %s" % exc)
     names = list(dict.fromkeys(args.levers)) + [REFERENCE]
+    seed_list = range(1, args.seeds + 1)
     if args.keep:
         os.makedirs(args.keep, exist_ok=True)
-        runs = run_scenes(base, names, args.seeds, args.keep, args.analyse_unfinished, args.jobs)
+        runs = run_scenes(base, names, seed_list, args.keep, args.analyse_unfinished,
+                          args.jobs)
     else:
         with tempfile.TemporaryDirectory(prefix="levers-") as work:
-            runs = run_scenes(base, names, args.seeds, work, args.analyse_unfinished, args.jobs)
+            runs = run_scenes(base, names, seed_list, work, args.analyse_unfinished,
+                              args.jobs)
     result = {
         "command": " ".join(["benchmarks/deposit_levers.py"] + sys.argv[1:]),
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
