@@ -2,7 +2,8 @@
 
 Usage (from the repository root, with the project's venv)::
 
-    .venv/bin/python benchmarks/fractal_accuracy.py [--quick] [--no-porespy] [--ablation] [--steiner]
+    .venv/bin/python benchmarks/fractal_accuracy.py [--quick] [--no-porespy]
+    .venv/bin/python benchmarks/fractal_accuracy.py --ablation | --steiner | --resolution
 
 Every exact set of validation/fractals.py is drawn at 4096 px (1024 px with ``--quick``), on the
 pixel grid and off it (shifted by fractions of a pixel, rotated, scaled), and measured three ways
@@ -35,8 +36,8 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 
 from scipy import optimize, stats  # noqa: E402
 
-from analysis.boxcount import (PIXEL_OFFSET_MAX, box_count_dimension,  # noqa: E402
-                               fit_dilation_law, fit_range_mask)
+from analysis.boxcount import (PIXEL_OFFSET_MAX, _bounding_box,  # noqa: E402
+                               box_count_dimension, fit_dilation_law, fit_range_mask)
 from analysis.contours import contour_dimension, draw_contours, find_contours  # noqa: E402
 from analysis.profile import profile_dimension  # noqa: E402
 from validation import fractals as F  # noqa: E402
@@ -512,6 +513,45 @@ def steiner(n):
         print("| %s | %+.6f | %+.6f |" % (", ".join(("C t^(2-D)",) + terms), *d))
 
 
+RESOLUTION_RATIOS = (1 / 512, 1 / 256, 1 / 128, 1 / 64, 1 / 32, 1 / 16)
+
+
+def resolution():
+    """The two sets that miss their bar, drawn as in the benchmark at three canvas sizes: D -
+    exact by the default fit (4 px to extent/32), and the slope of ln N (mean count, plain
+    power law) from box size s to 4 s at fixed fractions s/extent. Slopes that do not change with the
+    canvas belong to the set's shape at those relative scales, not to its pixels. Prints a
+    markdown table; writes nothing."""
+    def koch1(n):
+        return F.draw_polyline((n, n), F.to_pixels(F.quadratic_koch1_vertices(
+            _fine(0.85 * n, 3)), n, 0.85 * n, (-2.7, 5.3), -19.0), 4)
+
+    cases = [("Sierpinski carpet, grid", F.DIM_CARPET,
+              [(3 ** k, F.sierpinski_carpet(k)) for k in (6, 7, 8)]),
+             ("quadratic Koch curve type 1, off grid", F.DIM_QUADRATIC_KOCH_1,
+              [(n, koch1(n)) for n in (1024, 4096, 16384)])]
+    print("| set | canvas px | D - exact (4 px to extent/32) | local slope of ln N at s/extent "
+          "= %s (s to 4 s) |" % ", ".join("1/%d" % round(1 / r) for r in RESOLUTION_RATIOS))
+    print("|---|---|---|---|")
+    for name, exact, images in cases:
+        for n, image in images:
+            fit = box_count_dimension(image, n_offsets=0)
+            r0, r1, c0, c1 = _bounding_box(image)
+            extent = max(r1 - r0, c1 - c0)
+            slopes = []
+            for ratio in RESOLUTION_RATIOS:
+                s = int(round(ratio * extent))
+                if s < 4:  # below the fit's start: pixel effects, not the set
+                    slopes.append("-")
+                    continue
+                # the call wants three sizes or more to fit; only the two ends are used
+                counts = box_count_dimension(image, sizes=[s, 2 * s, 3 * s, 4 * s],
+                                             n_offsets=0, max_offset_px=0).counts
+                slopes.append("%.3f" % (math.log(counts[0] / counts[-1]) / math.log(4.0)))
+            print("| %s | %d | %+.4f | %s |" % (name, n, fit.dimension - exact,
+                                                ", ".join(slopes)), flush=True)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="1024-px sets, 4096-sample profiles")
@@ -520,6 +560,9 @@ def main(argv=None):
                     help="only print what each session-2 change did to the session-1 misses")
     ap.add_argument("--steiner", action="store_true",
                     help="only print D - exact with the outline and extent terms (not adopted)")
+    ap.add_argument("--resolution", action="store_true",
+                    help="only print the two missed sets at three canvas sizes (their local "
+                         "slopes at fixed s/extent)")
     args = ap.parse_args(argv)
     n = 1024 if args.quick else 4096
     if args.ablation:
@@ -527,6 +570,9 @@ def main(argv=None):
         return 0
     if args.steiner:
         steiner(n)
+        return 0
+    if args.resolution:
+        resolution()
         return 0
     sets = exact_sets(n)
     # the naive count and porespy see the image we count: the drawn contour for contour rows
