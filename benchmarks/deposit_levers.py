@@ -45,6 +45,7 @@ FRACTAL = ("fd_pore_contour", "fd_surface_profile")
 TOLERANCE = {"porosity": 0.01, "fd_pore_contour": 0.02, "fd_surface_profile": 0.02}
 # The scenes compared: parameters each sets on top of the common ones.
 SCENES = {"lean": {"lean": True, "freeze": False}, "lean_freeze": {"lean": True, "freeze": True},
+          "lean_landing": {"lean": True, "freeze": False, "feed_after_landing": True},
           "straightforward": {"lean": False, "freeze": False}}
 REFERENCE = "straightforward"
 SPEED = ("steps", "cpu_time_s", "wall_time_s", "capture_efficiency", "cpu_s_per_deposited",

@@ -133,6 +133,10 @@ _PARAMS = [
        "scene.json gives the stream's solid fraction it stands for, well above a few per cent "
        "not a dilute flow (0.53 on a 0.5 mm plate at the defaults: docs/performance.md)",
        "flow", lo=1.0, hi=1e9),
+    _p("feed_after_landing", bool, "-", False, "with lean: the next particle enters only once the "
+       "last one fed has touched something or left the domain, as in a dilute flow; false = it "
+       "may enter while the last one still flies, behind it (trains of fliers, each too close "
+       "to the next to be moved along its parabola: docs/deposition.md)", "flow"),
     # --- numerics and stop ---
     _p("dt_fraction", float, "-", 0.2, "time step as a fraction of the P-wave step "
        "r_min / sqrt(E_sim / rho) of the smallest particle", "numerics",

@@ -140,7 +140,7 @@ class Deposit:
         self.r_max = 0.5 * params["d_max"]
         self.ke_in = 0.5 * feed.mean_particle_mass(params) * params["inlet_speed"] ** 2
         self.counts = {"fed": 0, "inserted": 0, "skipped_missing": 0, "removed_rebound": 0,
-                       "removed_missed": 0, "fast_forwarded": 0}
+                       "removed_missed": 0, "fast_forwarded": 0, "feed_waits": 0}
         self.born = {}  # body id -> iteration it entered at
         self.mass = {}  # body id -> mass (kg), kept for the kinetic-energy tests
         self.states = {}  # body id -> its State (live: YADE moves it), for positions
@@ -155,6 +155,8 @@ class Deposit:
                               "frozen_at_end": 0, "buried_at_end": 0}
         self.next_feed_time = 0.0
         self.last_insert_time = 0.0  # simulated time of the last particle inserted, s
+        # feed_after_landing: body id of the last particle fed while it has touched nothing
+        self.in_first_flight = None
         self.build()
 
     # --- the scene -------------------------------------------------------------------------
@@ -317,6 +319,9 @@ class Deposit:
         """
         p, inlet = self.p, self.inlet
         due = O.time >= self.next_feed_time or (p["lean"] and quiet)
+        if due and self.in_first_flight is not None:
+            self.counts["feed_waits"] += 1
+            return
         while due and len(self.ids) < p["n_particles"]:
             state = self.rng.getstate()
             radius = 0.5 * feed.sample_diameters(self.rng, p, 1)[0]
@@ -344,6 +349,8 @@ class Deposit:
             self.last_insert_time = O.time
             if p["lean"]:
                 self.next_feed_time = O.time + 1.0 / p["feed_rate"]
+                if p["feed_after_landing"]:
+                    self.in_first_flight = self.ids[-1]
                 return
             self.next_feed_time += 1.0 / p["feed_rate"]
             due = O.time >= self.next_feed_time
@@ -352,6 +359,8 @@ class Deposit:
     def remove(self, k, velocity):
         """Erase particle ``k`` (index into ids), counted as a rebound if ``velocity`` (3,)
         points upstream, else as a miss."""
+        if self.ids[k] == self.in_first_flight:
+            self.in_first_flight = None
         O.bodies.erase(self.ids[k])
         rebound = -float(velocity @ self.inlet.flow) > 0.0
         self.counts["removed_rebound" if rebound else "removed_missed"] += 1
@@ -387,6 +396,8 @@ class Deposit:
         # real contacts per body id, counted in one C++ loop instead of walking each body's
         # interactions from Python; a body erased below had none, so the others' counts hold
         contacts = utils.numIntrsOfEachBody()
+        if self.in_first_flight is not None and contacts[self.in_first_flight]:
+            self.in_first_flight = None  # it has landed
         young = O.iter - 2 * self.chunk_steps
         free = [k for k in np.flatnonzero(outside | (moving if self.p["lean"] else False))
                 if not contacts[self.ids[k]] and self.born[self.ids[k]] <= young]
@@ -418,7 +429,7 @@ class Deposit:
                 ang_vel = O.bodies[self.ids[k]].state.angVel
                 O.bodies.erase(self.ids[k])
                 keep[k] = False
-                moved.append((new_pos, new_vel, rad[k], ang_vel))
+                moved.append((new_pos, new_vel, rad[k], ang_vel, self.ids[k]))
                 self.counts["fast_forwarded"] += 1
                 changed = True
         for group in self.free_clusters(moving, keep, contacts):
@@ -426,8 +437,10 @@ class Deposit:
         if not keep.all():
             self.ids = [i for i, k in zip(self.ids, keep) if k]
             pos, vel, rad = pos[keep], vel[keep], rad[keep]
-        for new_pos, new_vel, radius, ang_vel in moved:
+        for new_pos, new_vel, radius, ang_vel, old_id in moved:
             self.add_sphere(new_pos, new_vel, radius, ang_vel)
+            if old_id == self.in_first_flight:  # the same particle, a new body
+                self.in_first_flight = self.ids[-1]
             pos, vel = np.vstack([pos, new_pos]), np.vstack([vel, new_vel])
             rad = np.append(rad, radius)
         return pos, vel, rad
