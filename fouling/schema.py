@@ -129,14 +129,16 @@ _PARAMS = [
     _p("gravity", float, "m/s^2", 9.81, "gravitational acceleration, along -z", "flow",
        lo=0.0, hi=1000.0),
     _p("feed_rate", float, "1/s", 5.0e6, "particles entering per second of simulated time, spread "
-       "uniformly over the inlet (with lean, also sooner: as soon as the last impact is over); "
+       "uniformly over the inlet (with lean, also sooner: as soon as the last impact is over, "
+       "and with feed_after_landing never before the last one fed has landed); "
        "scene.json gives the stream's solid fraction it stands for, well above a few per cent "
        "not a dilute flow (0.53 on a 0.5 mm plate at the defaults: docs/performance.md)",
        "flow", lo=1.0, hi=1e9),
-    _p("feed_after_landing", bool, "-", False, "with lean: the next particle enters only once the "
+    _p("feed_after_landing", bool, "-", True, "with lean: the next particle enters only once the "
        "last one fed has touched something or left the domain, as in a dilute flow; false = it "
        "may enter while the last one still flies, behind it (trains of fliers, each too close "
-       "to the next to be moved along its parabola: docs/deposition.md)", "flow"),
+       "to the next to be moved along its parabola, the lean feed before this switch: "
+       "docs/deposition.md, docs/performance.md section 9)", "flow"),
     # --- numerics and stop ---
     _p("dt_fraction", float, "-", 0.2, "time step as a fraction of the P-wave step "
        "r_min / sqrt(E_sim / rho) of the smallest particle", "numerics",

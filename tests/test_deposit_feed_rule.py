@@ -4,7 +4,8 @@ has touched nothing; without it, particles enter behind fliers (the trains the r
 One YADE subprocess (~10 s) runs a small lean plate deposit each way, at a feed rate far above
 what the landings allow, with soft contacts (stiffness_scale 0.01: the rule is about the feed,
 not the contact law), and records at every insertion how many particles present have never
-touched anything.
+touched anything (been in contact at a check, or had their velocity turned off their free
+parabola's).
 """
 
 import shutil
@@ -19,6 +20,7 @@ SCRIPT = r"""
 import json, sys
 sys.path[:0] = [%(scripts)r, %(repo)r]
 from yade import O, utils
+import numpy as np
 import deposit
 from fouling import schema
 
@@ -27,14 +29,21 @@ for rule in (False, True):
     d = deposit.Deposit(schema.resolve({
         "scene": "plate", "n_particles": 25, "seed": 4, "vtk": False, "stiffness_scale": 0.01,
         "feed_rate": 5e7, "feed_after_landing": rule, "max_wall_time": 120.0}))
-    touched, untouched_at_insertion, updating = set(), [], [False]
+    touched, untouched_at_insertion, updating, flight = set(), [], [False], {}
     add_sphere, update_domain = d.add_sphere, d.update_domain
 
     def watch(pos, vel, rad):
-        # every body in contact at this check has landed; a particle fast-forwarded here
-        # (erased, added again under a new id) had touched nothing, so it stays untouched
+        # a particle has touched something when it is in contact now or its velocity is off
+        # its free parabola's (a rebound may fall between two checks); a particle
+        # fast-forwarded here (erased, added again under a new id) had touched nothing
         contacts = utils.numIntrsOfEachBody()
-        touched.update(i for i in d.ids if contacts[i])
+        for k, i in enumerate(d.ids):
+            if i in touched:
+                continue
+            t0, v0 = flight[i]
+            free = v0 + d.inlet.gravity * (O.time - t0)
+            if contacts[i] or np.linalg.norm(vel[k] - free) > 1e-6 * d.inlet.speed:
+                touched.add(i)
         updating[0] = True
         try:
             return update_domain(pos, vel, rad)
@@ -45,6 +54,7 @@ for rule in (False, True):
         if not updating[0]:  # fed, not fast-forwarded
             untouched_at_insertion.append(sum(1 for i in d.ids if i not in touched))
         add_sphere(pos, vel, radius, ang_vel)
+        flight[d.ids[-1]] = (O.time, np.asarray(vel, dtype=float))
 
     d.update_domain, d.add_sphere = watch, insert
     stop, _, _ = d.run()

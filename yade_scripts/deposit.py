@@ -52,6 +52,9 @@ FEED_KE_FRACTION = 0.01
 MOVING_FRACTION = 1e-3
 # Chord sag of the parabola casts, of r_min: a particle enters ~3 sags before its contact.
 SAG_FRACTION = 0.01
+# A free flier's velocity is off its parabola's by more than this fraction of the inlet speed
+# only if something touched it (rounding over 1e6 steps: ~1e-10)
+LANDED_SPEED_FRACTION = 1e-6
 # Free particles tested at once by Deposit.within_reach (its memory: 24 bytes x this x n).
 REACH_BLOCK = 256
 # Second rest test: no centre moved more than REST_DISPLACEMENT * r_min over the last
@@ -155,8 +158,9 @@ class Deposit:
                               "frozen_at_end": 0, "buried_at_end": 0}
         self.next_feed_time = 0.0
         self.last_insert_time = 0.0  # simulated time of the last particle inserted, s
-        # feed_after_landing: body id of the last particle fed while it has touched nothing
-        self.in_first_flight = None
+        # feed_after_landing: the last particle fed while it has touched nothing, as (body id,
+        # simulated time s, velocity (3,) m/s then): its free flight's reference
+        self.first_flight = None
         self.build()
 
     # --- the scene -------------------------------------------------------------------------
@@ -319,7 +323,7 @@ class Deposit:
         """
         p, inlet = self.p, self.inlet
         due = O.time >= self.next_feed_time or (p["lean"] and quiet)
-        if due and self.in_first_flight is not None:
+        if due and self.first_flight is not None:
             self.counts["feed_waits"] += 1
             return
         while due and len(self.ids) < p["n_particles"]:
@@ -350,7 +354,7 @@ class Deposit:
             if p["lean"]:
                 self.next_feed_time = O.time + 1.0 / p["feed_rate"]
                 if p["feed_after_landing"]:
-                    self.in_first_flight = self.ids[-1]
+                    self.first_flight = (self.ids[-1], O.time, np.asarray(vel, dtype=float))
                 return
             self.next_feed_time += 1.0 / p["feed_rate"]
             due = O.time >= self.next_feed_time
@@ -359,8 +363,8 @@ class Deposit:
     def remove(self, k, velocity):
         """Erase particle ``k`` (index into ids), counted as a rebound if ``velocity`` (3,)
         points upstream, else as a miss."""
-        if self.ids[k] == self.in_first_flight:
-            self.in_first_flight = None
+        if self.first_flight is not None and self.ids[k] == self.first_flight[0]:
+            self.first_flight = None
         O.bodies.erase(self.ids[k])
         rebound = -float(velocity @ self.inlet.flow) > 0.0
         self.counts["removed_rebound" if rebound else "removed_missed"] += 1
@@ -396,8 +400,8 @@ class Deposit:
         # real contacts per body id, counted in one C++ loop instead of walking each body's
         # interactions from Python; a body erased below had none, so the others' counts hold
         contacts = utils.numIntrsOfEachBody()
-        if self.in_first_flight is not None and contacts[self.in_first_flight]:
-            self.in_first_flight = None  # it has landed
+        if self.first_flight is not None and self.has_touched(self.first_flight, vel, contacts):
+            self.first_flight = None
         young = O.iter - 2 * self.chunk_steps
         free = [k for k in np.flatnonzero(outside | (moving if self.p["lean"] else False))
                 if not contacts[self.ids[k]] and self.born[self.ids[k]] <= young]
@@ -439,11 +443,24 @@ class Deposit:
             pos, vel, rad = pos[keep], vel[keep], rad[keep]
         for new_pos, new_vel, radius, ang_vel, old_id in moved:
             self.add_sphere(new_pos, new_vel, radius, ang_vel)
-            if old_id == self.in_first_flight:  # the same particle, a new body
-                self.in_first_flight = self.ids[-1]
+            if self.first_flight is not None and old_id == self.first_flight[0]:
+                self.first_flight = (self.ids[-1], O.time, new_vel)  # the same flight, a new body
             pos, vel = np.vstack([pos, new_pos]), np.vstack([vel, new_vel])
             rad = np.append(rad, radius)
         return pos, vel, rad
+
+    def has_touched(self, flight, vel, contacts):
+        """Whether the particle of ``flight`` (body id, time s, velocity (3,) m/s then) has
+        touched something since: it is in contact now, or its velocity (``vel``, (n, 3) m/s, in
+        ``self.ids`` order) is off its free parabola's (a rebound can begin and end between two
+        checks, unseen by the contact count; free flight changes the velocity by gravity alone,
+        exactly up to rounding)."""
+        body_id, t_ref, v_ref = flight
+        if contacts[body_id]:
+            return True
+        free = v_ref + self.inlet.gravity * (O.time - t_ref)
+        k = self.ids.index(body_id)
+        return float(np.linalg.norm(vel[k] - free)) > LANDED_SPEED_FRACTION * self.inlet.speed
 
     def free_clusters(self, moving, keep, contacts):
         """Groups of two or more moving particles (indices into ``self.ids``) that touch only
