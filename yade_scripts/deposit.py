@@ -319,7 +319,9 @@ class Deposit:
         Straightforward scene: at the feed rate, on the inlet plane. Lean: one particle as soon
         as the previous impacts have died out (``quiet``) or the feed interval has passed, placed
         on its exact parabola just before its first possible contact (impacts of a dilute flow
-        are isolated, so their order, not their timing, is what the deposit remembers).
+        are isolated, so their order, not their timing, is what the deposit remembers); with
+        ``feed_after_landing``, not before the last one fed has touched something or left
+        (``first_flight``, see ``has_touched``).
         """
         p, inlet = self.p, self.inlet
         due = O.time >= self.next_feed_time or (p["lean"] and quiet)
