@@ -1,4 +1,4 @@
-"""Benchmark: the length of deposit.py's checks (``check_contact_times``) against the deposit's error.
+"""Benchmark: the length of deposit.py's checks (``check_contact_times``) against the error.
 
 The rolling and twisting caps of the model act only at checks (YADE's own caps rule between
 them), so the deposit depends on how often checks come. Runs the lean deposit at each
@@ -107,6 +107,7 @@ def merged(paths):
     seeds = [r["seed"] for r in runs[first["reference"]]]
     if len(set(seeds)) != len(seeds):
         raise SystemExit("check_length.py: error: --merge: a seed is in more than one result")
+    first = {k: v for k, v in first.items() if k != "first_seed"}  # seed_list says which
     return dict(first, command=[part["command"] for part in parts],
                 date=[part["date"] for part in parts],
                 machine=[part["machine"] for part in parts], seeds=len(seeds), seed_list=seeds,

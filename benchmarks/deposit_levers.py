@@ -208,8 +208,8 @@ def verdict(diff, tolerance):
 
 
 def run_scenes(base, names, seeds, work, analyse_unfinished=False, jobs=1, scenes=SCENES):
-    """Run every scene of ``names`` for every seed of ``seeds`` (ints), ``jobs`` runs at a time (each timed by its
-    own YADE process' CPU, so parallel runs do not blur each other's cost).
+    """Run every scene of ``names`` for every seed of ``seeds`` (ints), ``jobs`` runs at a time
+    (each timed by its own YADE process' CPU, so parallel runs do not blur each other's cost).
 
     Returns {name: [record per seed, in seed order]}; a failed or unstable run is recorded with
     its error and stop_reason "failed", and the other runs are still made."""

@@ -36,8 +36,8 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 
 from scipy import optimize, stats  # noqa: E402
 
-from analysis.boxcount import (PIXEL_OFFSET_MAX, _bounding_box,  # noqa: E402
-                               box_count_dimension, fit_dilation_law, fit_range_mask)
+from analysis.boxcount import (PIXEL_OFFSET_MAX, box_count_dimension,  # noqa: E402
+                               fit_dilation_law, fit_range_mask)
 from analysis.contours import contour_dimension, draw_contours, find_contours  # noqa: E402
 from analysis.profile import profile_dimension  # noqa: E402
 from validation import fractals as F  # noqa: E402
@@ -455,6 +455,13 @@ def carpet_exact_area(side_px, levels, t):
     return (side_px + t) ** 2 - sum(m * (a - t) ** 2 for m, a in holes if a > t)
 
 
+def object_extent(image):
+    """The larger side (px) of the bounding box of the set pixels: the extent of the default
+    ("object") window's fit range."""
+    rows, cols = np.flatnonzero(image.any(axis=1)), np.flatnonzero(image.any(axis=0))
+    return max(rows[-1] - rows[0] + 1, cols[-1] - cols[0] + 1)
+
+
 def steiner(n):
     """D - exact under the Steiner-type law (module comment above) and the current law, on every
     benchmark set; and the law on the carpet's exact count, with and without its log-periodic
@@ -472,9 +479,7 @@ def steiner(n):
             fit = box_count_dimension(image, window="frame" if kind == "frame" else "object",
                                       n_offsets=0)
         # the extent box_count_dimension used (the drawn contour for contour rows)
-        rows, cols = np.flatnonzero(image.any(axis=1)), np.flatnonzero(image.any(axis=0))
-        extent = (min(image.shape) if kind == "frame" else
-                  max(rows[-1] - rows[0] + 1, cols[-1] - cols[0] + 1))
+        extent = min(image.shape) if kind == "frame" else object_extent(image)
 
         def fitted(stop):
             mask = fit_range_mask(fit.sizes, extent, fit_stop=stop)
@@ -519,9 +524,9 @@ RESOLUTION_RATIOS = (1 / 512, 1 / 256, 1 / 128, 1 / 64, 1 / 32, 1 / 16)
 def resolution():
     """The two sets that miss their bar, drawn as in the benchmark at three canvas sizes: D -
     exact by the default fit (4 px to extent/32), and the slope of ln N (mean count, plain
-    power law) from box size s to 4 s at fixed fractions s/extent. Slopes that do not change with the
-    canvas belong to the set's shape at those relative scales, not to its pixels. Prints a
-    markdown table; writes nothing."""
+    power law) from box size s to 4 s at fixed fractions s/extent. Slopes that do not change
+    with the canvas belong to the set's shape at those relative scales, not to its pixels.
+    Prints a markdown table; writes nothing."""
     def koch1(n):
         return F.draw_polyline((n, n), F.to_pixels(F.quadratic_koch1_vertices(
             _fine(0.85 * n, 3)), n, 0.85 * n, (-2.7, 5.3), -19.0), 4)
@@ -536,8 +541,7 @@ def resolution():
     for name, exact, images in cases:
         for n, image in images:
             fit = box_count_dimension(image, n_offsets=0)
-            r0, r1, c0, c1 = _bounding_box(image)
-            extent = max(r1 - r0, c1 - c0)
+            extent = object_extent(image)
             slopes = []
             for ratio in RESOLUTION_RATIOS:
                 s = int(round(ratio * extent))
