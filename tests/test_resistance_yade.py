@@ -22,11 +22,13 @@ SIZES = [{"d_min": 30e-6, "d_max": 60e-6, "inlet_speed": 2.0},
          {"d_min": 60e-6, "d_max": 90e-6, "inlet_speed": 0.5}]
 
 
-def run(tmp_path, mode, values, checks=None):
+def run(tmp_path, mode, values, checks=None, after=None):
     out = tmp_path / ("%s.json" % mode)
     args = ["yade", "-n", "-x", "yade_scripts/resistance.py", mode, str(out)]
     if checks:
         args += ["--checks", str(checks)]
+    if after:
+        args += ["--after", str(after)]
     args += ["%s=%r" % item for item in values.items()]
     done = subprocess.run(args, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
@@ -79,3 +81,24 @@ def test_twisting_resistance_stops_a_spinning_sphere_at_the_rate_of_its_cap(tmp_
     # the twisting moment is cut back to its cap between checks after growing at most
     # TWIST_OVERSHOOT = 5 % past it: the mean torque is up to 5 % high
     assert expected <= measured <= 1.05 * expected
+
+
+
+def test_a_stopped_spin_never_comes_back(tmp_path):
+    """The twisting spring must not give back more than it stored. Before the rule in
+    physics.cap_contact_moments that a softened spring never lets go, the softened spring,
+    loaded to the cap, drove the spin back each time it reversed: at the default eta_t 0.2 this
+    sphere's spin took 63 checks to fall below 1 % (with the rule: 2), and then came back to
+    1.6 x the bound below."""
+    size = SIZES[0]
+    record, rows = run(tmp_path, "twist", dict(size), checks=300, after=300)
+    radius, inertia = record["radius"], 0.4 * record["mass"] * record["radius"] ** 2
+    stopped = np.flatnonzero(np.abs(rows[:, 3]) * radius < 0.01 * size["inlet_speed"])
+    assert stopped.size and len(rows) == 300
+    # What may stay is the undamped stiff spring ringing with at most the energy the cap lets it
+    # hold, cap^2 / (2 ktw): a spin of cap / sqrt(ktw I). Reached, not passed (measured ratio
+    # 1.0002 over 2000 checks: the moment grows a little past the cap within a check).
+    cap = 0.2 * radius * record["load"]
+    ringing = cap / np.sqrt(record["twist_stiffness"] * inertia)
+    assert np.max(np.abs(rows[stopped[0]:, 3])) <= 1.01 * ringing
+    assert ringing * radius < 0.02 * size["inlet_speed"]  # the bound itself is small

@@ -35,6 +35,9 @@ TANGENT_OVER_SECANT = 1.5
 # Largest growth of a twisting moment past its cap within one check, as a fraction of the cap:
 # the cut between checks then raises the mean twisting moment by about half of it.
 TWIST_OVERSHOOT = 0.05
+# A twisting contact slides only if the cap's torque alone would take this many checks to stop
+# its spin: it cannot reverse before the next check, where its softened spring would let go.
+TWIST_SLIDE_CHECKS = 2.0
 # Steps between moment caps on the contacts of a particle that has just entered: a Hertz impact
 # lasts ~100-200 steps at the default time step.
 WATCH_STEPS = 8
@@ -297,10 +300,12 @@ def cap_contact_moments(params, interactions, bodies, check_time_s):
     tube orbiting at 1.2 m/s for milliseconds; with Lubkin's friction torque over the Hertz
     contact circle, 3 pi/16 mu a F with a ~ 0.03 R*, pairs were still twirling 0.1 ms on). The
     twisting moment is capped like the rolling one, at eta_t R* (|Fn| + F_ad), the form of
-    YADE's CohFrictMat etaTwist, standing for the particles' irregular shape. The cap is applied by
-    cutting the moment back between checks, so the spring (the rolling stiffness) is softened
-    where the present spin would load it past the cap by more than TWIST_OVERSHOOT of the cap
-    before the next check (``check_time_s`` later).
+    YADE's CohFrictMat etaTwist, standing for the particles' irregular shape. The cap is applied
+    between checks (``check_time_s`` apart). A contact whose spin the cap could not stop within
+    TWIST_SLIDE_CHECKS checks slides: its moment is set to the cap against the spin, on a spring
+    softened so that it grows at most TWIST_OVERSHOOT of the cap before the next check. Any
+    other contact has the stiff spring (the rolling stiffness), its moment cut back to the cap.
+    So a softened spring is never let go, which would return far more than it stored.
 
     Call it between runs of the engines: the caps lag the forces by at most one check.
     """
@@ -327,13 +332,27 @@ def cap_contact_moments(params, interactions, bodies, check_time_s):
             phys.maxBendPl = eta * r_star * load / max(net, 1e-9 * (load - net), 1e-300)
         if eta_twist > 0.0:
             cap = eta_twist * r_star * load
-            moment = phys.momentTwist.norm()
-            if moment > cap:
-                phys.momentTwist = phys.momentTwist * (cap / moment)
-            spin = abs((b2.state.angVel - b1.state.angVel).dot(i.geom.normal))
-            phys.ktw = twist_stiffness
-            if spin * check_time_s * twist_stiffness > TWIST_OVERSHOOT * cap:
-                phys.ktw = TWIST_OVERSHOOT * cap / (spin * check_time_s)
+            normal = i.geom.normal
+            # YADE adds -ktw * spin * dt to the moment on id2 (spin of id2 relative to id1)
+            spin = (b2.state.angVel - b1.state.angVel).dot(normal)
+            inertia = [b.state.inertia[0] for b in (b1, b2) if hasattr(b.shape, "radius")]
+            i_star = inertia[0] if len(inertia) == 1 else (
+                inertia[0] * inertia[1] / (inertia[0] + inertia[1]))
+            twist = phys.momentTwist.dot(normal)
+            # Sliding: the cap alone cannot reverse the spin before the next check, and the
+            # stiff spring would pass the cap within it. A softened spring must never unload:
+            # loaded to the cap and let go, it returns cap^2 / (2 ktw), up to 1e4 x what the
+            # stiff one holds (measured before this rule: a sphere spinning on a facet reached
+            # 5.4 x its start energy; tube deposits stopped as unstable).
+            sliding = (abs(spin) * i_star > TWIST_SLIDE_CHECKS * cap * check_time_s
+                       and abs(spin) * check_time_s * twist_stiffness > TWIST_OVERSHOOT * cap)
+            if sliding:
+                phys.ktw = TWIST_OVERSHOOT * cap / (abs(spin) * check_time_s)
+                twist = -math.copysign(cap, spin)
+            else:
+                phys.ktw = twist_stiffness
+                twist = math.copysign(min(abs(twist), cap), twist)
+            phys.momentTwist = normal * twist
 
 
 def run_check(params, steps, fresh_ids=()):

@@ -1,7 +1,8 @@
 """Rolling and twisting resistance benchmark: one adhesive sphere on the plate.
 
 Run inside YADE:
-``yade -n -x yade_scripts/resistance.py roll|twist OUT.json [--checks N] [NAME=VALUE ...]``
+``yade -n -x yade_scripts/resistance.py roll|twist OUT.json [--checks N] [--after N]
+[NAME=VALUE ...]``
 (deposit parameter names, fouling/schema.py). The sphere (diameter d_min) sits on the deposit
 plate at its equilibrium overlap under gravity and adhesion, then either rolls along +x at
 ``inlet_speed`` (``roll``) or spins about the plate normal at ``inlet_speed / r`` (``twist``).
@@ -26,17 +27,20 @@ import targets  # noqa: E402
 from fouling import schema  # noqa: E402
 
 # The sphere has stopped once its speed (spin times radius) falls below this fraction of the
-# start; the run goes on AFTER_CHECKS checks after that, or stops at --checks (default 400).
+# start; the run goes on AFTER_CHECKS (--after) checks after that, or stops at --checks (default
+# 400).
 STOPPED_FRACTION, AFTER_CHECKS, MAX_CHECKS = 0.01, 10, 400
 
 
 def main(argv):
     mode, out, args = argv[1], argv[2], list(argv[3:])
-    max_checks = MAX_CHECKS
-    if "--checks" in args:
-        k = args.index("--checks")
-        max_checks = int(args[k + 1])
-        del args[k:k + 2]
+    counts = {"--checks": MAX_CHECKS, "--after": AFTER_CHECKS}
+    for option in counts:
+        if option in args:
+            k = args.index(option)
+            counts[option] = int(args[k + 1])
+            del args[k:k + 2]
+    max_checks, after_checks = counts["--checks"], counts["--after"]
     params = schema.resolve(dict(schema.parse_assignment(a) for a in args))
     particle_mat, target_mat = physics.make_materials(params)
     O.materials.append(particle_mat)
@@ -71,7 +75,7 @@ def main(argv):
     sid = O.bodies.append(sphere)
 
     rows, start, quiet = [], speed, 0
-    while len(rows) < max_checks and quiet < AFTER_CHECKS:
+    while len(rows) < max_checks and quiet < after_checks:
         physics.run_check(params, steps, [sid] if O.iter < physics.FRESH_CHECKS * steps else [])
         state = O.bodies[sid].state
         rows.append([O.time, state.vel[0], state.vel.norm(), state.angVel[2], state.angVel[1]])
@@ -82,6 +86,7 @@ def main(argv):
               "adhesion": adhesion, "load": load, "overlap": overlap, "kno": kno,
               "yade_kno": phys.kno if phys else None,
               "yade_adhesion": phys.adhesionForce if phys else None,
+              "twist_stiffness": physics.rolling_stiffness(params),
               "check_steps": steps, "dt": O.dt,
               "columns": ["t", "vx", "speed", "spin_z", "spin_y"], "rows": rows}
     with open(out + ".part", "w") as handle:
