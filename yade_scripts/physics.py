@@ -26,7 +26,7 @@ Choices made against YADE's defaults (each measured in the validation report):
 
 import math
 
-from yade import (O, FrictMat, Ig2_Facet_Sphere_ScGeom, Ig2_Sphere_Sphere_ScGeom,
+from yade import (O, FrictMat, Vector3, Ig2_Facet_Sphere_ScGeom, Ig2_Sphere_Sphere_ScGeom,
                   Ig2_Wall_Sphere_ScGeom, Ip2_FrictMat_FrictMat_MindlinPhys,
                   Law2_ScGeom_MindlinPhys_Mindlin, MatchMaker)
 
@@ -314,13 +314,26 @@ def cap_contact_moments(params, interactions, bodies, check_time_s):
         return
     adhesive = params["surface_energy"] > 0.0
     twist_stiffness = rolling_stiffness(params)
+    # per body, looked up once per call: (radius m, moment of inertia kg m^2, angular velocity
+    # rad/s), or None for a facet (a body is in 2-3 contacts; each lookup crosses into C++)
+    looked_up = {}
+
+    def sphere(body_id):
+        if body_id not in looked_up:
+            body = bodies[body_id]
+            looked_up[body_id] = ((body.shape.radius, body.state.inertia[0], body.state.angVel)
+                                  if hasattr(body.shape, "radius") else None)
+        return looked_up[body_id]
+
+    no_spin = Vector3(0.0, 0.0, 0.0)
     for i in interactions:
         if not i.isReal:
             continue
         phys = i.phys
-        b1, b2 = bodies[i.id1], bodies[i.id2]
-        radii = [b.shape.radius for b in (b1, b2) if hasattr(b.shape, "radius")]
-        r_star = radii[0] if len(radii) == 1 else radii[0] * radii[1] / (radii[0] + radii[1])
+        s1, s2 = sphere(i.id1), sphere(i.id2)
+        pair = [s for s in (s1, s2) if s is not None]
+        r_star = pair[0][0] if len(pair) == 1 else (
+            pair[0][0] * pair[1][0] / (pair[0][0] + pair[1][0]))
         net = phys.normalForce.norm()
         load = net + (phys.adhesionForce if adhesive else 0.0)
         if eta > 0.0:
@@ -334,10 +347,9 @@ def cap_contact_moments(params, interactions, bodies, check_time_s):
             cap = eta_twist * r_star * load
             normal = i.geom.normal
             # YADE adds -ktw * spin * dt to the moment on id2 (spin of id2 relative to id1)
-            spin = (b2.state.angVel - b1.state.angVel).dot(normal)
-            inertia = [b.state.inertia[0] for b in (b1, b2) if hasattr(b.shape, "radius")]
-            i_star = inertia[0] if len(inertia) == 1 else (
-                inertia[0] * inertia[1] / (inertia[0] + inertia[1]))
+            spin = ((s2[2] if s2 else no_spin) - (s1[2] if s1 else no_spin)).dot(normal)
+            i_star = pair[0][1] if len(pair) == 1 else (
+                pair[0][1] * pair[1][1] / (pair[0][1] + pair[1][1]))
             twist = phys.momentTwist.dot(normal)
             # Sliding: the cap alone cannot reverse the spin before the next check, and the
             # stiff spring would pass the cap within it. A softened spring must never unload:
