@@ -83,7 +83,6 @@ def test_twisting_resistance_stops_a_spinning_sphere_at_the_rate_of_its_cap(tmp_
     assert expected <= measured <= 1.05 * expected
 
 
-
 def test_a_stopped_spin_never_comes_back(tmp_path):
     """The twisting spring must not give back more than it stored. Before the rule in
     physics.cap_contact_moments that a softened spring never lets go, the softened spring,
@@ -98,7 +97,7 @@ def test_a_stopped_spin_never_comes_back(tmp_path):
     # What may stay is the undamped stiff spring ringing with at most the energy the cap lets it
     # hold, cap^2 / (2 ktw): a spin of cap / sqrt(ktw I). Reached, not passed (measured ratio
     # 1.0002 over 2000 checks: the moment grows a little past the cap within a check).
-    cap = 0.2 * radius * record["load"]
+    cap = record["params"]["twisting_resistance"] * radius * record["load"]
     ringing = cap / np.sqrt(record["twist_stiffness"] * inertia)
     assert np.max(np.abs(rows[stopped[0]:, 3])) <= 1.01 * ringing
     assert ringing * radius < 0.02 * size["inlet_speed"]  # the bound itself is small
