@@ -354,8 +354,8 @@ def cap_contact_moments(params, interactions, bodies, check_time_s):
             # Sliding: the cap alone cannot reverse the spin before the next check, and the
             # stiff spring would pass the cap within it. A softened spring must never unload:
             # loaded to the cap and let go, it returns cap^2 / (2 ktw), up to 1e4 x what the
-            # stiff one holds (measured before this rule: a sphere spinning on a facet reached
-            # 5.4 x its start energy; tube deposits stopped as unstable).
+            # stiff one holds (before this rule: tube deposits stopped as unstable, and the spin
+            # of test_a_stopped_spin_never_comes_back came back to 1.6 x its elastic bound).
             sliding = (abs(spin) * i_star > TWIST_SLIDE_CHECKS * cap * check_time_s
                        and abs(spin) * check_time_s * twist_stiffness > TWIST_OVERSHOOT * cap)
             if sliding:
