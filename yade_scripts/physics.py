@@ -201,12 +201,17 @@ def discrete_betan(restitution, step):
     return 0.5 * (lo + hi)
 
 
+def hertz_coefficient(r_star, e_star):
+    """YADE's kno (N/m^1.5): the Hertz force kno delta^1.5 with kno = 4/3 E* sqrt(R*), R* in m,
+    E* in Pa."""
+    return 4.0 / 3.0 * e_star * math.sqrt(r_star)
+
+
 def design_step(impact, dt):
     """Time step ``dt`` (s) in the units of ``leapfrog_restitution`` for ``impact`` = (R* m,
     E* Pa, m* kg, normal speed m/s): dt v / (m* v^2 / kn)^0.4, kn = 4/3 E* sqrt(R*)."""
     r_star, e_star, m_star, speed = impact
-    kno = 4.0 / 3.0 * e_star * math.sqrt(r_star)
-    return dt * speed / (m_star * speed ** 2 / kno) ** 0.4
+    return dt * speed / (m_star * speed ** 2 / hertz_coefficient(r_star, e_star)) ** 0.4
 
 
 def design_impacts(params):
@@ -400,8 +405,7 @@ def hertz_impact(impact):
     """Elastic Hertz impact ``impact`` = (R* m, E* Pa, m* kg, normal speed m/s): (peak overlap m,
     contact time s). Peak overlap (15 m* v^2 / (16 E* sqrt(R*)))^(2/5)."""
     r_star, e_star, m_star, speed = impact
-    kno = 4.0 / 3.0 * e_star * math.sqrt(r_star)
-    overlap = (1.25 * m_star * speed ** 2 / kno) ** 0.4
+    overlap = (1.25 * m_star * speed ** 2 / hertz_coefficient(r_star, e_star)) ** 0.4
     return overlap, HERTZ_TIME_FACTOR * overlap / speed
 
 
@@ -413,9 +417,8 @@ def rolling_stiffness(params):
     the inlet speed, so the rolling moment reaches its cap after a rotation of order mu_r.
     """
     r, r_star, e_star, m_star = mean_pair(params)
-    kno = 4.0 / 3.0 * e_star * math.sqrt(r_star)
     overlap, _ = hertz_impact((r_star, e_star, m_star, params["inlet_speed"]))
-    return TANGENT_OVER_SECANT * kno * math.sqrt(overlap) * r ** 2
+    return TANGENT_OVER_SECANT * hertz_coefficient(r_star, e_star) * math.sqrt(overlap) * r ** 2
 
 
 def hertz_contact_time(params):

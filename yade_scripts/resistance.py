@@ -61,7 +61,7 @@ def main(argv):
     e_star = 1.0 / ((1.0 - params["poisson"] ** 2) / (params["young"] * params["stiffness_scale"])
                     + (1.0 - params["target_poisson"] ** 2)
                     / (params["target_young"] * params["stiffness_scale"]))
-    kno = 4.0 / 3.0 * e_star * math.sqrt(radius)
+    kno = physics.hertz_coefficient(radius, e_star)
     adhesion = 4.0 * math.pi * params["surface_energy"] * radius
     load = adhesion + mass * params["gravity"]  # Hertz load at rest: kno delta^1.5 = F_ad + m g
     overlap = (load / kno) ** (2.0 / 3.0)
