@@ -151,7 +151,7 @@ class Deposit:
         self.rest_by = None  # which rest test ended the run
         self.ids = []  # sphere body ids in the domain, in insertion order
         self.frozen = set()  # body ids made non-dynamic by freeze_buried
-        self.buried = {}  # frozen body id -> its true radius (m), shrunk in the scene
+        self.buried = set()  # frozen body ids whose radius is shrunk in the scene (true: radius)
         self.just_thawed = set()  # thawed after the last check: still where they were frozen
         self.rest_checks = {}  # body id -> consecutive checks it has been at rest
         self.freeze_counts = {"frozen": 0, "thawed": 0, "buried": 0, "unburied": 0,
@@ -635,8 +635,8 @@ class Deposit:
         gaps = smallest_gaps(pos[ready], rad[ready], pos[dynamic], rad[dynamic])
         for k in np.asarray(ready)[gaps >= self.unbury_travel()]:
             i = self.ids[k]
-            self.buried[i] = O.bodies[i].shape.radius
-            O.bodies[i].shape.radius *= BURIED_RADIUS_FRACTION
+            self.buried.add(i)
+            O.bodies[i].shape.radius = self.radius[i] * BURIED_RADIUS_FRACTION
             self.freeze_counts["buried"] += 1
 
     def unbury_reachable(self, pos, rad):
@@ -668,7 +668,8 @@ class Deposit:
                            "t=%.4g s: a particle reached it unseen"
                            % (ids[k], -inside[k] / rad[at[k]], O.time))
         for k in near:
-            O.bodies[ids[k]].shape.radius = self.buried.pop(ids[k])
+            O.bodies[ids[k]].shape.radius = self.radius[ids[k]]
+            self.buried.discard(ids[k])
             self.freeze_counts["unburied"] += 1
         if len(near):
             self.resort()
@@ -692,7 +693,8 @@ class Deposit:
         else:
             self.frozen.discard(body_id)
             if body_id in self.buried:
-                body.shape.radius = self.buried.pop(body_id)
+                body.shape.radius = self.radius[body_id]
+                self.buried.discard(body_id)
         self.freeze_counts["frozen" if frozen else "thawed"] += 1
 
     def thaw_all(self):
