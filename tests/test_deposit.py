@@ -182,9 +182,10 @@ update_domain = deposit.Deposit.update_domain
 def compared(self, pos, vel, rad):
     cached = self.positions()
     bodies = [O.bodies[i] for i in self.ids]
+    assert not self.buried  # freeze is off here, so YADE holds every true radius
     direct = (np.array([tuple(b.state.pos) for b in bodies]).reshape(-1, 3),
               np.array([tuple(b.state.vel) for b in bodies]).reshape(-1, 3),
-              np.array([self.buried.get(i, O.bodies[i].shape.radius) for i in self.ids]))
+              np.array([b.shape.radius for b in bodies]))
     seen["position_mismatches"] += sum(not np.array_equal(a, b) for a, b in zip(cached, direct))
     counts = utils.numIntrsOfEachBody()
     seen["contact_mismatches"] += sum(bool(counts[i]) != any(c.isReal for c in O.bodies[i].intrs())
