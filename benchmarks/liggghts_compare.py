@@ -132,7 +132,9 @@ def compare_seed(params, work, keep, yade_wall_factor):
         if os.path.exists(dest):
             shutil.rmtree(dest)
         shutil.copytree(lig_dir, dest)
-    yade_params = dict(params, max_wall_time=max(60.0, yade_wall_factor * lig["cpu_time_s"]))
+    # resolved: deposit_record names its run from the lean and freeze switches
+    yade_params = schema.resolve(dict(params, max_wall_time=max(60.0, yade_wall_factor
+                                                                * lig["cpu_time_s"])))
     yade_work = os.path.join(work, "yade-seed%d" % params["seed"])
     os.makedirs(yade_work)
     yade = deposit_record(yade_params, yade_work)
