@@ -189,3 +189,30 @@ def test_liggghts_realises_the_models_restitution(tmp_path, pair, restitution):
     # per contact (measured -0.2 % at e = 0.3), against the 2 % YADE's leapfrog would lose
     # uncorrected (docs/performance.md, section 2)
     assert e == pytest.approx(restitution, rel=5e-3)
+
+
+def test_compare_seed_hands_the_yade_run_parameters_it_can_name_a_run_from(tmp_path, monkeypatch):
+    """compare_seed once passed the benchmark's raw parameters to deposit_record, which names
+    its run from the resolved lean and freeze switches: KeyError 'lean', after the LIGGGHTS
+    run had taken its five minutes. Both runs are stood in for here; what is checked is the
+    hand-over, which needs neither code."""
+    import liggghts_compare
+
+    seen = {}
+
+    def fake_liggghts(params, work_dir):
+        return {"stop_reason": "rest", "deposited": 1, "fed": 1, "steps": 1, "wall_time_s": 1.0,
+                "cpu_time_s": 30.0, "cpu_s_per_deposited": 30.0, "steps_per_cpu_s": 1.0,
+                "porosity": None}
+
+    def fake_deposit(params, work_dir):
+        seen.update(params)
+        return {"stop_reason": "rest", "steps": 10, "cpu_time_s": 1.0, "deposited": 1,
+                "fed": 1, "wall_time_s": 1.0, "cpu_s_per_deposited": 1.0, "porosity": None}
+
+    monkeypatch.setattr(liggghts_compare, "liggghts_record", fake_liggghts)
+    monkeypatch.setattr(liggghts_compare, "deposit_record", fake_deposit)
+    liggghts_compare.compare_seed(dict(EQUAL_PHYSICS, n_particles=5, seed=1), str(tmp_path),
+                                  None, 4.0)
+    assert seen["lean"] is True and seen["freeze"] is False
+    assert seen["max_wall_time"] == 120.0  # 4 x LIGGGHTS' 30 s of CPU
