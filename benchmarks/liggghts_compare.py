@@ -141,8 +141,8 @@ def compare_seed(params, work, keep, yade_wall_factor):
     if yade["stop_reason"] != "rest":
         # the packing as it was at the stop (deposit_record's only run directory), so that a
         # reader can set it beside LIGGGHTS' at rest
-        run_dir = next(os.path.join(yade_work, name) for name in os.listdir(yade_work)
-                       if name.startswith("run-"))
+        (run_name,) = os.listdir(yade_work)
+        run_dir = os.path.join(yade_work, run_name)
         yade["at_stop_not_at_rest"] = add_statistics({}, run_dir)
     yade["steps_per_cpu_s"] = yade["steps"] / yade["cpu_time_s"]
     print("seed %d YADE lean: %s, %d deposited of %d fed, %d steps, wall %.1f s, cpu %.1f s, "

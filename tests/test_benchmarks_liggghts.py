@@ -216,3 +216,30 @@ def test_compare_seed_hands_the_yade_run_parameters_it_can_name_a_run_from(tmp_p
                                   None, 4.0)
     assert seen["lean"] is True and seen["freeze"] is False
     assert seen["max_wall_time"] == 120.0  # 4 x LIGGGHTS' 30 s of CPU
+
+
+def test_compare_seed_analyses_a_yade_run_stopped_before_rest(tmp_path, monkeypatch):
+    """A YADE run stopped at its wall limit is analysed as it was at the stop, from the one
+    directory deposit_record made (compare_seed looked for a 'run-' name deposit_record no
+    longer makes, and crashed after both runs)."""
+    import liggghts_compare
+
+    analysed = []
+
+    def fake_deposit(params, work_dir):
+        os.makedirs(os.path.join(work_dir, "lean-seed1"))
+        return {"stop_reason": "wall_time_limit", "steps": 10, "cpu_time_s": 1.0,
+                "deposited": 1, "fed": 1, "wall_time_s": 1.0, "cpu_s_per_deposited": 1.0,
+                "porosity": None}
+
+    monkeypatch.setattr(liggghts_compare, "liggghts_record", lambda params, work_dir: {
+        "stop_reason": "rest", "deposited": 1, "fed": 1, "steps": 1, "wall_time_s": 1.0,
+        "cpu_time_s": 30.0, "cpu_s_per_deposited": 30.0, "steps_per_cpu_s": 1.0,
+        "porosity": None})
+    monkeypatch.setattr(liggghts_compare, "deposit_record", fake_deposit)
+    monkeypatch.setattr(liggghts_compare, "add_statistics",
+                        lambda record, run_dir: analysed.append(run_dir) or record)
+    result = liggghts_compare.compare_seed(dict(EQUAL_PHYSICS, n_particles=5, seed=1),
+                                           str(tmp_path), None, 4.0)
+    assert analysed == [os.path.join(str(tmp_path), "yade-seed1", "lean-seed1")]
+    assert result["both_at_rest"] is False
