@@ -191,6 +191,13 @@ def test_liggghts_realises_the_models_restitution(tmp_path, pair, restitution):
     assert e == pytest.approx(restitution, rel=5e-3)
 
 
+
+def liggghts_at_rest(params, work_dir):
+    """Stand-in for liggghts_compare.liggghts_record: a LIGGGHTS run at rest after 30 s of CPU."""
+    return {"stop_reason": "rest", "deposited": 1, "fed": 1, "steps": 1, "wall_time_s": 1.0,
+            "cpu_time_s": 30.0, "cpu_s_per_deposited": 30.0, "steps_per_cpu_s": 1.0,
+            "porosity": None}
+
 def test_compare_seed_hands_the_yade_run_parameters_it_can_name_a_run_from(tmp_path, monkeypatch):
     """compare_seed once passed the benchmark's raw parameters to deposit_record, which names
     its run from the resolved lean and freeze switches: KeyError 'lean', after the LIGGGHTS
@@ -200,17 +207,12 @@ def test_compare_seed_hands_the_yade_run_parameters_it_can_name_a_run_from(tmp_p
 
     seen = {}
 
-    def fake_liggghts(params, work_dir):
-        return {"stop_reason": "rest", "deposited": 1, "fed": 1, "steps": 1, "wall_time_s": 1.0,
-                "cpu_time_s": 30.0, "cpu_s_per_deposited": 30.0, "steps_per_cpu_s": 1.0,
-                "porosity": None}
-
     def fake_deposit(params, work_dir):
         seen.update(params)
         return {"stop_reason": "rest", "steps": 10, "cpu_time_s": 1.0, "deposited": 1,
                 "fed": 1, "wall_time_s": 1.0, "cpu_s_per_deposited": 1.0, "porosity": None}
 
-    monkeypatch.setattr(liggghts_compare, "liggghts_record", fake_liggghts)
+    monkeypatch.setattr(liggghts_compare, "liggghts_record", liggghts_at_rest)
     monkeypatch.setattr(liggghts_compare, "deposit_record", fake_deposit)
     liggghts_compare.compare_seed(dict(EQUAL_PHYSICS, n_particles=5, seed=1), str(tmp_path),
                                   None, 4.0)
@@ -232,10 +234,7 @@ def test_compare_seed_analyses_a_yade_run_stopped_before_rest(tmp_path, monkeypa
                 "deposited": 1, "fed": 1, "wall_time_s": 1.0, "cpu_s_per_deposited": 1.0,
                 "porosity": None}
 
-    monkeypatch.setattr(liggghts_compare, "liggghts_record", lambda params, work_dir: {
-        "stop_reason": "rest", "deposited": 1, "fed": 1, "steps": 1, "wall_time_s": 1.0,
-        "cpu_time_s": 30.0, "cpu_s_per_deposited": 30.0, "steps_per_cpu_s": 1.0,
-        "porosity": None})
+    monkeypatch.setattr(liggghts_compare, "liggghts_record", liggghts_at_rest)
     monkeypatch.setattr(liggghts_compare, "deposit_record", fake_deposit)
     monkeypatch.setattr(liggghts_compare, "add_statistics",
                         lambda record, run_dir: analysed.append(run_dir) or record)
