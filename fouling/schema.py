@@ -54,7 +54,7 @@ def _p(name, kind, unit, default, help, group, **limits):
 
 _PARAMS = [
     # --- scene and run control ---
-    _p("scene", str, "-", "tube", "target the particles are fed onto: a horizontal facet tube "
+    _p("scene", str, "-", "tube", "target the particles are fed onto: a horizontal tube "
        "(axis along x) or a plate facing the flow", "scene", choices=("tube", "plate")),
     _p("n_particles", int, "-", 1000, "particles to deposit (the feed runs until this many rest "
        "on the target)", "scene", lo=1, hi=10_000_000),
@@ -116,6 +116,10 @@ _PARAMS = [
     _p("tube_diameter", float, "m", 4e-3, "outer diameter of the tube (scaled down from boiler "
        "tubes so a deposit forms from thousands, not millions, of particles)", "target",
        lo=1e-4, hi=0.2),
+    _p("tube_surface", str, "-", "cylinder", "the tube's surface: a smooth cylinder (one contact "
+       "per particle, R* = r R/(r + R) with R the tube radius) or facets (a polygon of two-triangle "
+       "rectangles, as a mesh-based code sees it: a particle on a rectangle's diagonal or a ridge "
+       "has two contacts; docs/deposition.md)", "target", choices=("cylinder", "facets")),
     _p("section_length", float, "m", 0.5e-3, "length of the tube section / plate along x (the tube "
        "axis); particles are fed over this length", "target", lo=1e-5, hi=0.1),
     _p("plate_width", float, "m", 4e-3, "width of the plate across the flow (along y)", "target",

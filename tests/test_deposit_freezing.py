@@ -30,13 +30,12 @@ PARAMS = schema.resolve({"scene": "tube", "tube_diameter": 1e-3, "n_particles": 
 
 
 def scene(bury=True):
-    # B rests on the windward point: its centre a little inside the facets' inscribed circle
-    # plus its radius, so it touches whichever facet lies under it
+    # B rests on the windward point: its centre a little inside the smooth tube's radius plus
+    # its own, so it touches the tube
     d = deposit.Deposit(PARAMS)
     t, flow = d.target, d.inlet.flow
     r_b = d.r_max
-    inscribed = t["radius"] * math.cos(math.pi / t["segments_full_circle"])
-    at_b = np.array([0.5 * PARAMS["section_length"], 0.0, 0.0]) - flow * (inscribed + 0.999 * r_b)
+    at_b = np.array([0.5 * PARAMS["section_length"], 0.0, 0.0]) - flow * (t["radius"] + 0.999 * r_b)
     d.add_sphere(at_b, (0.0, 0.0, 0.0), r_b)
     O.step()  # B's contacts with the tube
     d.set_frozen(d.ids[0], True)

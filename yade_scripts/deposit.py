@@ -1,4 +1,4 @@
-"""Fly-ash deposit on a facet tube or a plate: Hertz-Mindlin DEM in YADE.
+"""Fly-ash deposit on a tube or a plate: Hertz-Mindlin DEM in YADE.
 
 Particles of one material enter from a seeded feed spread uniformly over the inlet, fly without
 gas along their parabola, hit the target (tube or plate) or the deposit, bounce, slide, roll and
@@ -27,8 +27,8 @@ import shutil  # noqa: E402
 import time  # noqa: E402
 
 import numpy as np  # noqa: E402
-from yade import (O, Bo1_Facet_Aabb, Bo1_Sphere_Aabb, ForceResetter,  # noqa: E402
-                  InsertionSortCollider, InteractionLoop, NewtonIntegrator, utils)
+from yade import (O, Bo1_Facet_Aabb, Bo1_GridConnection_Aabb, Bo1_Sphere_Aabb,  # noqa: E402
+                  ForceResetter, InsertionSortCollider, InteractionLoop, NewtonIntegrator, utils)
 from yade.config import version  # noqa: E402
 
 import export  # noqa: E402
@@ -172,10 +172,10 @@ class Deposit:
         O.materials.append(self.target_mat)
         self.inlet = feed.Inlet(p, self.far_distance())
         if p["scene"] == "tube":
-            self.target, self.facet_ids = targets.build_tube(
+            self.target, self.target_ids = targets.build_tube(
                 p, self.target_mat, self.r_min, self.inlet.flow, sector_only=p["lean"])
         else:
-            self.target, self.facet_ids = targets.build_plate(
+            self.target, self.target_ids = targets.build_plate(
                 p, self.target_mat, self.inlet.flow, self.inlet.cross)
         t = self.target
         # the plate as the flight casts take it: point, normal, in-plane axes, half extents
@@ -189,7 +189,9 @@ class Deposit:
         else:
             self.low_s, self.target_front = -p["d_max"], 0.0
         ig2, ip2, law2 = physics.contact_functors(p, self.particle_mat, self.target_mat)
-        self.collider = InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Facet_Aabb()],
+        target_bound = (Bo1_GridConnection_Aabb() if self.target.get("surface") == "cylinder"
+                        else Bo1_Facet_Aabb())
+        self.collider = InsertionSortCollider([Bo1_Sphere_Aabb(), target_bound],
                                               verletDist=0.2 * self.r_min)
         O.engines = [
             ForceResetter(),
@@ -809,8 +811,7 @@ class Deposit:
         export.write_packing_csv(os.path.join(partial, "packing.csv"), spheres)
         if p["vtk"]:
             export.write_spheres_vtk(os.path.join(partial, "deposit.vtk"), spheres)
-            triangles = [[tuple(O.bodies[f].state.pos + O.bodies[f].state.ori * v)
-                          for v in O.bodies[f].shape.vertices] for f in self.facet_ids]
+            triangles = targets.surface_triangles(self.target, self.target_ids)
             export.write_facets_vtk(os.path.join(partial, "target.vtk"), triangles)
         counts = dict(self.counts, deposited=len(spheres))
         scene = {

@@ -7,6 +7,12 @@ python3); imports only the standard library and YADE.
 Choices made against YADE's defaults (each measured in the validation report):
 - Walls and facets are infinite bodies: ``hertzian=True`` on their Ig2 functors gives R* = R of
   the sphere, as the model states (YADE's default is R*=R/2 for walls, 2R/3 for facets).
+- The smooth tube (a GridConnection, targets.smooth_cylinder) meets a sphere as a sphere of the
+  tube's radius Rt would: R* = r Rt / (r + Rt), the curvature across the axis counted, the
+  straight one along it not. Hertz for a sphere on a cylinder is elliptical, with an equivalent
+  radius close to sqrt(r * r Rt / (r + Rt)) (Johnson 1985, ch. 4): the flat R* = r and this one
+  lie on either side of it by the same factor, sqrt(1 + r/Rt) in R* (+-2.4 % in stiffness at
+  r/Rt = 0.1). Either is an approximation; this one comes with a single contact per particle.
 - Damping is given to YADE as ``betan``/``betas``, never as ``en``/``es``: the model's normal
   damping ``eta_n = 2 beta sqrt(m* k)`` is read with the secant Hertz stiffness
   ``k = kn sqrt(delta)`` (Fn = kn delta^1.5 = k delta), while YADE's betan multiplies
@@ -27,7 +33,8 @@ Choices made against YADE's defaults (each measured in the validation report):
 import math
 
 from yade import (O, FrictMat, Vector3, Ig2_Facet_Sphere_ScGeom, Ig2_Sphere_Sphere_ScGeom,
-                  Ig2_Wall_Sphere_ScGeom, Ip2_FrictMat_FrictMat_MindlinPhys,
+                  Ig2_Sphere_GridConnection_ScGridCoGeom, Ig2_Wall_Sphere_ScGeom,
+                  Ip2_FrictMat_FrictMat_MindlinPhys,
                   Law2_ScGeom_MindlinPhys_Mindlin, MatchMaker)
 
 # Tangent-to-secant stiffness ratio of the Hertz force kn*delta^1.5.
@@ -223,6 +230,9 @@ def design_impacts(params):
     e_target = 1.0 / ((1.0 - params["poisson"] ** 2) / (params["young"] * scale)
                       + (1.0 - params["target_poisson"] ** 2) / (params["target_young"] * scale))
     speed = params["inlet_speed"]
+    # the target is flat here (R* = r) for the smooth tube too: its R* = r Rt/(r + Rt) would
+    # move betan by 1.4e-5 (defaults, measured), and the design impact stays the validation
+    # suite's sphere-wall case
     return {"particle": (r_star, e_star, m_star, speed),
             "target": (r, e_target, 2.0 * m_star, speed)}
 
@@ -284,8 +294,18 @@ def contact_functors(params, particle_mat, target_mat, impacts=None, dt=None):
         includeMoment=params["rolling_resistance"] > 0 or params["twisting_resistance"] > 0,
         label="law2")
     ig2 = [Ig2_Sphere_Sphere_ScGeom(), Ig2_Facet_Sphere_ScGeom(hertzian=True),
-           Ig2_Wall_Sphere_ScGeom(hertzian=True)]
+           Ig2_Wall_Sphere_ScGeom(hertzian=True), Ig2_Sphere_GridConnection_ScGridCoGeom()]
     return ig2, [ip2], [law2]
+
+
+def _series(a, b):
+    """a b / (a + b), the reduced radius or inertia of two bodies; an infinite one gives the
+    other exactly."""
+    if math.isinf(b):
+        return a
+    if math.isinf(a):
+        return b
+    return a * b / (a + b)
 
 
 def cap_contact_moments(params, interactions, bodies, check_time_s):
@@ -319,26 +339,30 @@ def cap_contact_moments(params, interactions, bodies, check_time_s):
         return
     adhesive = params["surface_energy"] > 0.0
     twist_stiffness = rolling_stiffness(params)
+    no_spin = Vector3(0.0, 0.0, 0.0)
     # per body, looked up once per call: (radius m, moment of inertia kg m^2, angular velocity
-    # rad/s), or None for a facet (a body is in 2-3 contacts; each lookup crosses into C++)
+    # rad/s); a body is in 2-3 contacts and each lookup crosses into C++. The target never
+    # turns: infinite inertia, and a facet or wall is flat: infinite radius. The cylinder's
+    # radius enters as in YADE's Hertz stiffness for it (R* = r R / (r + R)).
     looked_up = {}
 
-    def sphere(body_id):
+    def body_constants(body_id):
         if body_id not in looked_up:
             body = bodies[body_id]
-            looked_up[body_id] = ((body.shape.radius, body.state.inertia[0], body.state.angVel)
-                                  if hasattr(body.shape, "radius") else None)
+            kind = type(body.shape).__name__
+            if kind == "Sphere":
+                looked_up[body_id] = (body.shape.radius, body.state.inertia[0], body.state.angVel)
+            else:
+                radius = body.shape.radius if kind == "GridConnection" else math.inf
+                looked_up[body_id] = (radius, math.inf, no_spin)
         return looked_up[body_id]
 
-    no_spin = Vector3(0.0, 0.0, 0.0)
     for i in interactions:
         if not i.isReal:
             continue
         phys = i.phys
-        s1, s2 = sphere(i.id1), sphere(i.id2)
-        pair = [s for s in (s1, s2) if s is not None]
-        r_star = pair[0][0] if len(pair) == 1 else (
-            pair[0][0] * pair[1][0] / (pair[0][0] + pair[1][0]))
+        s1, s2 = body_constants(i.id1), body_constants(i.id2)
+        r_star = _series(s1[0], s2[0])
         net = phys.normalForce.norm()
         load = net + (phys.adhesionForce if adhesive else 0.0)
         if eta > 0.0:
@@ -352,9 +376,8 @@ def cap_contact_moments(params, interactions, bodies, check_time_s):
             cap = eta_twist * r_star * load
             normal = i.geom.normal
             # YADE adds -ktw * spin * dt to the moment on id2 (spin of id2 relative to id1)
-            spin = ((s2[2] if s2 else no_spin) - (s1[2] if s1 else no_spin)).dot(normal)
-            i_star = pair[0][1] if len(pair) == 1 else (
-                pair[0][1] * pair[1][1] / (pair[0][1] + pair[1][1]))
+            spin = (s2[2] - s1[2]).dot(normal)
+            i_star = _series(s1[1], s2[1])
             twist = phys.momentTwist.dot(normal)
             # Sliding: the cap alone cannot reverse the spin before the next check, and the
             # stiff spring would pass the cap within it. A softened spring must never unload:
