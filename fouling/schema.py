@@ -117,9 +117,9 @@ _PARAMS = [
        "tubes so a deposit forms from thousands, not millions, of particles)", "target",
        lo=1e-4, hi=0.2),
     _p("tube_surface", str, "-", "cylinder", "the tube's surface: a smooth cylinder (one contact "
-       "per particle, R* = r R/(r + R) with R the tube radius) or facets (a polygon of two-triangle "
-       "rectangles, as a mesh-based code sees it: a particle on a rectangle's diagonal or a ridge "
-       "has two contacts; docs/deposition.md)", "target", choices=("cylinder", "facets")),
+       "per particle, R* = r R/(r + R) with R the tube radius) or facets (a polygon of "
+       "two-triangle rectangles, as a mesh-based code sees it: a particle on a rectangle's "
+       "diagonal or a ridge has two contacts; docs/deposition.md)", "target", choices=("cylinder", "facets")),
     _p("section_length", float, "m", 0.5e-3, "length of the tube section / plate along x (the tube "
        "axis); particles are fed over this length", "target", lo=1e-5, hi=0.1),
     _p("plate_width", float, "m", 4e-3, "width of the plate across the flow (along y)", "target",
@@ -304,15 +304,19 @@ def describe():
 # runs exactly the physics the deposits run. Body 1 is a sphere moving towards body 2 (a second
 # sphere, an infinite wall or a large facet); the incidence plane is x-z, z along the normal.
 
-CONTACT_CASES = ("sphere-sphere", "sphere-wall", "sphere-facet")
+CONTACT_CASES = ("sphere-sphere", "sphere-wall", "sphere-facet", "sphere-tube")
+# The sphere-tube case's default tube radius, in sphere radii: the studies' 1 mm tube and a
+# 50 um particle.
+TUBE_RADII = 10.0
 
 _CONTACT_PARAMS = [
     _p("case", str, "-", "sphere-wall", "the two bodies: sphere-sphere, sphere-wall (utils.wall, "
-       "an infinite plane) or sphere-facet (one large triangle)", "contact", choices=CONTACT_CASES),
+       "an infinite plane), sphere-facet (one large triangle) or sphere-tube (the deposits' "
+       "smooth tube, axis along y: the impact is 2-D in x-z)", "contact", choices=CONTACT_CASES),
     _p("radius", float, "m", 25e-6, "radius of sphere 1 (the impacting sphere)", "contact",
        lo=1e-7, hi=1.0),
-    _p("radius2", float, "m", None, "radius of sphere 2 (sphere-sphere only; default: radius)",
-       "contact", lo=1e-7, hi=1.0),
+    _p("radius2", float, "m", None, "radius of sphere 2 (sphere-sphere; default: radius) or of "
+       "the tube (sphere-tube; default: %g x radius)" % TUBE_RADII, "contact", lo=1e-7, hi=1.0),
     _p("young", float, "Pa", PARAMS["young"].default, "Young's modulus of the spheres", "contact",
        lo=PARAMS["young"].lo, hi=PARAMS["young"].hi),
     _p("poisson", float, "-", PARAMS["poisson"].default, "Poisson's ratio of the spheres",
@@ -356,7 +360,8 @@ def resolve_contact(values=None):
     Returns
     -------
     dict
-        Every contact parameter, checked; ``radius2`` defaults to ``radius``; with neither
+        Every contact parameter, checked; ``radius2`` defaults to ``radius`` (the tube's to
+        TUBE_RADII x ``radius``); with neither
         ``restitution`` nor ``beta`` given the impact is elastic (``beta`` = 0).
 
     Raises
@@ -372,9 +377,10 @@ def resolve_contact(values=None):
     if out["restitution"] is None and out["beta"] is None:
         out["beta"] = 0.0
     if out["radius2"] is None:
-        out["radius2"] = out["radius"]
-    elif out["case"] != "sphere-sphere" and out["radius2"] != out["radius"]:
-        raise ParamError("radius2 is for case=sphere-sphere only (case=%s)" % out["case"])
+        out["radius2"] = out["radius"] * (TUBE_RADII if out["case"] == "sphere-tube" else 1.0)
+    elif out["case"] not in ("sphere-sphere", "sphere-tube") and out["radius2"] != out["radius"]:
+        raise ParamError("radius2 is for case=sphere-sphere or sphere-tube only (case=%s)"
+                         % out["case"])
     return out
 
 

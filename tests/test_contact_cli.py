@@ -20,7 +20,7 @@ BAD_SETS = [
     (["--set", "speed=fast"], "speed='fast': allowed float in (0, 200]"),
     (["--set", "colour=red"], "unknown parameter 'colour'"),
     (["--set", "radius"], "'radius': expected NAME=VALUE"),
-    (["--set", "radius2=1e-5"], "radius2 is for case=sphere-sphere only"),
+    (["--set", "radius2=1e-5"], "radius2 is for case=sphere-sphere or sphere-tube only"),
 ]
 
 

@@ -35,6 +35,7 @@ def test_sphere_against_plane_is_the_infinite_sphere_limit():
     {"case": "sphere-sphere"},
     {"case": "sphere-sphere", "radius": 40e-6, "radius2": 10e-6, "speed": 15.0},
     {"case": "sphere-sphere", "radius": 10e-6, "radius2": 100e-6},  # once skipped the contact
+    {"case": "sphere-tube", "radius": 100e-6, "radius2": 0.5e-3, "speed": 2.0},
     {"case": "sphere-wall", "young": 4.8e10, "poisson": 0.2, "density": 2800.0,
      "radius": 0.01, "speed": 10.0},
 ])

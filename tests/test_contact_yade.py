@@ -24,6 +24,8 @@ pytestmark = pytest.mark.skipif(shutil.which("yade") is None, reason="yade not i
     {"case": "sphere-sphere", "radius": 100e-6, "radius2": 10e-6},
     {"case": "sphere-wall", "radius": 0.1, "speed": 0.2, "young": 4e10, "poisson": 0.35,
      "density": 1800.0, "wall_young": 1e13},
+    {"case": "sphere-tube"},
+    {"case": "sphere-tube", "radius": 100e-6, "radius2": 0.5e-3, "speed": 2.0},
 ])
 def test_elastic_normal_impact_is_hertz_within_half_percent(values):
     record = contact_suite.run_case(values)
@@ -134,12 +136,15 @@ def test_lever_arm_and_branch_explain_the_oblique_difference(values):
     {"case": "sphere-facet", "angle_deg": 60.0, "restitution": 0.5},
     {"case": "sphere-sphere", "angle_deg": 80.0, "restitution": 0.5},
     {"case": "sphere-sphere", "radius": 100e-6, "radius2": 10e-6, "angle_deg": 40.0},
+    {"case": "sphere-tube", "angle_deg": 40.0, "restitution": 0.5},
 ])
 def test_replica_of_yade_stepping_reproduces_its_oblique_rebound(values):
     # YADE's misses at small tangential speed are its own stepping (the shear stiffness taken
     # at the end of each increment: first order) plus its lever arm, not a builder setting:
     # the replica with the same betan, dt and phase gives YADE's rebound to 5e-9 on a wall,
-    # 2e-11 on a facet, 1e-13 for two spheres (measured)
+    # 2e-11 on a facet, 1e-13 for two spheres; the tube steps as two spheres do (YADE meets it
+    # as a sphere at the nearest axis point; the replica's sphere-sphere lever and branch:
+    # measured 5e-13)
     contact = schema.resolve_contact(values)
     result = contact_suite.run_yade(contact)
     record = contact_suite.evaluate(contact, result)

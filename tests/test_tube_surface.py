@@ -51,7 +51,8 @@ for surface in ("cylinder", "facets"):
     targets = set(d.target_ids)
     counts, depths, kno = [], [], []
     for k in d.ids:
-        mine = [c for c in O.bodies[k].intrs() if c.isReal and (c.id1 in targets or c.id2 in targets)]
+        mine = [c for c in O.bodies[k].intrs()
+                if c.isReal and (c.id1 in targets or c.id2 in targets)]
         counts.append(len(mine))
         depths += [c.geom.penetrationDepth for c in mine]
         kno += [c.phys.kno for c in mine]

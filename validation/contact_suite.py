@@ -494,10 +494,13 @@ SUITE = [
      "kind": "elastic",
      "variants": [("fly ash R=25um v=10", dict(FLY_ASH, case="sphere-sphere")),
                   ("glass R=10mm v=10", dict(GLASS, case="sphere-sphere", radius=0.01))]},
-    {"id": "T2", "title": "Elastic normal impact of a sphere with a wall and a facet",
+    {"id": "T2", "title": "Elastic normal impact of a sphere with a wall, a facet and the tube",
      "kind": "elastic",
      "variants": [("fly ash on steel wall", dict(FLY_ASH, case="sphere-wall")),
                   ("fly ash on steel facet", dict(FLY_ASH, case="sphere-facet")),
+                  ("fly ash on steel tube R2=10R", dict(FLY_ASH, case="sphere-tube")),
+                  ("fly ash R=100um on steel tube R2=0.5mm v=2",
+                   dict(FLY_ASH, case="sphere-tube", radius=100e-6, radius2=0.5e-3, speed=2.0)),
                   ("fly ash R=100um on steel wall v=2", dict(FLY_ASH, case="sphere-wall",
                                                              radius=100e-6, speed=2.0)),
                   ("Al alloy R=0.1m on rigid wall v=0.2", dict(AL_ALLOY, **RIGID,
@@ -517,11 +520,15 @@ SUITE = [
                                            dt_fraction=0.05)) for e in (0.3, 0.2, 0.1)]
      + [("the default deposit's design impact on the target, at its dt",
          deposit_design_case(schema.resolve({})))]},
-    {"id": "T4", "title": "Oblique sphere-wall impact at constant speed over incident angles",
+    {"id": "T4", "title": "Oblique sphere-wall (and sphere-tube) impact at constant speed over "
+                         "incident angles",
      "kind": "oblique",
      "variants": [("fly ash e=0.5 angle=%g" % a, dict(FLY_ASH, case="sphere-wall",
                                                       restitution=0.5, angle_deg=a))
                   for a in SWEEP_ANGLES_DEG]
+     + [("fly ash e=0.5 tube R2=10R angle=%g" % a, dict(FLY_ASH, case="sphere-tube",
+                                                        restitution=0.5, angle_deg=a))
+        for a in SWEEP_ANGLES_DEG]
      + [("alumina R=2.5mm v=3.9 mu=0.092 angle=%g" % a,
          dict(ALUMINA, case="sphere-wall", radius=2.5e-3, speed=3.9, friction=0.092,
               angle_deg=a)) for a in SWEEP_ANGLES_DEG]},
@@ -552,13 +559,17 @@ SUITE = [
                                                      angle_deg=40.0))]},
 ]
 SUITE.append(
-    {"id": "T9", "title": "Normal sphere-wall impact with DMT adhesion (the deposits' gamma = 1 "
-                         "J/m^2, e = 0.1): restitution and capture against impact speed",
+    {"id": "T9", "title": "Normal sphere-wall (and sphere-tube) impact with DMT adhesion (the "
+                         "deposits' gamma = 1 J/m^2, e = 0.1): restitution and capture against "
+                         "impact speed",
      "kind": "adhesion",
      "variants": [("fly ash e=0.1 gamma=1 v=%g" % v, dict(FLY_ASH, case="sphere-wall",
                                                          restitution=0.1, surface_energy=1.0,
                                                          speed=v))
-                  for v in (0.5, 1.0, 1.5, 2.0, 3.0, 5.0, 10.0)]})
+                  for v in (0.5, 1.0, 1.5, 2.0, 3.0, 5.0, 10.0)]
+     + [("fly ash e=0.1 gamma=1 tube R2=10R v=%g" % v,
+         dict(FLY_ASH, case="sphere-tube", restitution=0.1, surface_energy=1.0, speed=v))
+        for v in (0.5, 1.0, 2.0, 5.0)]})
 
 
 # The resistance cases run the deposits' physics on the plate: rolling at the default

@@ -23,7 +23,9 @@ by (R1 + R2) / (R1 + R2 - d) (YADE's protection against ratcheting). With adhesi
 force: where the model's force is attractive, YADE drops the dashpot and subtracts the pull-off
 force twice, Fn = kn d^1.5 - 2 * 4 pi gamma R* (measured).
 
-A wall or facet is an infinite, fixed half-space: R2 = m2 = inf, its material in E* and G*.
+A wall or facet is an infinite, fixed half-space: R2 = m2 = inf, its material in E* and G*. The
+tube (its axis along y, normal to the incidence plane) is a fixed circle: R2 its radius, m2 = inf;
+YADE meets it as a sphere of that radius at the nearest axis point (the two-sphere geometry).
 
 The equations are piecewise smooth (stick, slide, force clipped at zero); each piece is
 integrated by scipy's DOP853 with tight tolerances, and every switch is located by event detection
@@ -210,7 +212,7 @@ class Contact:
 
 # (lever shift, branch shift) in units of the overlap, per case, as YADE 2023.02a computes them.
 YADE_GEOMETRY = {"sphere-wall": (1.0, 0.0), "sphere-facet": (0.5, 0.5),
-                 "sphere-sphere": (0.5, 0.0)}
+                 "sphere-sphere": (0.5, 0.0), "sphere-tube": (0.5, 0.0)}
 
 
 def from_case(contact, beta, geometry="model"):
@@ -237,6 +239,10 @@ def from_case(contact, beta, geometry="model"):
         r2 = contact["radius2"]
         m2 = hertz.sphere_mass(r2, contact["density"])
         young2, poisson2 = contact["young"], contact["poisson"]
+    elif contact["case"] == "sphere-tube":
+        # the tube's axis is normal to the incidence plane: in it, a fixed circle of radius R2
+        r2, m2 = contact["radius2"], math.inf
+        young2, poisson2 = contact["wall_young"], contact["wall_poisson"]
     else:
         r2, m2 = math.inf, math.inf
         young2, poisson2 = contact["wall_young"], contact["wall_poisson"]
@@ -254,7 +260,7 @@ def from_case(contact, beta, geometry="model"):
     angle = math.radians(contact["angle_deg"])
     vn, vt = contact["speed"] * math.cos(angle), contact["speed"] * math.sin(angle)
     y0 = np.zeros(11)
-    share1 = 1.0 if model.plane else m2 / (m1 + m2)
+    share1 = 1.0 if math.isinf(m2) else m2 / (m1 + m2)
     y0[1] = r1 if model.plane else r1 + r2
     y0[2:4] = vt * share1, -vn * share1
     y0[4] = contact["spin"]

@@ -170,25 +170,27 @@ def plot_oblique(test, out_dir, compare=None):
 
 
 def plot_adhesion(test, out_dir, compare=None):
-    """Restitution against impact speed with adhesion (0 = captured): the model, the model with
-    YADE's adhesive force, and YADE."""
+    """Restitution against impact speed with adhesion (0 = captured), one colour per series of
+    the sweep: the model, the model with YADE's adhesive force, and YADE."""
     fig, (ax,) = _figure(1)
-    base = test["variants"][0]["contact"]
-    speeds = np.geomspace(min(r["contact"]["speed"] for r in test["variants"]),
-                          max(r["contact"]["speed"] for r in test["variants"]), 30)
-    beta = contact_suite.model_beta(base)
-    for geometry, style, name in (("model", "k-", "model"),
-                                  ("yade", "k:", "model with YADE's adhesive force")):
-        e = [integrator.integrate(*integrator.from_case(dict(base, speed=v), beta, geometry))
-             ["restitution"] for v in speeds]
-        ax.plot(speeds, e, style, lw=1.2, label=name)
-    recs = test["variants"]
-    v = [r["contact"]["speed"] for r in recs]
-    ax.plot(v, [r["yade"]["restitution"] for r in recs], "o", mfc="none", color="C0",
-            label="YADE")
-    other = _other_values(compare, test["id"], recs, "restitution")
-    if not all(math.isnan(x) for x in other):
-        ax.plot(v, other, "x", color="C1", label=compare["name"])
+    groups = {}
+    for rec in test["variants"]:
+        groups.setdefault(_series_key(rec["label"]), []).append(rec)
+    for k, (name, recs) in enumerate(groups.items()):
+        base, colour = recs[0]["contact"], "C%d" % k
+        v = [r["contact"]["speed"] for r in recs]
+        speeds = np.geomspace(min(v), max(v), 30)
+        beta = contact_suite.model_beta(base)
+        for geometry, style, kind in (("model", "-", "model"),
+                                      ("yade", ":", "model, YADE's adhesive force")):
+            e = [integrator.integrate(*integrator.from_case(dict(base, speed=u), beta, geometry))
+                 ["restitution"] for u in speeds]
+            ax.plot(speeds, e, style, color=colour, lw=1.2, label="%s: %s" % (kind, name))
+        ax.plot(v, [r["yade"]["restitution"] for r in recs], "o", mfc="none", color=colour,
+                label="YADE")
+        other = _other_values(compare, test["id"], recs, "restitution")
+        if not all(math.isnan(x) for x in other):
+            ax.plot(v, other, "x", color=colour, label=compare["name"])
     ax.set_xscale("log")
     ax.set_xlabel("impact speed (m/s)")
     ax.set_ylabel("normal restitution (0 = captured)")

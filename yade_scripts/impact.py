@@ -1,4 +1,4 @@
-"""Two-body impact benchmark scene: a sphere against a sphere, a wall or a facet.
+"""Two-body impact benchmark scene: a sphere against a sphere, a wall, a facet or the tube.
 
 Run inside YADE: ``yade -n -x yade_scripts/impact.py CASE.json OUT.json``. CASE.json holds
 contact parameters (fouling.schema.CONTACT_PARAMS names; missing ones take their defaults);
@@ -7,10 +7,11 @@ and the time series of the impact, one row per step.
 
 Geometry: body 1 is a sphere moving towards -z with normal speed ``speed cos(angle)`` and
 tangential speed ``speed sin(angle)`` along +x, spinning about y; body 2 (second sphere centred
-at the origin at first touch, wall z = 0 or a facet in z = 0) lies below. The bodies touch with
-their line of centres along z, sphere 1 at x = 0, START_GAP_STEPS steps after the start.
-Sphere-sphere impacts run in the centre-of-mass frame, so both spheres move. The physics (materials, Hertz-Mindlin functors,
-time step) comes from yade_scripts/physics.py exactly as the deposits call it; gravity is zero
+at the origin at first touch, wall z = 0, a facet in z = 0, or the deposits' smooth tube of
+radius ``radius2`` along the y axis, so the impact stays in the x-z plane) lies below. The
+bodies touch with their line of centres along z, sphere 1 at x = 0, START_GAP_STEPS steps after
+the start. Sphere-sphere impacts run in the centre-of-mass frame, so both spheres move. The
+physics (materials, Hertz-Mindlin functors, time step) comes from yade_scripts/physics.py exactly as the deposits call it; gravity is zero
 and NewtonIntegrator has no numerical damping.
 """
 
@@ -23,11 +24,13 @@ REPO = os.path.dirname(os.path.dirname(os.path.abspath(sys.argv[0])))
 sys.path.insert(0, REPO)
 sys.path.insert(0, os.path.join(REPO, "yade_scripts"))
 
-from yade import (Bo1_Facet_Aabb, Bo1_Sphere_Aabb, Bo1_Wall_Aabb, ForceResetter,  # noqa: E402
-                  InsertionSortCollider, InteractionLoop, NewtonIntegrator, O, utils)
+from yade import (Bo1_Facet_Aabb, Bo1_GridConnection_Aabb, Bo1_Sphere_Aabb,  # noqa: E402
+                  Bo1_Wall_Aabb, ForceResetter, InsertionSortCollider, InteractionLoop,
+                  NewtonIntegrator, O, utils)
 import yade.config  # noqa: E402
 
 import physics  # noqa: E402
+import targets  # noqa: E402
 from fouling import schema  # noqa: E402
 
 # Steps of free flight before the bodies touch: the first rows are free flight, which the
@@ -45,11 +48,12 @@ FACET_SIZE_RADII = 20.0
 
 
 def pair_constants(contact, m1, m2):
-    """(R* m, E* Pa, m* kg, normal speed m/s) of the case's impact; ``m2`` None for a wall or
-    facet (an infinite body)."""
+    """(R* m, E* Pa, m* kg, normal speed m/s) of the case's impact; ``m2`` None for a wall,
+    facet or tube (an infinite body)."""
     r1, r2 = contact["radius"], contact["radius2"]
     if m2 is None:
-        r_star, m_star = r1, m1
+        r_star = r1 * r2 / (r1 + r2) if contact["case"] == "sphere-tube" else r1
+        m_star = m1
         young2, poisson2 = contact["wall_young"], contact["wall_poisson"]
     else:
         r_star, m_star = r1 * r2 / (r1 + r2), m1 * m2 / (m1 + m2)
@@ -85,20 +89,27 @@ def build_scene(contact):
         body1.state.vel = (vt * m2 / (m1 + m2), 0, -vn * m2 / (m1 + m2))
         body2.state.vel = (-vt * m1 / (m1 + m2), 0, vn * m1 / (m1 + m2))
     else:
+        # the tube is built below: targets.smooth_cylinder appends its bodies itself
+        body2, top = None, (r2 if case == "sphere-tube" else 0.0)
         if case == "sphere-wall":
             body2 = utils.wall(0.0, axis=2, sense=1, material=target_mat)
-        else:
+        elif case == "sphere-facet":
             a = FACET_SIZE_RADII * r1
             # equilateral triangle in z = 0 with inscribed circle of radius a about the origin
             corners = [(2 * a * math.cos(math.radians(90 + 120 * k)),
                         2 * a * math.sin(math.radians(90 + 120 * k)), 0.0) for k in range(3)]
             body2 = utils.facet(corners, material=target_mat)
-        body1 = utils.sphere((0, 0, r1), r1, material=particle_mat)
+        body1 = utils.sphere((0, 0, r1 + top), r1, material=particle_mat)
         m1, m2 = body1.state.mass, None
         body1.state.vel = (vt, 0, -vn)
     for body in (body1, body2):
-        body.state.pos = body.state.pos - body.state.vel * lead_s
-    id2 = O.bodies.append(body2)
+        if body is not None:
+            body.state.pos = body.state.pos - body.state.vel * lead_s
+    if body2 is None:
+        half = FACET_SIZE_RADII * r1
+        id2 = targets.smooth_cylinder((0, -half, 0), (0, half, 0), r2, target_mat)
+    else:
+        id2 = O.bodies.append(body2)
     id1 = O.bodies.append(body1)
     O.bodies[id1].state.angVel = (0, contact["spin"], 0)
     # the damping is solved for this very impact at this step (the deposits: for their mean one)
@@ -108,7 +119,8 @@ def build_scene(contact):
                                               dt=dt)
     O.engines = [
         ForceResetter(),
-        InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Wall_Aabb(), Bo1_Facet_Aabb()],
+        InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Wall_Aabb(), Bo1_Facet_Aabb(),
+                               Bo1_GridConnection_Aabb()],
                               verletDist=0.1 * min(r1, r2)),
         InteractionLoop(ig2, ip2, law2),
         NewtonIntegrator(damping=0.0, gravity=(0, 0, 0)),
@@ -123,6 +135,8 @@ def geometric_overlap(contact, id1, id2):
     if contact["case"] == "sphere-sphere":
         p2 = O.bodies[id2].state.pos
         return contact["radius"] + contact["radius2"] - (p1 - p2).norm()
+    if contact["case"] == "sphere-tube":
+        return contact["radius"] + contact["radius2"] - math.hypot(p1[0], p1[2])
     return contact["radius"] - p1[2]
 
 

@@ -12,9 +12,9 @@ OUTPUT_NAMES = {"vt1": "rebound_tangential_velocity", "spin1": "rebound_spin"}
 
 def register(sub):
     p = sub.add_parser(
-        "contact", help="run one impact (sphere-sphere, sphere-wall, sphere-facet) in YADE and "
-        "compare contact time, max overlap, max force, restitution and the oblique rebound with "
-        "Hertz theory or the model's integrator")
+        "contact", help="run one impact (sphere-sphere, sphere-wall, sphere-facet, sphere-tube) in "
+        "YADE and compare contact time, max overlap, max force, restitution and the oblique "
+        "rebound with Hertz theory or the model's integrator")
     p.add_argument("--case", required=True, choices=schema.CONTACT_CASES)
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                    help="contact parameter (repeatable): %s" % ", ".join(
