@@ -189,7 +189,7 @@ class Deposit:
         else:
             self.low_s, self.target_front = -p["d_max"], 0.0
         ig2, ip2, law2 = physics.contact_functors(p, self.particle_mat, self.target_mat)
-        target_bound = (Bo1_GridConnection_Aabb() if self.target.get("surface") == "cylinder"
+        target_bound = (Bo1_GridConnection_Aabb() if self.target["surface"] == "cylinder"
                         else Bo1_Facet_Aabb())
         self.collider = InsertionSortCollider([Bo1_Sphere_Aabb(), target_bound],
                                               verletDist=0.2 * self.r_min)
@@ -559,12 +559,12 @@ class Deposit:
                            % (fastest, O.time, limit))
         t = self.target
         if t["type"] == "tube":
-            # inside the wall's circle, along the built section, and (lean) on the side of the
-            # axis plane where the sector is built: a grain that fell past the open back of the
-            # sector or beyond a tube end is not through the wall
+            # inside the wall's circle, along the built section, and (a lean facet tube) on the
+            # side of the axis plane where the sector is built: a grain that fell past the open
+            # back of the sector or beyond a tube end is not through the wall
             inside = np.hypot(pos[:, 1], pos[:, 2]) < t["radius"] - rad
             inside &= (pos[:, 0] > t["x_range"][0]) & (pos[:, 0] < t["x_range"][1])
-            if self.p["lean"]:
+            if self.p["lean"] and t["surface"] == "facets":
                 inside &= self.inlet.upstream(pos) > 0.0
         else:
             plate_point, normal, in_plane, half_extents = self.plate

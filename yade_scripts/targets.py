@@ -117,7 +117,8 @@ def build_plate(params, material, flow, cross):
     facets = [utils.facet((corners[0], corners[1], corners[2]), material=material, fixed=True),
               utils.facet((corners[0], corners[2], corners[3]), material=material, fixed=True)]
     ids = O.bodies.append(facets)
-    description = {"type": "plate", "point": list(centre), "normal": list(normal),
+    description = {"type": "plate", "surface": "facets", "point": list(centre),
+                   "normal": list(normal),
                    "in_plane_axes": [list(ax), list(cross)],
                    "x_range": [0.0, length], "y_range": [-0.5 * width, 0.5 * width],
                    "half_extents": [0.5 * length, 0.5 * width], "facets": len(ids)}
@@ -127,7 +128,7 @@ def build_plate(params, material, flow, cross):
 def surface_triangles(description, body_ids, segments=96):
     """The target's surface as triangles [[(x, y, z) m] * 3] for a VTK view: the facets as
     built, or the smooth cylinder cut into ``segments`` rectangles (a picture only)."""
-    if description.get("surface") != "cylinder":
+    if description["surface"] == "facets":
         return [[tuple(O.bodies[f].state.pos + O.bodies[f].state.ori * v)
                  for v in O.bodies[f].shape.vertices] for f in body_ids]
     radius, (x0, x1) = description["radius"], description["x_range"]
