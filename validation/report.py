@@ -232,10 +232,11 @@ def _parameters_table(test):
     if test["kind"] == "resistance":
         return _resistance_parameters(test)
     contacts = [r["contact"] for r in test["variants"]]
-    two_spheres = any(c["case"] == "sphere-sphere" for c in contacts)
+    # radius2 is the second sphere's or the tube's; a wall or facet has none
+    has_radius2 = any(c["case"] in ("sphere-sphere", "sphere-tube") for c in contacts)
     names = [p for p in schema.CONTACT_PARAMS
              if (any(c[p] != schema.CONTACT_PARAMS[p].default for c in contacts)
-                 or p in ("case", "radius", "speed")) and (p != "radius2" or two_spheres)]
+                 or p in ("case", "radius", "speed")) and (p != "radius2" or has_radius2)]
     lines = ["| case | " + " | ".join("%s (%s)" % (n, schema.CONTACT_PARAMS[n].unit)
                                      for n in names) + " |",
              "|---" * (len(names) + 1) + "|"]
