@@ -14,6 +14,7 @@ from collections import deque
 
 from fouling import schema, stability
 from fouling.errors import UserError
+from fouling.jsonfile import write_json
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DEPOSIT_SCRIPT = os.path.join(REPO, "yade_scripts", "deposit.py")
@@ -114,8 +115,7 @@ def _record_cpu(scene_path, cpu_s):
     with open(scene_path) as f:
         scene = json.load(f)
     scene["yade_cpu_s"] = cpu_s
-    with open(scene_path, "w") as f:
-        json.dump(scene, f, indent=1, sort_keys=True)
+    write_json(scene_path, scene)
 
 
 def _run_yade(command, log_path, progress):

@@ -36,6 +36,7 @@ import feed  # noqa: E402
 import physics  # noqa: E402
 import targets  # noqa: E402
 from fouling import schema, stability  # noqa: E402
+from fouling.jsonfile import write_json  # noqa: E402
 
 EXIT_BAD_INPUT, EXIT_INCOMPLETE, EXIT_UNSTABLE = 2, 3, 4
 PROGRESS_EVERY_S = 15.0
@@ -843,7 +844,7 @@ class Deposit:
             "translational_kinetic_energy_J": self.translational_energy(self.positions()[1]),
             "coordinates": "x tube axis, z up, gravity -z; SI units",
         }
-        export.write_json(os.path.join(partial, "scene.json"), scene)
+        write_json(os.path.join(partial, "scene.json"), scene)
         if os.path.isdir(out) and not os.listdir(out):
             os.rmdir(out)
         os.replace(partial, out)

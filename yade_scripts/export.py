@@ -1,11 +1,9 @@
-"""Files a deposit leaves: packing.csv (full precision), scene.json, VTK for ParaView.
+"""Files a deposit leaves: packing.csv (full precision) and VTK for ParaView (scene.json goes
+through fouling.jsonfile, which fouling.rundeposit also writes it with).
 
 Standard library only, so the exporters are the contract itself: ``id,x,y,z,r`` in SI with
 ``%.17g`` (YADE's own exporters write 6 digits).
 """
-
-import json
-import os
 
 
 def write_packing_csv(path, spheres):
@@ -52,10 +50,3 @@ def write_facets_vtk(path, triangles):
             f.write("3 %d %d %d\n" % (3 * i, 3 * i + 1, 3 * i + 2))
 
 
-def write_json(path, data):
-    """Write JSON through a temporary file and rename, so a reader never sees half a file."""
-    tmp = path + ".tmp"
-    with open(tmp, "w") as f:
-        json.dump(data, f, indent=1, sort_keys=True)
-        f.write("\n")
-    os.replace(tmp, path)

@@ -1,0 +1,18 @@
+"""One way to write the project's JSON files (scene.json and the records beside it).
+
+Standard library only: YADE's scripts (yade_scripts/export.py) and the project's Python
+(fouling.rundeposit) both write scene.json through it, so the file has one format.
+"""
+
+import json
+import os
+
+
+def write_json(path, data):
+    """Write ``data`` as JSON (indent 1, sorted keys, final newline) to ``path`` through a
+    temporary file and a rename, so a reader never sees half a file."""
+    tmp = path + ".tmp"
+    with open(tmp, "w") as f:
+        json.dump(data, f, indent=1, sort_keys=True)
+        f.write("\n")
+    os.replace(tmp, path)
