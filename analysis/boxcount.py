@@ -231,6 +231,13 @@ def _bounding_box(mask):
     return rows[0], rows[-1] + 1, cols[0], cols[-1] + 1
 
 
+def object_extent(mask):
+    """The larger side (px) of the bounding box of the True pixels of ``mask`` (h, w): the
+    extent the default ``window="object"`` fit range of ``box_count_dimension`` is set by."""
+    r0, r1, c0, c1 = _bounding_box(np.asarray(mask, dtype=bool))
+    return int(max(r1 - r0, c1 - c0))
+
+
 def _pack(image):
     """Bool image (h, w) as rows of bits: uint64 (h, ceil(w / 64)), bit b of word i is column
     64 i + b (zero beyond w). Shifts and ORs then move 64 pixels per operation."""
@@ -508,7 +515,7 @@ def box_count_dimension(mask, sizes=None, s_min=4, fit_stop=FIT_STOP, placement=
         raise ValueError("window must be 'object' or 'frame', got %r" % (window,))
     if window == "object":
         r0, r1, c0, c1 = _bounding_box(mask)
-        extent = max(r1 - r0, c1 - c0)
+        extent = object_extent(mask)
     else:
         r0, r1, c0, c1 = 0, mask.shape[0], 0, mask.shape[1]
         extent = min(mask.shape)  # a window's boxes must fit in it both ways

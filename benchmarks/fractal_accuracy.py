@@ -37,7 +37,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 from scipy import optimize, stats  # noqa: E402
 
 from analysis.boxcount import (PIXEL_OFFSET_MAX, box_count_dimension,  # noqa: E402
-                               fit_dilation_law, fit_range_mask)
+                               fit_dilation_law, fit_range_mask, object_extent)
 from analysis.contours import contour_dimension, draw_contours, find_contours  # noqa: E402
 from analysis.profile import profile_dimension  # noqa: E402
 from validation import fractals as F  # noqa: E402
@@ -453,13 +453,6 @@ def carpet_exact_area(side_px, levels, t):
     (L + t)^2 less (a - t)^2 for each hole of side a > t, 8^(j - 1) holes of side L 3^-j."""
     holes = [(8 ** (j - 1), side_px / 3.0 ** j) for j in range(1, levels + 1)]
     return (side_px + t) ** 2 - sum(m * (a - t) ** 2 for m, a in holes if a > t)
-
-
-def object_extent(image):
-    """The larger side (px) of the bounding box of the set pixels: the extent of the default
-    ("object") window's fit range."""
-    rows, cols = np.flatnonzero(image.any(axis=1)), np.flatnonzero(image.any(axis=0))
-    return max(rows[-1] - rows[0] + 1, cols[-1] - cols[0] + 1)
 
 
 def steiner(n):
