@@ -5,7 +5,8 @@ One YADE subprocess (a few seconds) builds the deposit's tube scene (1 mm tube) 
 surface and sets 48 spheres at random places on the windward half, each overlapping the true
 cylinder by 5 % of its radius and clear of the others, runs one step and counts each sphere's
 contacts with the target. Then it drops a 100 um sphere on the smooth tube's top at 2 m/s, with
-no damping, and records the contact's duration and peak overlap.
+no damping, and records the contact's duration and peak overlap; and asks the run's stability
+check about a grain set inside the tube.
 """
 
 import math
@@ -78,6 +79,19 @@ for step in range(200000):
 out["impact"] = {"contact_time_s": steps_in * O.dt, "max_overlap_m": peak, "dt_s": O.dt,
                  "mass_kg": O.bodies[d.ids[0]].state.mass,
                  "rebound_speed": O.bodies[d.ids[0]].state.vel[2]}
+
+# the run's stability check on a grain inside the tube, on its windward and its back side
+out["inside"] = {}
+for surface in ("cylinder", "facets"):
+    d = deposit.Deposit(schema.resolve(dict(TUBE, tube_surface=surface)))
+    radius, r = d.target["radius"], d.r_min
+    for side, sign in (("windward", 1.0), ("back", -1.0)):
+        pos = np.array([[0.5 * d.p["section_length"], 0.0, sign * 0.5 * radius]])
+        try:
+            d.check_stable(pos, np.array([r]), np.zeros((1, 3)))
+            out["inside"][surface + " " + side] = None
+        except deposit.Unstable as exc:
+            out["inside"][surface + " " + side] = str(exc)
 json.dump(out, open(sys.argv[1], "w"))
 """
 
@@ -115,6 +129,16 @@ def test_facets_double_some_contacts(outcome):
     counts = outcome["facets"]["counts"]
     assert min(counts) == 1
     assert sum(c > 1 for c in counts) >= 5
+
+
+def test_a_grain_inside_the_cylinder_stops_the_run_on_either_side(outcome):
+    inside = outcome["inside"]
+    for side in ("windward", "back"):
+        assert "passed through the target wall" in inside["cylinder " + side]
+    # the lean facet tube is only its windward sector: behind it a grain has fallen past the
+    # sector's open back, not through a wall
+    assert "passed through the target wall" in inside["facets windward"]
+    assert inside["facets back"] is None
 
 
 def test_an_impact_on_the_cylinder_is_hertz_with_the_tube_radius(outcome):
