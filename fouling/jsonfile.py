@@ -1,7 +1,8 @@
 """One way to write the project's JSON files (scene.json and the records beside it).
 
-Standard library only: YADE's scripts (yade_scripts/export.py) and the project's Python
-(fouling.rundeposit) both write scene.json through it, so the file has one format.
+Standard library only: the deposit scene inside YADE (yade_scripts/deposit.py) and the project's
+Python (fouling.rundeposit, adding the run's CPU) both write scene.json through it, so the file
+has one format.
 """
 
 import json

@@ -119,7 +119,8 @@ _PARAMS = [
     _p("tube_surface", str, "-", "cylinder", "the tube's surface: a smooth cylinder (one contact "
        "per particle, R* = r R/(r + R) with R the tube radius) or facets (a polygon of "
        "two-triangle rectangles, as a mesh-based code sees it: a particle on a rectangle's "
-       "diagonal or a ridge has two contacts; docs/deposition.md)", "target", choices=("cylinder", "facets")),
+       "diagonal or a ridge has two contacts; docs/deposition.md)", "target",
+       choices=("cylinder", "facets")),
     _p("section_length", float, "m", 0.5e-3, "length of the tube section / plate along x (the tube "
        "axis); particles are fed over this length", "target", lo=1e-5, hi=0.1),
     _p("plate_width", float, "m", 4e-3, "width of the plate across the flow (along y)", "target",

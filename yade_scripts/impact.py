@@ -11,8 +11,8 @@ at the origin at first touch, wall z = 0, a facet in z = 0, or the deposits' smo
 radius ``radius2`` along the y axis, so the impact stays in the x-z plane) lies below. The
 bodies touch with their line of centres along z, sphere 1 at x = 0, START_GAP_STEPS steps after
 the start. Sphere-sphere impacts run in the centre-of-mass frame, so both spheres move. The
-physics (materials, Hertz-Mindlin functors, time step) comes from yade_scripts/physics.py exactly as the deposits call it; gravity is zero
-and NewtonIntegrator has no numerical damping.
+physics (materials, Hertz-Mindlin functors, time step) comes from yade_scripts/physics.py
+exactly as the deposits call it; gravity is zero and NewtonIntegrator has no numerical damping.
 """
 
 import json
