@@ -515,7 +515,7 @@ def box_count_dimension(mask, sizes=None, s_min=4, fit_stop=FIT_STOP, placement=
         raise ValueError("window must be 'object' or 'frame', got %r" % (window,))
     if window == "object":
         r0, r1, c0, c1 = _bounding_box(mask)
-        extent = object_extent(mask)
+        extent = max(r1 - r0, c1 - c0)  # object_extent, from the box already found
     else:
         r0, r1, c0, c1 = 0, mask.shape[0], 0, mask.shape[1]
         extent = min(mask.shape)  # a window's boxes must fit in it both ways

@@ -133,12 +133,18 @@ def _series_key(label):
     return label.rsplit(" ", 1)[0]
 
 
-def plot_oblique(test, out_dir, compare=None):
-    """Rebound tangential velocity and spin (scaled by the impact speed) along a sweep."""
-    fig, (ax_v, ax_w) = _figure(2)
+def _series_groups(test):
+    """A sweep's records by series (``_series_key`` of their labels), in table order."""
     groups = {}
     for rec in test["variants"]:
         groups.setdefault(_series_key(rec["label"]), []).append(rec)
+    return groups
+
+
+def plot_oblique(test, out_dir, compare=None):
+    """Rebound tangential velocity and spin (scaled by the impact speed) along a sweep."""
+    fig, (ax_v, ax_w) = _figure(2)
+    groups = _series_groups(test)
     xlabel = ""
     for k, (name, recs) in enumerate(groups.items()):
         xs, xlabel = zip(*[_sweep_axis(test["id"], r["contact"]) for r in recs])
@@ -173,9 +179,7 @@ def plot_adhesion(test, out_dir, compare=None):
     """Restitution against impact speed with adhesion (0 = captured), one colour per series of
     the sweep: the model, the model with YADE's adhesive force, and YADE."""
     fig, (ax,) = _figure(1)
-    groups = {}
-    for rec in test["variants"]:
-        groups.setdefault(_series_key(rec["label"]), []).append(rec)
+    groups = _series_groups(test)
     for k, (name, recs) in enumerate(groups.items()):
         base, colour = recs[0]["contact"], "C%d" % k
         v = [r["contact"]["speed"] for r in recs]
