@@ -98,10 +98,9 @@ json.dump(out, open(sys.argv[1], "w"))
 
 @pytest.fixture(scope="module")
 def outcome(tmp_path_factory):
-    script = SCRIPT.replace("%(tube)r", repr(TUBE)).replace("%(impact)r", repr(IMPACT))
-    script = script.replace("%(r_impact)r", repr(IMPACT_RADIUS_M))
-    script = script.replace("%(speed)r", repr(IMPACT_SPEED))
-    return run_deposit_script(tmp_path_factory.mktemp("tube-surface"), "tube_surface", script)
+    return run_deposit_script(tmp_path_factory.mktemp("tube-surface"), "tube_surface", SCRIPT,
+                              tube=TUBE, impact=IMPACT, r_impact=IMPACT_RADIUS_M,
+                              speed=IMPACT_SPEED)
 
 
 def effective_modulus():

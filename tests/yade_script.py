@@ -8,12 +8,13 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parent.parent
 
 
-def run_deposit_script(tmp, name, script):
-    """Write ``script`` (a %-template taking ``scripts`` and ``repo``: the paths to put on
-    sys.path) to ``tmp``/``name``.py, run it in YADE with the output path as its argument, and
-    return the JSON it wrote; fails the test with YADE's last output when it does not exit 0."""
+def run_deposit_script(tmp, name, script, **values):
+    """Write ``script`` (a %-template taking ``scripts`` and ``repo``, the paths to put on
+    sys.path, and any ``values`` the test passes) to ``tmp``/``name``.py, run it in YADE with the
+    output path as its argument, and return the JSON it wrote; fails the test with YADE's last
+    output when it does not exit 0."""
     path, out = tmp / (name + ".py"), tmp / "out.json"
-    path.write_text(script % {"scripts": str(REPO / "yade_scripts"), "repo": str(REPO)})
+    path.write_text(script % dict(values, scripts=str(REPO / "yade_scripts"), repo=str(REPO)))
     done = subprocess.run(["yade", "-n", "-x", str(path), str(out)], capture_output=True,
                           text=True, timeout=300, cwd=tmp)
     assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]

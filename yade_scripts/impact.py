@@ -52,11 +52,12 @@ def pair_constants(contact, m1, m2):
     facet or tube (an infinite body)."""
     r1, r2 = contact["radius"], contact["radius2"]
     if m2 is None:
-        r_star = r1 * r2 / (r1 + r2) if contact["case"] == "sphere-tube" else r1
+        # A wall or facet is flat (infinite radius); the tube is curved across its axis only.
+        r_star = physics.reduced(r1, r2 if contact["case"] == "sphere-tube" else math.inf)
         m_star = m1
         young2, poisson2 = contact["wall_young"], contact["wall_poisson"]
     else:
-        r_star, m_star = r1 * r2 / (r1 + r2), m1 * m2 / (m1 + m2)
+        r_star, m_star = physics.reduced(r1, r2), physics.reduced(m1, m2)
         young2, poisson2 = contact["young"], contact["poisson"]
     e_star = 1.0 / ((1 - contact["poisson"] ** 2) / contact["young"]
                     + (1 - poisson2 ** 2) / young2)

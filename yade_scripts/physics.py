@@ -298,8 +298,8 @@ def contact_functors(params, particle_mat, target_mat, impacts=None, dt=None):
     return ig2, [ip2], [law2]
 
 
-def _series(a, b):
-    """a b / (a + b), the reduced radius or inertia of two bodies; an infinite one gives the
+def reduced(a, b):
+    """a b / (a + b), the reduced radius, mass or inertia of two bodies; an infinite one gives the
     other exactly."""
     if math.isinf(b):
         return a
@@ -362,7 +362,7 @@ def cap_contact_moments(params, interactions, bodies, check_time_s):
             continue
         phys = i.phys
         s1, s2 = body_constants(i.id1), body_constants(i.id2)
-        r_star = _series(s1[0], s2[0])
+        r_star = reduced(s1[0], s2[0])
         net = phys.normalForce.norm()
         load = net + (phys.adhesionForce if adhesive else 0.0)
         if eta > 0.0:
@@ -377,7 +377,7 @@ def cap_contact_moments(params, interactions, bodies, check_time_s):
             normal = i.geom.normal
             # YADE adds -ktw * spin * dt to the moment on id2 (spin of id2 relative to id1)
             spin = (s2[2] - s1[2]).dot(normal)
-            i_star = _series(s1[1], s2[1])
+            i_star = reduced(s1[1], s2[1])
             twist = phys.momentTwist.dot(normal)
             # Sliding: the cap alone cannot reverse the spin before the next check, and the
             # stiff spring would pass the cap within it. A softened spring must never unload:
