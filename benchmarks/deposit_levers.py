@@ -39,10 +39,13 @@ from fouling import schema
 from fouling.errors import UserError
 from fouling.rundeposit import run_deposit
 
-STATISTICS = ("porosity", "coordination_number", "fd_pore_contour", "fd_surface_profile")
-FRACTAL = ("fd_pore_contour", "fd_surface_profile")
+# The surface profile's Higuchi dimension beside its box count: on a plate a few grains wide the
+# profile is too short for a decade of boxes, while Higuchi's lags (0.1-1 r_min) still fit.
+FRACTAL = ("fd_pore_contour", "fd_surface_profile", "fd_surface_profile_higuchi")
+STATISTICS = ("porosity", "coordination_number") + FRACTAL
 # Issue 5's target: the lean deposit's statistics within these of the straightforward scene's.
-TOLERANCE = {"porosity": 0.01, "fd_pore_contour": 0.02, "fd_surface_profile": 0.02}
+TOLERANCE = {"porosity": 0.01, "fd_pore_contour": 0.02, "fd_surface_profile": 0.02,
+             "fd_surface_profile_higuchi": 0.02}
 # The scenes compared: parameters each sets on top of the common ones.
 SCENES = {"lean": {"lean": True, "freeze": False}, "lean_freeze": {"lean": True, "freeze": True},
           "lean_landing": {"lean": True, "freeze": False, "feed_after_landing": True},
@@ -165,8 +168,9 @@ def difference_summary(records, reference_records, keys=STATISTICS):
     """
     out = {}
     for key in keys:
+        # .get: results written before a statistic was recorded lack its key.
         diffs = [a[key] - b[key] for a, b in zip(records, reference_records)
-                 if a[key] is not None and b[key] is not None]
+                 if a.get(key) is not None and b.get(key) is not None]
         out[key] = {"mean": statistics.mean(diffs) if diffs else None,
                     "sd": statistics.stdev(diffs) if len(diffs) > 1 else None, "n": len(diffs)}
     return out
@@ -326,19 +330,20 @@ def _time_error_panel(ax, summary, key, ref):
 def print_tables(result):
     """The markdown tables of one result: per run, then per scene, then lever - reference."""
     print("\n| scene | seed | stop | steps | CPU s | wall s | sim ms | fed | deposited | capture | "
-          "KE / rest bound | porosity | Z | fd contour | fd profile |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+          "KE / rest bound | porosity | Z | fd contour | fd profile | fd profile Higuchi |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for name, recs in result["runs"].items():
         for r in recs:
             if r["stop_reason"] == "failed":
                 print("| %s | %d | failed: %s |" % (name, r["seed"], r["error"]))
                 continue
             print("| %s | %d | %s | %d | %.1f | %.1f | %.3g | %d | %d | %.3f | %s | %s | %s | %s "
-                  "| %s |" % (name, r["seed"], r["stop_reason"], r["steps"], r["cpu_time_s"],
+                  "| %s | %s |" % (name, r["seed"], r["stop_reason"], r["steps"], r["cpu_time_s"],
                              r["wall_time_s"], 1e3 * r["sim_time_s"], r["fed"], r["deposited"],
                              r["capture_efficiency"], _num(r.get("ke_over_rest_bound"), 3),
                              _num(r["porosity"]), _num(r["coordination_number"]),
-                             _num(r["fd_pore_contour"]), _num(r["fd_surface_profile"])))
+                             _num(r["fd_pore_contour"]), _num(r["fd_surface_profile"]),
+                             _num(r.get("fd_surface_profile_higuchi"))))
     summary, ref = result["summary"], result.get("reference", REFERENCE)
     print("\n| quantity | " + " | ".join(summary["values"]) + " |")
     print("|---|" + "---|" * len(summary["values"]))
@@ -394,6 +399,9 @@ def main():
     if args.replot:
         with open(args.replot) as f:
             result = json.load(f)
+        # Summarised again from the runs, so a result written before a statistic was added
+        # draws and prints like a new one.
+        result["summary"] = summarise(result["runs"], result.get("reference", REFERENCE))
         plot_time_error(result, os.path.splitext(args.replot)[0] + ".png")
         print_tables(result)
         return

@@ -1,0 +1,58 @@
+"""The lean-against-straightforward benchmark's comparison (benchmarks/deposit_levers.py): paired
+differences over seeds, their verdict against issue 5's targets through the 95 % interval, and
+results written before a statistic was recorded. Pure arithmetic, no YADE."""
+
+import math
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
+from deposit_levers import STATISTICS, difference_summary, summarise, verdict  # noqa: E402
+
+
+def record(seed, **values):
+    rec = {"seed": seed, "steps": 1000, "cpu_s_per_deposited": 1.0, "wall_s_per_deposited": 1.0}
+    rec.update({k: None for k in STATISTICS})
+    rec.update(values)
+    return rec
+
+
+def test_difference_summary_pairs_by_seed_and_skips_missing_values():
+    lean = [record(1, porosity=0.71), record(2, porosity=0.70), record(3, porosity=None)]
+    ref = [record(1, porosity=0.70), record(2, porosity=0.68), record(3, porosity=0.69)]
+    diff = difference_summary(lean, ref, keys=("porosity",))["porosity"]
+    assert diff["n"] == 2
+    assert diff["mean"] == pytest.approx(0.015, abs=1e-15)  # (0.01 + 0.02) / 2
+    assert diff["sd"] == pytest.approx(math.sqrt(2) * 0.005, abs=1e-15)
+
+
+def test_a_result_written_before_a_statistic_was_recorded_still_summarises():
+    old = [{k: v for k, v in record(s, porosity=0.7).items() if k != "fd_surface_profile_higuchi"}
+           for s in (1, 2)]
+    diff = difference_summary(old, old)
+    assert diff["fd_surface_profile_higuchi"] == {"mean": None, "sd": None, "n": 0}
+    assert diff["porosity"]["mean"] == 0.0
+
+
+def test_verdict_uses_the_students_t_interval_over_seeds():
+    # n = 3, sd = 0.001: half-width t(0.975, 2) 0.001 / sqrt(3) = 4.303 * 5.77e-4 = 2.48e-3.
+    half, text = verdict({"mean": 0.007, "sd": 0.001, "n": 3}, 0.01)
+    assert half == pytest.approx(4.302653 * 0.001 / math.sqrt(3), rel=1e-6)
+    assert text == "within"                                   # 0.0045 .. 0.0095
+    assert verdict({"mean": 0.009, "sd": 0.001, "n": 3}, 0.01)[1] == "undecided"
+    assert verdict({"mean": -0.013, "sd": 0.001, "n": 3}, 0.01)[1] == "outside"
+    assert verdict({"mean": 0.009, "sd": None, "n": 1}, 0.01) == (None, "undecided (one seed)")
+    assert verdict({"mean": None, "sd": None, "n": 0}, 0.01) == (None, "not measured")
+
+
+def test_summarise_judges_the_profile_higuchi_dimension_against_0_02():
+    runs = {"straightforward": [record(s, fd_surface_profile_higuchi=1.15 + 0.01 * s)
+                                for s in (1, 2, 3)],
+            "lean": [record(s, fd_surface_profile_higuchi=1.15 + 0.01 * s + d, steps=100)
+                     for s, d in zip((1, 2, 3), (0.001, -0.001, 0.0))]}
+    lever = summarise(runs)["levers"]["lean"]
+    entry = lever["minus_straightforward"]["fd_surface_profile_higuchi"]
+    assert entry["n"] == 3 and entry["verdict"] == "within"
+    assert lever["speedup_vs_straightforward"]["steps"]["geometric_mean"] == pytest.approx(10.0)
