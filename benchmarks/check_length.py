@@ -15,6 +15,10 @@ beside it.
 ``--quick``: 40 particles, 2 seeds, a few minutes. ``--first-seed 4 --seeds 5`` runs seeds 4-8;
 ``--merge A.json B.json ... --out C.json`` pools the runs of earlier results made with the same
 parameters and check lengths (other seeds) and summarises them together, with no new runs.
+``--paired A B --out C.json`` compares results made with other parameters (say the lean scene
+against ``--set lean=false``): A's runs minus B's, seed by seed, judged through a
+``--confidence`` interval (default 0.95), no runs; each side is ``FILE[:SCENE][,FILE...]``, the
+files' runs of SCENE (default each file's reference scene) pooled.
 """
 
 import argparse
@@ -48,12 +52,28 @@ def main():
     parser.add_argument("--first-seed", type=int, default=1)
     parser.add_argument("--merge", nargs="+", metavar="JSON",
                         help="pool these results' runs (same parameters, other seeds); no runs")
+    parser.add_argument("--paired", nargs=2, metavar=("A", "B"),
+                        help="A's runs minus B's, paired by seed (other parameters), each side "
+                        "FILE[:SCENE][,FILE[:SCENE]...]; no runs")
+    parser.add_argument("--labels", nargs=2, default=("A", "B"), metavar=("LA", "LB"),
+                        help="--paired's names of its two sides (default A B)")
+    parser.add_argument("--confidence", type=float, default=0.95,
+                        help="two-sided level of --paired's intervals (default 0.95)")
     parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                         help="a schema parameter common to every run (repeatable)")
     parser.add_argument("--jobs", type=int, default=1)
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--out", default="docs/performance/check-length.json")
     args = parser.parse_args()
+    if args.paired:
+        if not 0.0 < args.confidence < 1.0:
+            raise SystemExit("check_length.py: error: --confidence %g: allowed 0 < level < 1"
+                             % args.confidence)
+        if args.labels[0] == args.labels[1]:
+            raise SystemExit("check_length.py: error: --labels: allowed two different names")
+        write_result(paired(*args.paired, labels=args.labels, confidence=args.confidence),
+                     args.out)
+        return
     if args.merge:
         write_result(merged(args.merge), args.out)
         return
@@ -87,16 +107,71 @@ def main():
     write_result(result, args.out)
 
 
-def merged(paths):
-    """One result of the runs of several (same base parameters and check lengths; each seed
-    once), summarised together; the parts' commands, dates and machines are kept."""
+def read_results(paths, option):
+    """The benchmark results in ``paths`` (JSON); a one-line error naming ``option`` if one
+    cannot be read."""
     parts = []
     for path in paths:
         try:
             with open(path) as f:
                 parts.append(json.load(f))
         except (OSError, ValueError) as exc:
-            raise SystemExit("check_length.py: error: --merge: cannot read %s: %s" % (path, exc))
+            raise SystemExit("check_length.py: error: %s: cannot read %s: %s"
+                             % (option, path, exc))
+    return parts
+
+
+def side_runs(spec):
+    """The runs one side of ``--paired`` names: ``FILE[:SCENE][,FILE[:SCENE]...]``, each file's
+    SCENE (default its reference scene) pooled, each seed once. Returns ({seed: record}, [the
+    parts' provenance: file, scene, parameters, command, date])."""
+    by_seed, provenance = {}, []
+    for item in spec.split(","):
+        path, _, scene = item.partition(":")
+        part = read_results([path], "--paired")[0]
+        scene = scene or part["reference"]
+        if scene not in part["runs"]:
+            raise SystemExit("check_length.py: error: --paired: %s has no scene %r (it has %s)"
+                             % (path, scene, ", ".join(map(repr, part["runs"]))))
+        for rec in part["runs"][scene]:
+            if rec["seed"] in by_seed:
+                raise SystemExit("check_length.py: error: --paired: seed %d is in more than "
+                                 "one result of %s" % (rec["seed"], spec))
+            by_seed[rec["seed"]] = rec
+        provenance.append({"file": os.path.basename(path), "scene": scene,
+                           "base_params": part["base_params"],
+                           "scene_params": part["scenes"].get(scene),
+                           "command": part["command"], "date": part["date"]})
+    return by_seed, provenance
+
+
+def paired(spec_a, spec_b, labels=("A", "B"), confidence=0.95):
+    """One result comparing two sides (``side_runs``): A's runs minus B's for the seeds both
+    hold, summarised at ``confidence``; the scenes are named by ``labels``, each side's files,
+    parameters, commands and dates are kept under "paired"."""
+    sides = [side_runs(spec) for spec in (spec_a, spec_b)]
+    seeds = sorted(set(sides[0][0]) & set(sides[1][0]))
+    if not seeds:
+        raise SystemExit("check_length.py: error: --paired: %s and %s share no seed"
+                         % (spec_a, spec_b))
+    runs = {name: [side[0][s] for s in seeds] for name, side in zip(labels, sides)}
+    # The parameters every part of both sides shares (the plot's title shows some).
+    params = [p["base_params"] for side in sides for p in side[1]]
+    common = {k: v for k, v in params[0].items() if all(q.get(k) == v for q in params)}
+    return {
+        "command": " ".join(["benchmarks/check_length.py"] + sys.argv[1:]),
+        "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "machine": machine(), "paired": {name: side[1] for name, side in zip(labels, sides)},
+        "base_params": common, "seeds": len(seeds), "seed_list": seeds,
+        "reference": labels[1], "tolerance": TOLERANCE, "confidence": confidence,
+        "runs": runs, "summary": summarise(runs, labels[1], confidence),
+    }
+
+
+def merged(paths):
+    """One result of the runs of several (same base parameters and check lengths; each seed
+    once), summarised together; the parts' commands, dates and machines are kept."""
+    parts = read_results(paths, "--merge")
     first = parts[0]
     for path, part in zip(paths[1:], parts[1:]):
         if part["base_params"] != first["base_params"] or part["scenes"] != first["scenes"]:

@@ -191,16 +191,17 @@ def fmt(summary, digits=4):
     return "%.*g%s (n=%d)" % (digits, summary["mean"], sd, summary["n"])
 
 
-def verdict(diff, tolerance):
-    """Judge a difference_summary entry against a tolerance through its 95 % confidence
-    interval over the seeds (Student's t, n - 1 degrees of freedom).
+def verdict(diff, tolerance, confidence=0.95):
+    """Judge a difference_summary entry against a tolerance through its two-sided
+    ``confidence`` interval over the seeds (Student's t, n - 1 degrees of freedom).
 
-    Returns (ci95 half-width or None, verdict text): "within" when the whole interval lies
+    Returns (interval half-width or None, verdict text): "within" when the whole interval lies
     within +-tolerance, "outside" when it lies wholly beyond, "undecided" otherwise."""
     from scipy.stats import t as student_t
     if diff["mean"] is None or diff["sd"] is None:
         return None, "not measured" if diff["mean"] is None else "undecided (one seed)"
-    half = float(student_t.ppf(0.975, diff["n"] - 1)) * diff["sd"] / math.sqrt(diff["n"])
+    half = (float(student_t.ppf(0.5 + confidence / 2.0, diff["n"] - 1)) * diff["sd"]
+            / math.sqrt(diff["n"]))
     lo, hi = diff["mean"] - half, diff["mean"] + half
     if tolerance is None:
         return half, "no target"
@@ -246,9 +247,10 @@ def run_scenes(base, names, seeds, work, analyse_unfinished=False, jobs=1, scene
     return runs
 
 
-def summarise(runs, reference=REFERENCE):
+def summarise(runs, reference=REFERENCE, confidence=0.95):
     """Per-scene means of SPEED and STATISTICS, each lever's difference from the reference with
-    its verdict, and the per-seed speed-ups (reference / lever) of steps and CPU per deposited.
+    its verdict (``verdict`` at ``confidence``; the entry's ``ci_half`` and ``confidence``), and
+    the per-seed speed-ups (reference / lever) of steps and CPU per deposited.
     """
     ref = runs[reference]
     out = {"values": {name: {k: value_summary(recs, k) for k in SPEED + STATISTICS}
@@ -258,7 +260,8 @@ def summarise(runs, reference=REFERENCE):
             continue
         diff = difference_summary(recs, ref)
         for key, entry in diff.items():
-            entry["ci95_half"], entry["verdict"] = verdict(entry, TOLERANCE.get(key))
+            entry["ci_half"], entry["verdict"] = verdict(entry, TOLERANCE.get(key), confidence)
+            entry["confidence"] = confidence
         speedup = {}
         for key in ("steps", "cpu_s_per_deposited", "wall_s_per_deposited"):
             ratios = [p[key] / q[key] for p, q in zip(ref, recs) if p[key] and q[key]]
@@ -270,9 +273,9 @@ def summarise(runs, reference=REFERENCE):
 
 def plot_time_error(result, path):
     """CPU time per deposited particle (mean over seeds, bars: SD) against |statistic -
-    straightforward| (mean over seeds, bars: the 95 % interval), one panel per statistic with a
-    target (porosity, and each dimension where one was measured), the reference at 0 with its
-    seed-to-seed spread shaded and the target dashed."""
+    straightforward| (mean over seeds, bars: the summary's interval), one panel per statistic
+    with a target (porosity, and each dimension where one was measured), the reference at 0
+    with its seed-to-seed spread shaded and the target dashed."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -287,8 +290,9 @@ def plot_time_error(result, path):
     base = result["base_params"]
     rest = base.get("rest_ke_fraction")
     shown = ("feed_rate", "check_contact_times")  # set by some runs, and they change the scene
-    fig.suptitle("%s, %d particles, stiffness_scale %g, %d seeds%s%s"
-                 % (base["scene"], base["n_particles"], base["stiffness_scale"], result["seeds"],
+    fig.suptitle("%s, %s particles, stiffness_scale %s, %d seeds%s%s"
+                 % (base.get("scene", "scenes"), base.get("n_particles", "unequal"),
+                    base.get("stiffness_scale", "unequal"), result["seeds"],
                     ", rest_ke_fraction %g" % rest if rest else "",
                     "".join(", %s %g" % (k, base[k]) for k in shown if k in base)), fontsize=10)
     save_figure(fig, path)
@@ -300,11 +304,12 @@ def _time_error_panel(ax, summary, key, ref):
     if spread:
         ax.axvspan(0.0, spread, color="0.85", label="%s seed SD" % ref)
     ax.axvline(TOLERANCE[key], color="k", ls="--", lw=0.8, label="target %g" % TOLERANCE[key])
-    points = [(ref, 0.0, 0.0)]
+    points, confidence = [(ref, 0.0, 0.0)], 0.95
     for name, lever in summary["levers"].items():
         d = lever["minus_" + ref][key]
+        confidence = d["confidence"]
         if d["mean"] is not None:
-            points.append((name, abs(d["mean"]), d["ci95_half"] or 0.0))
+            points.append((name, abs(d["mean"]), d["ci_half"] or 0.0))
     for k, ((name, err, bar), marker) in enumerate(zip(points, "so^Dv")):
         t = summary["values"][name]["cpu_s_per_deposited"]
         if t["mean"] is None:
@@ -323,7 +328,8 @@ def _time_error_panel(ax, summary, key, ref):
     ax.set_yscale("log")
     right = ax.get_xlim()[1]
     ax.set_xlim(-0.03 * right, right)  # the reference, at 0, stays inside the frame
-    ax.set_xlabel("|%s - %s| (mean over seeds; bar: 95 %% interval)" % (key, ref))
+    ax.set_xlabel("|%s - %s| (mean over seeds; bar: %g %% interval)"
+                  % (key, ref, 100 * confidence))
     ax.legend(fontsize=8, loc="best")
 
 
@@ -350,10 +356,11 @@ def print_tables(result):
     for key in SPEED + STATISTICS:
         print("| %s | %s |" % (key, " | ".join(fmt(v[key]) for v in summary["values"].values())))
     for name, lever in summary["levers"].items():
-        print("\n%s - %s (mean +- SD over seeds, 95 %% interval half-width, verdict against "
+        print("\n%s - %s (mean +- SD over seeds, interval half-width, verdict against "
               "the target):" % (name, ref))
         for key, d in lever["minus_" + ref].items():
-            print("  %-20s %s  ci95 +-%s  %s" % (key, fmt(d), _num(d["ci95_half"]), d["verdict"]))
+            print("  %-20s %s  %g %% interval +-%s  %s" % (
+                key, fmt(d), 100 * d["confidence"], _num(d["ci_half"]), d["verdict"]))
         for key, s in lever["speedup_vs_" + ref].items():
             print("  speed-up %-20s per seed %s, geometric mean %s"
                   % (key, ", ".join("%.3g" % x for x in s["per_seed"]), _num(s["geometric_mean"])))

@@ -1,6 +1,7 @@
-"""The lean-against-straightforward benchmark's comparison (benchmarks/deposit_levers.py): paired
-differences over seeds, their verdict against issue 5's targets through the 95 % interval, and
-results written before a statistic was recorded. Pure arithmetic, no YADE."""
+"""The lean-against-straightforward comparison (benchmarks/deposit_levers.py and check_length.py
+--paired): paired differences over seeds, their verdict against issue 5's targets through a
+Student interval, results written before a statistic was recorded, pooling and pairing result
+files. Pure arithmetic, no YADE."""
 
 import math
 import sys
@@ -56,3 +57,42 @@ def test_summarise_judges_the_profile_higuchi_dimension_against_0_02():
     entry = lever["minus_straightforward"]["fd_surface_profile_higuchi"]
     assert entry["n"] == 3 and entry["verdict"] == "within"
     assert lever["speedup_vs_straightforward"]["steps"]["geometric_mean"] == pytest.approx(10.0)
+
+
+def result_file(path, scene, seeds, porosity, reference=None, lean=True):
+    """A benchmark result as check_length.py and deposit_levers.py write it (the keys paired
+    reads), one scene of per-seed records."""
+    import json
+    runs = {scene: [record(s, porosity=p, steps=1000 if lean else 4000)
+                    for s, p in zip(seeds, porosity)]}
+    path.write_text(json.dumps({
+        "runs": runs, "reference": reference or scene, "scenes": {scene: {}},
+        "base_params": {"scene": "plate", "n_particles": 50, "stiffness_scale": 0.01,
+                        "lean": lean},
+        "command": "test", "date": "2026-12-13"}))
+    return str(path)
+
+
+def test_paired_pools_each_side_and_pairs_the_seeds_both_hold(tmp_path):
+    from check_length import paired
+    a = result_file(tmp_path / "a.json", "lean", (1, 2, 3, 4), (0.70, 0.71, 0.69, 0.72))
+    b1 = result_file(tmp_path / "b1.json", "straightforward", (1, 2), (0.69, 0.70), lean=False)
+    b2 = result_file(tmp_path / "b2.json", "straightforward", (3, 5), (0.68, 0.60), lean=False)
+    out = paired(a, b1 + "," + b2 + ":straightforward", labels=("lean", "sf"),
+                 confidence=0.975)
+    assert out["seed_list"] == [1, 2, 3]  # seed 4 has no partner, seed 5 no lean run
+    diff = out["summary"]["levers"]["lean"]["minus_sf"]["porosity"]
+    assert diff["n"] == 3 and diff["mean"] == pytest.approx(0.01, abs=1e-12)
+    assert diff["confidence"] == 0.975
+    assert out["summary"]["levers"]["lean"]["speedup_vs_sf"]["steps"]["geometric_mean"] == 4.0
+    # Only what every part shares is the result's base_params.
+    assert out["base_params"] == {"scene": "plate", "n_particles": 50, "stiffness_scale": 0.01}
+
+
+def test_paired_refuses_a_seed_twice_on_one_side_and_an_unknown_scene(tmp_path):
+    from check_length import paired
+    a = result_file(tmp_path / "a.json", "lean", (1, 2), (0.70, 0.71))
+    with pytest.raises(SystemExit, match="seed 1 is in more than one result"):
+        paired(a, a + "," + a)
+    with pytest.raises(SystemExit, match="has no scene 'fast'"):
+        paired(a, a + ":fast")
