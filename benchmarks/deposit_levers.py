@@ -98,6 +98,16 @@ def save_figure(fig, path):
     os.replace(tmp, path)
 
 
+def run_name(params, label=None):
+    """A run directory's name: ``label`` (or lean / straightforward, -freeze, from ``params``
+    and the schema's defaults for what they leave out) and the seed."""
+    resolved = schema.resolve(params)
+    if label:
+        return "%s-seed%d" % (label, resolved["seed"])
+    return "%s-seed%d%s" % ("lean" if resolved["lean"] else "straightforward", resolved["seed"],
+                            "-freeze" if resolved["freeze"] else "")
+
+
 def deposit_record(params, work_dir, analyse_unfinished=False, label=None):
     """Run one deposit and analyse it; return its times, counts and statistics.
 
@@ -108,9 +118,7 @@ def deposit_record(params, work_dir, analyse_unfinished=False, label=None):
     test's bound (below 1 at rest by kinetic energy). A failed or unstable run raises UserError.
     The run's files stay in ``work_dir``/``label``-seed<seed> (label: the scene's name).
     """
-    out = os.path.join(work_dir, "%s-seed%d" % (label or ("lean" if params["lean"] else
-                                                          "straightforward"), params["seed"])
-                       + ("-freeze" if params["freeze"] and not label else ""))
+    out = os.path.join(work_dir, run_name(params, label))
     try:
         scene = run_deposit(params, out, force=True)
     except UserError as exc:

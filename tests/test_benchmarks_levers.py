@@ -96,3 +96,12 @@ def test_paired_refuses_a_seed_twice_on_one_side_and_an_unknown_scene(tmp_path):
         paired(a, a + "," + a)
     with pytest.raises(SystemExit, match="has no scene 'fast'"):
         paired(a, a + ":fast")
+
+
+def test_run_name_takes_what_params_leave_out_from_the_schema():
+    # timestep_stiffness.py passes neither lean nor freeze (the KeyError this pins).
+    from deposit_levers import run_name
+    assert run_name({"scene": "tube", "seed": 2}) == "lean-seed2"
+    assert run_name({"seed": 3, "lean": False}) == "straightforward-seed3"
+    assert run_name({"seed": 1, "freeze": True}) == "lean-seed1-freeze"
+    assert run_name({"seed": 1, "freeze": True}, label="lean_freeze") == "lean_freeze-seed1"
