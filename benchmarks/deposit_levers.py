@@ -352,12 +352,13 @@ def print_tables(result):
                 print("| %s | %d | failed: %s |" % (name, r["seed"], r["error"]))
                 continue
             print("| %s | %d | %s | %d | %.1f | %.1f | %.3g | %d | %d | %.3f | %s | %s | %s | %s "
-                  "| %s | %s |" % (name, r["seed"], r["stop_reason"], r["steps"], r["cpu_time_s"],
-                             r["wall_time_s"], 1e3 * r["sim_time_s"], r["fed"], r["deposited"],
-                             r["capture_efficiency"], _num(r.get("ke_over_rest_bound"), 3),
-                             _num(r["porosity"]), _num(r["coordination_number"]),
-                             _num(r["fd_pore_contour"]), _num(r["fd_surface_profile"]),
-                             _num(r.get("fd_surface_profile_higuchi"))))
+                  "| %s | %s |" % (
+                      name, r["seed"], r["stop_reason"], r["steps"], r["cpu_time_s"],
+                      r["wall_time_s"], 1e3 * r["sim_time_s"], r["fed"], r["deposited"],
+                      r["capture_efficiency"], _num(r.get("ke_over_rest_bound"), 3),
+                      _num(r["porosity"]), _num(r["coordination_number"]),
+                      _num(r["fd_pore_contour"]), _num(r["fd_surface_profile"]),
+                      _num(r.get("fd_surface_profile_higuchi"))))
     summary, ref = result["summary"], result.get("reference", REFERENCE)
     print("\n| quantity | " + " | ".join(summary["values"]) + " |")
     print("|---|" + "---|" * len(summary["values"]))
@@ -416,7 +417,8 @@ def main():
             result = json.load(f)
         # Summarised again from the runs, so a result written before a statistic was added
         # draws and prints like a new one.
-        result["summary"] = summarise(result["runs"], result.get("reference", REFERENCE))
+        result["summary"] = summarise(result["runs"], result.get("reference", REFERENCE),
+                                      result.get("confidence", 0.95))
         plot_time_error(result, os.path.splitext(args.replot)[0] + ".png")
         print_tables(result)
         return
