@@ -18,6 +18,7 @@ porosity and coordination number. Writes JSON and a Pareto plot (PNG). Run:
 
 import argparse
 import datetime
+import json
 import os
 import sys
 import tempfile
@@ -89,13 +90,14 @@ def plot_pareto(impacts, deposits, path):
     log_axes(ax1, "YADE steps per contact (cost)", "|restitution error| vs the model's integrator",
              "impacts at 2 m/s, e = 0.1 (labels: dt_fraction)")
     ax1.legend(fontsize=6)
-    for d in deposits[1:]:
-        if d["porosity_diff"] is None:
-            continue
+    shown = [d for d in deposits[1:] if d["porosity_diff"] is not None]
+    for k, d in enumerate(sorted(shown, key=lambda d: d["cpu_time_s"])):
         ax2.scatter(d["cpu_time_s"], abs(d["porosity_diff"]) + 1e-4, color="tab:green")
+        # Neighbours in CPU time get labels at three heights (settings of similar cost and
+        # error otherwise print over each other).
         ax2.annotate("dt %g, k %g" % (d["dt_fraction"], d["stiffness_scale"]),
                      (d["cpu_time_s"], abs(d["porosity_diff"]) + 1e-4), fontsize=7,
-                     xytext=(3, 3), textcoords="offset points")
+                     xytext=(4, 4 - 11 * (k % 3)), textcoords="offset points")
     log_axes(ax2, "deposit CPU time, mean over seeds (s)",
              "|porosity - reference| + 1e-4 (mean over seeds)",
              "tube deposits vs dt 0.05, stiffness 1")
@@ -111,7 +113,20 @@ def main():
                         "recorded as stopped, without statistics)")
     parser.add_argument("--particles", type=int, default=None, help="deposit size (20, quick 10)")
     parser.add_argument("--out-dir", default="docs/performance")
+    parser.add_argument("--replot", metavar="JSON",
+                        help="no runs: redraw the plot (beside JSON) from a result of this "
+                        "benchmark")
     args = parser.parse_args()
+    if args.replot:
+        try:
+            with open(args.replot) as f:
+                result = json.load(f)
+        except (OSError, ValueError) as exc:
+            raise SystemExit("timestep_stiffness.py: error: --replot: cannot read %s: %s"
+                             % (args.replot, exc))
+        plot_pareto(result["impacts"], result["deposits"],
+                    os.path.splitext(args.replot)[0] + ".png")
+        return
     seeds = args.seeds
     n = args.particles or (10 if args.quick else 20)
     impacts = []
