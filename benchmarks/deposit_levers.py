@@ -37,6 +37,7 @@ import tempfile
 from analysis.analyze import analyze_run
 from fouling import schema
 from fouling.errors import UserError
+from fouling.jsonfile import write_json
 from fouling.rundeposit import run_deposit
 
 # The surface profile's Higuchi dimension beside its box count: on a plate a few grains wide the
@@ -62,12 +63,10 @@ def machine():
 
 
 def write_json_atomic(path, data):
-    """Write ``data`` to ``path`` through a temporary name (nothing half-written)."""
+    """Write a result to ``path`` (fouling.jsonfile.write_json, nothing half-written), its keys
+    in the order the benchmark built them (scenes in run order), creating the folder."""
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
-    tmp = path + ".tmp"
-    with open(tmp, "w") as f:
-        json.dump(data, f, indent=1)
-    os.replace(tmp, path)
+    write_json(path, data, sort_keys=False)
 
 
 def children_cpu_s():
@@ -262,7 +261,7 @@ def summarise(runs, reference=REFERENCE, confidence=0.95):
     """
     ref = runs[reference]
     out = {"values": {name: {k: value_summary(recs, k) for k in SPEED + STATISTICS}
-                      for name, recs in runs.items()}, "levers": {}}
+                      for name, recs in runs.items()}, "levers": {}, "confidence": confidence}
     for name, recs in runs.items():
         if name == reference:
             continue
@@ -312,10 +311,9 @@ def _time_error_panel(ax, summary, key, ref):
     if spread:
         ax.axvspan(0.0, spread, color="0.85", label="%s seed SD" % ref)
     ax.axvline(TOLERANCE[key], color="k", ls="--", lw=0.8, label="target %g" % TOLERANCE[key])
-    points, confidence = [(ref, 0.0, 0.0)], 0.95
+    points = [(ref, 0.0, 0.0)]
     for name, lever in summary["levers"].items():
         d = lever["minus_" + ref][key]
-        confidence = d["confidence"]
         if d["mean"] is not None:
             points.append((name, abs(d["mean"]), d["ci_half"] or 0.0))
     for k, ((name, err, bar), marker) in enumerate(zip(points, "so^Dv")):
@@ -337,7 +335,7 @@ def _time_error_panel(ax, summary, key, ref):
     right = ax.get_xlim()[1]
     ax.set_xlim(-0.03 * right, right)  # the reference, at 0, stays inside the frame
     ax.set_xlabel("|%s - %s| (mean over seeds; bar: %g %% interval)"
-                  % (key, ref, 100 * confidence))
+                  % (key, ref, 100 * summary["confidence"]))
     ax.legend(fontsize=8, loc="best")
 
 

@@ -3,6 +3,7 @@
 Student interval, results written before a statistic was recorded, pooling and pairing result
 files. Pure arithmetic, no YADE."""
 
+import json
 import math
 import sys
 from pathlib import Path
@@ -62,7 +63,6 @@ def test_summarise_judges_the_profile_higuchi_dimension_against_0_02():
 def result_file(path, scene, seeds, porosity, reference=None, lean=True):
     """A benchmark result as check_length.py and deposit_levers.py write it (the keys paired
     reads), one scene of per-seed records."""
-    import json
     runs = {scene: [record(s, porosity=p, steps=1000 if lean else 4000)
                     for s, p in zip(seeds, porosity)]}
     path.write_text(json.dumps({
