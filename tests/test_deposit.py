@@ -16,9 +16,11 @@ from fouling import cli
 from fouling.rundeposit import run_deposit
 
 SMALL = {"n_particles": 40, "max_wall_time": 300.0}
-# The tube settles slowly (adhesive particles creep on the curved wall for ~1 ms of simulated
-# time): it runs with contacts softened 100x, which leaves the geometry tested here unchanged.
-SOFT_TUBE = {"scene": "tube", "stiffness_scale": 0.01}
+# The tube settles slowly (adhesive particles creep on the curved wall at a few per cent of the
+# inlet speed): it runs with contacts softened 100x and the benchmarks' rest bound, which leave
+# the geometry tested here unchanged. At the schema's bound (1e-4) the creep kept this 40-particle
+# tube from resting for 3 ms to over 14 ms of simulated time, by seed (seeds 1-4, session 9).
+SOFT_TUBE = {"scene": "tube", "stiffness_scale": 0.01, "rest_ke_fraction": 1e-3}
 
 
 def read_packing(run_dir):

@@ -125,9 +125,9 @@ def test_a_buried_particle_is_shrunk_in_yade_but_has_its_true_radius_for_the_cas
 
 
 def test_the_flight_cast_stops_before_the_true_surface_of_a_buried_particle(outcome):
-    # parabola_first_hit casts with the reach widened by 2 sags and backs off 1; the chord may
-    # bow 1 more from the parabola: at most 4 sags short of the first contact
-    assert 0.0 < outcome["cast_gap_to_b_m"] <= 4.0 * outcome["sag_m"]
+    # parabola_first_hit stops at most 4 sags short, then casts again with a tenth of the sag
+    # (tests/test_feed_cast.py): at most 0.4 sags short of the first contact
+    assert 0.0 < outcome["cast_gap_to_b_m"] <= 0.4 * outcome["sag_m"]
 
 
 def test_the_unbury_reach_covers_a_check_of_flight_at_the_speed_limit(outcome):

@@ -51,7 +51,8 @@ EJECT_FACTOR = 1.5
 FEED_KE_FRACTION = 0.01
 # A particle slower than this fraction of the inlet speed is at rest for the fast-forward test.
 MOVING_FRACTION = 1e-3
-# Chord sag of the parabola casts, of r_min: a particle enters ~3 sags before its contact.
+# Chord sag of the parabola casts, of r_min: a particle enters ~0.4 sags before its contact
+# (feed.parabola_first_hit, with its one refinement).
 SAG_FRACTION = 0.01
 # A free flier's velocity is off its parabola's by more than this fraction of the inlet speed
 # only if something touched it (rounding over 1e6 steps: ~1e-10)

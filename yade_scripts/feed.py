@@ -14,6 +14,12 @@ import math
 
 import numpy as np
 
+# parabola_first_hit's refinement: the finer cast's sag is the first's over REFINE_FACTOR, over
+# the next REFINE_WINDOW_SAGS sags of flight. Head-on the first cast stops at most ~4 sags short
+# of the contact, on a grazing path (its widened reach caught earlier) ~4 / cos(incidence); the
+# window costs nothing extra while it is one chord (sqrt(8 sag / g) of flight, ~80 um at 2 m/s).
+REFINE_FACTOR, REFINE_WINDOW_SAGS = 10.0, 50.0
+
 
 class Inlet:
     """Geometry of the far inlet and of the domain every particle is kept in.
@@ -206,15 +212,19 @@ def overlaps(point, reach, centres, radii):
     return bool(np.any(d2 < (radii + reach) ** 2))
 
 
-def parabola_first_hit(p0, v0, gravity, reach, chord_hit, front_s, upstream_dir, t_end, sag_m):
+def parabola_first_hit(p0, v0, gravity, reach, chord_hit, front_s, upstream_dir, t_end, sag_m,
+                       refinements=1):
     """A safe time just before the first possible contact on p0 + v0 t + g t^2/2, or inf.
 
     The parabola is cut into chords short enough that each bows at most ``sag_m`` from its
     chord (and runs at most ``sag_m`` ahead of or behind its chord's uniform time parameter);
     each chord is cast with the reach widened by that sag, so no contact is missed. Chords wholly
-    upstream of every obstacle (upstream coordinate beyond ``front_s``) are skipped. At the
-    returned time the particle is clear of every obstacle and at most ~3 ``sag_m`` from the first
-    contact.
+    upstream of every obstacle (upstream coordinate beyond ``front_s``) are skipped. That cast
+    stops 2-4 ``sag_m`` short of the first contact; each of ``refinements`` casts again from there,
+    over the next REFINE_WINDOW_SAGS sags of flight, with a sag REFINE_FACTOR times smaller. At
+    the returned time the particle is clear of every obstacle and, after one refinement, at most
+    ~0.4 ``sag_m`` from the first contact (without it, 2-4: more than the 0.4 um a 2 m/s particle
+    flies in a thick-plate check, so it touched one check later: docs/performance.md section 12).
 
     Parameters
     ----------
@@ -230,6 +240,8 @@ def parabola_first_hit(p0, v0, gravity, reach, chord_hit, front_s, upstream_dir,
     t_end : float, s
         Flight time after which the particle has left the domain.
     sag_m : float, m
+    refinements : int
+        Finer casts after the first (0: the first cast's time).
 
     Returns
     -------
@@ -252,5 +264,14 @@ def parabola_first_hit(p0, v0, gravity, reach, chord_hit, front_s, upstream_dir,
         if hit <= length:
             speed = float(np.linalg.norm(v0 + gravity * times[k]))
             t = times[k] + (times[k + 1] - times[k]) * hit / length - sag_m / max(speed, 1e-300)
-            return max(0.0, float(t))
+            t = max(0.0, float(t))
+            if t == 0.0 or refinements == 0:
+                return t
+            speed = float(np.linalg.norm(v0 + gravity * t))
+            window = min(t_end - t, REFINE_WINDOW_SAGS * sag_m / max(speed, 1e-300))
+            closer = parabola_first_hit(
+                p0 + v0 * t + 0.5 * gravity * t * t, v0 + gravity * t, gravity, reach, chord_hit,
+                front_s, upstream_dir, window, sag_m / REFINE_FACTOR, refinements - 1)
+            # inf: the coarse cast's widened reach caught a near miss; its time stays safe
+            return t + closer if closer < math.inf else t
     return math.inf
