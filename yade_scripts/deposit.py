@@ -101,6 +101,13 @@ class Unstable(Exception):
     """The integration left the physical regime (NaN, huge overlap, through the wall)."""
 
 
+def rows(vectors):
+    """(n, 3) float array of n minieigen Vector3s. Read by index: tuple() iterates a Vector3 to
+    its IndexError, 8x slower (1000 vectors: 10.4 ms against 1.2 ms, YADE 2023.02a, session 9);
+    it was 17 % of a thick-plate run's CPU."""
+    return np.array([(v[0], v[1], v[2]) for v in vectors], dtype=float).reshape(-1, 3)
+
+
 def fail(message, code):
     print("deposit.py: error: %s" % message, flush=True)
     sys.exit(code)
@@ -236,11 +243,11 @@ class Deposit:
 
         Every check reads every particle, so the per-body work is kept small: each body's
         State is looked up once, at insertion (``self.states``), radii come from
-        ``self.radius`` (a radius changes only while buried), and minieigen vectors become
-        tuples, which numpy converts faster than it reads a Vector3 as a sequence."""
+        ``self.radius`` (a radius changes only while buried), and each minieigen vector is read
+        by its three indices (``rows``)."""
         states = [self.states[i] for i in self.ids[start:]]
-        pos = np.array([tuple(s.pos) for s in states], dtype=float).reshape(-1, 3)
-        vel = np.array([tuple(s.vel) for s in states], dtype=float).reshape(-1, 3)
+        pos = rows([s.pos for s in states])
+        vel = rows([s.vel for s in states])
         rad = np.array([self.radius[i] for i in self.ids[start:]], dtype=float)
         return pos, vel, rad
 
