@@ -215,7 +215,10 @@ def layer_arc(h_m, min_thickness_m, smooth_samples):
 
     The planes' profiles are averaged, smoothed over ``smooth_samples`` (a moving mean, edges
     held), and the arc kept is the run of samples round the thickest point where that mean
-    is at least ``min_thickness``. When no sample reaches it the whole range is kept.
+    is at least ``min_thickness``. When no sample reaches it, or the run is narrower than the
+    smoothing (a lone grain's bump on a sparse layer, not a layer: measured, a 300-particle
+    monolayer on a 4 mm tube gave a 7.5 um arc holding no sphere centre), the whole range is
+    kept.
 
     Parameters
     ----------
@@ -240,6 +243,8 @@ def layer_arc(h_m, min_thickness_m, smooth_samples):
     thin = np.flatnonzero(~thick)
     lo = int(thin[thin < peak].max()) + 1 if np.any(thin < peak) else 0
     hi = int(thin[thin > peak].min()) if np.any(thin > peak) else len(mean)
+    if hi - lo < width:
+        return slice(0, len(mean))
     return slice(lo, hi)
 
 

@@ -194,3 +194,11 @@ def test_layer_arc_is_the_thick_run_round_the_peak(mean, smooth, expected):
     # two planes whose mean is ``mean``: one above it, one below by the same amount
     h = np.array([mean + 0.5, mean - 0.5])
     assert layer_arc(h, 2.5 if smooth == 1 else 1.9, smooth) == expected
+
+
+def test_a_thick_run_narrower_than_the_smoothing_is_no_layer():
+    # moving mean of 3: 2, 3, 3, 1 at samples 1-4; at least 2.5 only at 2 and 3, two samples of
+    # a three-sample smoothing: one grain's bump, so the whole range is kept
+    h = np.array([[0, 0, 6, 3, 0, 0]], float)
+    assert layer_arc(h, 2.5, 3) == slice(0, 6)
+    assert layer_arc(h, 1.5, 3) == slice(1, 4)   # three samples: a layer
