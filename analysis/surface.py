@@ -215,10 +215,11 @@ def layer_arc(h_m, min_thickness_m, smooth_samples):
 
     The planes' profiles are averaged, smoothed over ``smooth_samples`` (a moving mean, edges
     held), and the arc kept is the run of samples round the thickest point where that mean
-    is at least ``min_thickness``. When no sample reaches it, or the run is narrower than the
-    smoothing (a lone grain's bump on a sparse layer, not a layer: measured, a 300-particle
-    monolayer on a 4 mm tube gave a 7.5 um arc holding no sphere centre), the whole range is
-    kept.
+    is at least ``min_thickness``. When no sample reaches it, or the run is narrower than twice
+    the smoothing (a lump of a few grains on a patchy layer, not a layer), the whole range is
+    kept. Measured: a 300-particle monolayer on a 4 mm tube gave a 7.5 um arc holding no sphere
+    centre; the demo's tube_gam03 deposits of sessions 8 and 9 gave arcs of 85 and 60 um (1.4
+    and 1.0 d_max) and porosities 0.41 and 0.55 there, and 0.461 and 0.458 over the whole range.
 
     Parameters
     ----------
@@ -243,7 +244,7 @@ def layer_arc(h_m, min_thickness_m, smooth_samples):
     thin = np.flatnonzero(~thick)
     lo = int(thin[thin < peak].max()) + 1 if np.any(thin < peak) else 0
     hi = int(thin[thin > peak].min()) if np.any(thin > peak) else len(mean)
-    if hi - lo < width:
+    if hi - lo < 2 * width:
         return slice(0, len(mean))
     return slice(lo, hi)
 

@@ -187,7 +187,7 @@ def test_wall_points_lie_on_the_wall_at_their_position(target):
     ([3, 3, 0, 1, 5, 5, 0, 0, 0], 1, slice(4, 6)),
     ([5, 5, 5, 5], 1, slice(0, 4)),                    # all thick: all
     ([0, 1, 2, 1, 0], 1, slice(0, 5)),                 # never thick: all kept
-    ([0, 0, 6, 0, 0, 0], 3, slice(1, 4)),              # moving mean of 3: 2 at 1, 2, 3
+    ([0, 0, 6, 6, 6, 6, 0, 0, 0], 3, slice(1, 7)),     # moving mean of 3: 2, 4, 6, 6, 4, 2
 ])
 def test_layer_arc_is_the_thick_run_round_the_peak(mean, smooth, expected):
     mean = np.array(mean, float)
@@ -196,9 +196,8 @@ def test_layer_arc_is_the_thick_run_round_the_peak(mean, smooth, expected):
     assert layer_arc(h, 2.5 if smooth == 1 else 1.9, smooth) == expected
 
 
-def test_a_thick_run_narrower_than_the_smoothing_is_no_layer():
-    # moving mean of 3: 2, 3, 3, 1 at samples 1-4; at least 2.5 only at 2 and 3, two samples of
-    # a three-sample smoothing: one grain's bump, so the whole range is kept
-    h = np.array([[0, 0, 6, 3, 0, 0]], float)
-    assert layer_arc(h, 2.5, 3) == slice(0, 6)
-    assert layer_arc(h, 1.5, 3) == slice(1, 4)   # three samples: a layer
+def test_a_thick_run_narrower_than_twice_the_smoothing_is_no_layer():
+    # moving mean of 3: 2, 4, 6, 4, 2 at samples 1-5, five samples: less than twice the
+    # smoothing, a lump, so the whole range is kept (six, in the case above, is a layer)
+    h = np.array([[0, 0, 6, 6, 6, 0, 0, 0, 0]], float)
+    assert layer_arc(h, 1.9, 3) == slice(0, 9)
