@@ -220,11 +220,12 @@ def parabola_first_hit(p0, v0, gravity, reach, chord_hit, front_s, upstream_dir,
     chord (and runs at most ``sag_m`` ahead of or behind its chord's uniform time parameter);
     each chord is cast with the reach widened by that sag, so no contact is missed. Chords wholly
     upstream of every obstacle (upstream coordinate beyond ``front_s``) are skipped. That cast
-    stops 2-4 ``sag_m`` short of the first contact; each of ``refinements`` casts again from there,
+    stops 1-4 ``sag_m`` short of the first contact; each of ``refinements`` casts again from there,
     over the next REFINE_WINDOW_SAGS sags of flight, with a sag REFINE_FACTOR times smaller. At
     the returned time the particle is clear of every obstacle and, after one refinement, at most
-    ~0.4 ``sag_m`` from the first contact (without it, 2-4: more than the 0.4 um a 2 m/s particle
-    flies in a thick-plate check, so it touched one check later: docs/performance.md section 12).
+    ~0.4 ``sag_m`` from the first contact (without it 1-4; on the thick plate 3.5, 0.52 um, more
+    than the 0.40 um a 2 m/s particle flies in a check there, so it touched one check later:
+    docs/performance.md section 12).
 
     Parameters
     ----------
