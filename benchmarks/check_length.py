@@ -26,14 +26,13 @@ import datetime
 import json
 import os
 import sys
-import tempfile
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.dirname(HERE))
 sys.path.insert(0, HERE)
 
-from deposit_levers import (machine, run_scenes, summarise, write_result,  # noqa: E402
-                            TOLERANCE)
+from deposit_levers import (machine, run_scenes, summarise, work_directory,  # noqa: E402
+                            write_result, TOLERANCE)
 from fouling import schema  # noqa: E402
 
 
@@ -62,6 +61,8 @@ def main():
     parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                         help="a schema parameter common to every run (repeatable)")
     parser.add_argument("--jobs", type=int, default=1)
+    parser.add_argument("--keep", metavar="DIR",
+                        help="keep every run's files in DIR (default: a temporary directory)")
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--out", default="docs/performance/check-length.json")
     args = parser.parse_args()
@@ -92,7 +93,7 @@ def main():
         raise SystemExit("check_length.py: error: %s" % exc)
     reference = scene_name(min(args.fractions))
     names = list(scenes)
-    with tempfile.TemporaryDirectory(prefix="check-length-") as work:
+    with work_directory(args.keep, "check-length-") as work:
         runs = run_scenes(base, names, range(args.first_seed, args.first_seed + seeds), work,
                           jobs=args.jobs, scenes=scenes)
     result = {

@@ -24,6 +24,7 @@ written beside ``--out`` with the extension .png.
 
 import argparse
 import concurrent.futures
+import contextlib
 import datetime
 import json
 import math
@@ -437,14 +438,8 @@ def main():
         raise SystemExit("deposit_levers.py: error: %s" % exc)
     names = list(dict.fromkeys(args.levers)) + [REFERENCE]
     seed_list = range(1, args.seeds + 1)
-    if args.keep:
-        os.makedirs(args.keep, exist_ok=True)
-        runs = run_scenes(base, names, seed_list, args.keep, args.analyse_unfinished,
-                          args.jobs)
-    else:
-        with tempfile.TemporaryDirectory(prefix="levers-") as work:
-            runs = run_scenes(base, names, seed_list, work, args.analyse_unfinished,
-                              args.jobs)
+    with work_directory(args.keep, "levers-") as work:
+        runs = run_scenes(base, names, seed_list, work, args.analyse_unfinished, args.jobs)
     result = {
         "command": " ".join(["benchmarks/deposit_levers.py"] + sys.argv[1:]),
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
@@ -453,6 +448,19 @@ def main():
         "summary": summarise(runs),
     }
     write_result(result, args.out)
+
+
+@contextlib.contextmanager
+def work_directory(keep, prefix):
+    """Where a benchmark's runs go: the directory ``keep`` (made if missing), which is left in
+    place with every run's files, or else a temporary directory named ``prefix``..., removed
+    afterwards."""
+    if keep:
+        os.makedirs(keep, exist_ok=True)
+        yield keep
+    else:
+        with tempfile.TemporaryDirectory(prefix=prefix) as work:
+            yield work
 
 
 def write_result(result, out):

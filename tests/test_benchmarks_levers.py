@@ -11,7 +11,8 @@ from pathlib import Path
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
-from deposit_levers import STATISTICS, difference_summary, summarise, verdict  # noqa: E402
+from deposit_levers import (STATISTICS, difference_summary, summarise, verdict,  # noqa: E402
+                            work_directory)
 
 
 def record(seed, **values):
@@ -105,3 +106,14 @@ def test_run_name_takes_what_params_leave_out_from_the_schema():
     assert run_name({"seed": 3, "lean": False}) == "straightforward-seed3"
     assert run_name({"seed": 1, "freeze": True}) == "lean-seed1-freeze"
     assert run_name({"seed": 1, "freeze": True}, label="lean_freeze") == "lean_freeze-seed1"
+
+
+def test_work_directory_keeps_the_given_one_and_removes_a_temporary_one(tmp_path):
+    keep = tmp_path / "kept" / "runs"
+    with work_directory(str(keep), "levers-") as work:
+        (Path(work) / "run").mkdir()
+    assert work == str(keep) and (keep / "run").is_dir()
+    with work_directory(None, "levers-") as work:
+        assert Path(work).name.startswith("levers-")
+        (Path(work) / "run").mkdir()
+    assert not Path(work).exists()
