@@ -15,6 +15,12 @@ wall-clock time: on a shared machine a process that waits for a core is charged 
 so the split is clean only on an otherwise idle core; the robust figure is the steps per CPU
 second of the process (``steps_per_cpu_s``). The profiler slows the Python part a little
 (cProfile's hooks).
+
+The record also counts the contacts the engines stepped: after each check (``physics.run_check``)
+its steps times the real contacts (and all interactions, real or only bounding boxes touching)
+then, summed (``contact_steps``, ``interaction_steps``), and over the steps (``mean_contacts``).
+The engines' cost grows with them, so two scenes' contact-steps bound the ratio of their engine
+times: a scene that steps its pile longer pays for it whatever its Python does.
 """
 
 import argparse
@@ -37,9 +43,18 @@ SCRIPT = r"""
 import cProfile, json, pstats, sys, time
 sys.path[:0] = [%(scripts)r, %(repo)r]
 from yade import O, timing
-import deposit
+import deposit, physics
 from fouling import schema
 params = schema.resolve(json.loads(%(params)r))
+# the engines' work grows with the contacts they step: each check's steps times the
+# interactions (all, and real contacts) at its end
+steps_times = {"interactions": 0, "contacts": 0}
+run_check = physics.run_check
+def counted_check(p, steps, fresh_ids=()):
+    run_check(p, steps, fresh_ids)
+    steps_times["interactions"] += steps * len(O.interactions)
+    steps_times["contacts"] += steps * O.interactions.countReal()
+physics.run_check = counted_check
 d = deposit.Deposit(params)
 O.timingEnabled = True
 profile = cProfile.Profile()
@@ -54,6 +69,9 @@ functions = [{"function": "%%s:%%d(%%s)" %% (k[0].split("/")[-1], k[1], k[2]), "
               "tottime_s": v[2], "cumtime_s": v[3]} for k, v in rows[:%(top)d]]
 json.dump({"stop_reason": stop, "steps": O.iter, "sim_time_s": O.time, "cpu_s": cpu,
            "particles": len(d.ids), "interactions": len(O.interactions),
+           "final_contacts": O.interactions.countReal(),
+           "interaction_steps": steps_times["interactions"],
+           "contact_steps": steps_times["contacts"],
            "engines_s": engines, "functions": functions}, open(sys.argv[1], "w"), indent=1)
 """
 
@@ -95,13 +113,20 @@ def main():
     result = {"command": " ".join(["benchmarks/deposit_profile.py"] + sys.argv[1:]),
               "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
               "machine": machine(), "params": params, "engines_share": engines / record["cpu_s"],
-              "steps_per_cpu_s": record["steps"] / record["cpu_s"], **record}
+              "steps_per_cpu_s": record["steps"] / record["cpu_s"],
+              "mean_contacts": record["contact_steps"] / max(record["steps"], 1),
+              "mean_interactions": record["interaction_steps"] / max(record["steps"], 1),
+              **record}
     write_json_atomic(args.out, result)
     print("%s: %d steps, %d particles, %.1f s CPU (%.3g steps per CPU s); YADE's engines "
           "%.1f s of wall-clock time (%.0f %% of the CPU time, %.1f us per step)"
           % (record["stop_reason"], record["steps"], record["particles"], record["cpu_s"],
              result["steps_per_cpu_s"], engines, 100 * result["engines_share"],
              1e6 * engines / max(record["steps"], 1)))
+    print("contacts stepped: %.4g contact-steps, %.0f real contacts (%.0f interactions) per step "
+          "on average; %d real contacts at the end"
+          % (record["contact_steps"], result["mean_contacts"], result["mean_interactions"],
+             record["final_contacts"]))
     for name, seconds in record["engines_s"].items():
         print("  engine %-24s %7.2f s" % (name, seconds))
     print("| function | calls | own s | with callees s |\n|---|---|---|---|")

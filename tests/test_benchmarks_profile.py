@@ -1,0 +1,31 @@
+"""benchmarks/deposit_profile.py on a 20-particle plate deposit: the record it writes, and the
+contacts the engines stepped (counted after each check). One YADE subprocess of a few seconds."""
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+pytestmark = pytest.mark.skipif(shutil.which("yade") is None, reason="yade not installed")
+
+BENCHMARK = Path(__file__).resolve().parent.parent / "benchmarks" / "deposit_profile.py"
+
+
+def test_a_growing_deposit_steps_fewer_contacts_on_average_than_it_ends_with(tmp_path):
+    out = tmp_path / "profile.json"
+    done = subprocess.run([sys.executable, str(BENCHMARK), "--set", "scene=plate",
+                           "--set", "n_particles=20", "--set", "stiffness_scale=0.01",
+                           "--max-wall", "60", "--out", str(out)],
+                          capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    record = json.loads(out.read_text())
+    assert record["stop_reason"] == "rest"
+    assert record["particles"] == 20
+    # the first particles fly alone and the last checks hold every contact, so the mean over
+    # the steps lies strictly between none and the final count
+    assert 0 < record["mean_contacts"] < record["final_contacts"]
+    # every real contact is an interaction; interactions also count touching bounding boxes
+    assert record["contact_steps"] <= record["interaction_steps"]
