@@ -20,7 +20,10 @@ The record also counts the contacts the engines stepped: after each check (``phy
 its steps times the real contacts (and all interactions, real or only bounding boxes touching)
 then, summed (``contact_steps``, ``interaction_steps``), and over the steps (``mean_contacts``).
 The engines' cost grows with them, so two scenes' contact-steps bound the ratio of their engine
-times: a scene that steps its pile longer pays for it whatever its Python does.
+times: a scene that steps its pile longer pays for it whatever its Python does. And it splits
+the steps three ways (``phase_steps``): before ``n_particles`` were first present, from then
+until the last particle was fed (the feed waits while the deposit holds n_particles, for
+particles that will leave or come to rest), and after it (settling).
 """
 
 import argparse
@@ -49,8 +52,10 @@ params = schema.resolve(json.loads(%(params)r))
 # the engines' work grows with the contacts they step: each check's steps times the
 # interactions (all, and real contacts) at its end
 steps_times = {"interactions": 0, "contacts": 0}
+checks = []  # per check: (steps, n_particles present when it began, particles fed by then)
 run_check = physics.run_check
 def counted_check(p, steps, fresh_ids=()):
+    checks.append((steps, len(d.ids) >= p["n_particles"], d.counts["fed"]))
     run_check(p, steps, fresh_ids)
     steps_times["interactions"] += steps * len(O.interactions)
     steps_times["contacts"] += steps * O.interactions.countReal()
@@ -64,12 +69,20 @@ stop, wall, stats = d.run()
 profile.disable()
 cpu = time.process_time() - cpu0
 engines = {type(e).__name__: e.execTime * 1e-9 for e in O.engines}  # ns of wall clock
+# the steps before the deposit first held n_particles, from then until the last particle fed,
+# and after it (settling)
+full = next((k for k, c in enumerate(checks) if c[1]), len(checks))
+last_fed = max((k for k in range(1, len(checks)) if checks[k][2] > checks[k - 1][2]), default=0)
+last_fed = max(last_fed, full)
+phase_steps = {"filling": sum(c[0] for c in checks[:full]),
+               "full_until_last_fed": sum(c[0] for c in checks[full:last_fed]),
+               "after_last_fed": sum(c[0] for c in checks[last_fed:])}
 rows = sorted(pstats.Stats(profile).stats.items(), key=lambda kv: -kv[1][2])
 functions = [{"function": "%%s:%%d(%%s)" %% (k[0].split("/")[-1], k[1], k[2]), "calls": v[1],
               "tottime_s": v[2], "cumtime_s": v[3]} for k, v in rows[:%(top)d]]
 json.dump({"stop_reason": stop, "steps": O.iter, "sim_time_s": O.time, "cpu_s": cpu,
            "particles": len(d.ids), "interactions": len(O.interactions),
-           "final_contacts": O.interactions.countReal(),
+           "final_contacts": O.interactions.countReal(), "phase_steps": phase_steps,
            "interaction_steps": steps_times["interactions"],
            "contact_steps": steps_times["contacts"],
            "engines_s": engines, "functions": functions}, open(sys.argv[1], "w"), indent=1)
@@ -127,6 +140,10 @@ def main():
           "on average; %d real contacts at the end"
           % (record["contact_steps"], result["mean_contacts"], result["mean_interactions"],
              record["final_contacts"]))
+    phases = record["phase_steps"]
+    print("steps until n_particles were first present %d, from then until the last particle fed "
+          "%d, after it %d" % (phases["filling"], phases["full_until_last_fed"],
+                               phases["after_last_fed"]))
     for name, seconds in record["engines_s"].items():
         print("  engine %-24s %7.2f s" % (name, seconds))
     print("| function | calls | own s | with callees s |\n|---|---|---|---|")

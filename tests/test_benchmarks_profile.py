@@ -29,3 +29,6 @@ def test_a_growing_deposit_steps_fewer_contacts_on_average_than_it_ends_with(tmp
     assert 0 < record["mean_contacts"] < record["final_contacts"]
     # every real contact is an interaction; interactions also count touching bounding boxes
     assert record["contact_steps"] <= record["interaction_steps"]
+    # the three phases split every step the engines ran, once
+    assert sum(record["phase_steps"].values()) == record["steps"]
+    assert record["phase_steps"]["filling"] > 0
