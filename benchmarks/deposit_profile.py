@@ -10,7 +10,8 @@ YADE's steps show up in the tottime of ``physics.run_check``, which calls them).
         --max-wall 150 --out docs/performance/profile-plate-100.json
 
 ``--repo DIR`` profiles another checkout's deposit.py (its yade_scripts/ and fouling/) with the
-same parameters, for side-by-side runs. YADE's engine timers and cProfile both measure
+same parameters, for side-by-side runs; ``--keep DIR`` leaves the script YADE ran and its raw
+record there. YADE's engine timers and cProfile both measure
 wall-clock time: on a shared machine a process that waits for a core is charged for the wait,
 so the split is clean only on an otherwise idle core; the robust figure is the steps per CPU
 second of the process (``steps_per_cpu_s``). The profiler slows the Python part a little
@@ -32,12 +33,11 @@ import json
 import os
 import subprocess
 import sys
-import tempfile
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.dirname(HERE))
 
-from deposit_levers import machine, write_json_atomic  # noqa: E402
+from deposit_levers import machine, work_directory, write_json_atomic  # noqa: E402
 from fouling import schema  # noqa: E402
 
 TOP_FUNCTIONS = 15
@@ -112,6 +112,8 @@ def main():
                         help="wall-time limit of the run, s (schema max_wall_time)")
     parser.add_argument("--repo", default=os.path.dirname(HERE),
                         help="checkout whose deposit.py is profiled (default this one)")
+    parser.add_argument("--keep", metavar="DIR",
+                        help="keep the run's files in DIR (default: a temporary directory)")
     parser.add_argument("--out", required=True, help="JSON result")
     args = parser.parse_args()
     try:
@@ -120,7 +122,7 @@ def main():
         params = schema.resolve(params)
     except schema.ParamError as exc:
         raise SystemExit("deposit_profile.py: error: %s" % exc)
-    with tempfile.TemporaryDirectory(prefix="profile-") as work:
+    with work_directory(args.keep, "profile-") as work:
         record = profile(params, os.path.abspath(args.repo), work)
     engines = sum(record["engines_s"].values())
     result = {"command": " ".join(["benchmarks/deposit_profile.py"] + sys.argv[1:]),

@@ -12,7 +12,8 @@ saves in a deposit that many particles deep. ``--set NAME=VALUE`` changes the de
 e.g. ``--set stiffness_scale=1 --set section_length=5e-4`` for the studies' tube rows. Run:
 
     .venv/bin/python benchmarks/freezing.py [--quick] [--particles 400 1000] [--seeds 2]
-        [--block-sides 10 16] [--set NAME=VALUE ...] [--out docs/performance/freezing.json]
+        [--block-sides 10 16] [--set NAME=VALUE ...] [--keep DIR]
+        [--out docs/performance/freezing.json]
         (an empty list skips a part)
 """
 
@@ -22,11 +23,11 @@ import json
 import os
 import subprocess
 import sys
-import tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from deposit_levers import (STATISTICS, deposit_record, difference_summary, fmt,  # noqa: E402
-                            machine, save_figure, value_summary, write_json_atomic)
+                            machine, save_figure, value_summary, work_directory,
+                            write_json_atomic)
 
 from fouling import schema  # noqa: E402
 from fouling.errors import UserError  # noqa: E402
@@ -88,6 +89,8 @@ def main():
     parser.add_argument("--block-checks", type=int, default=5)
     parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                         help="change a parameter of the deposits' scene (repeatable)")
+    parser.add_argument("--keep", metavar="DIR",
+                        help="keep every run's files in DIR (default: a temporary directory)")
     parser.add_argument("--out", default="docs/performance/freezing.json")
     args = parser.parse_args()
     try:
@@ -98,7 +101,7 @@ def main():
     sizes = args.particles if args.particles is not None else ([150] if args.quick else [400, 1000])
     seeds = args.seeds or (1 if args.quick else 2)
     sizes_out = []
-    with tempfile.TemporaryDirectory(prefix="freezing-") as work:
+    with work_directory(args.keep, "freezing-") as work:
         blocks = block_costs(sides, args.block_checks, work)
         for n in sizes:
             runs = {"freeze": [], "no_freeze": []}

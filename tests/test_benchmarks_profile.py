@@ -15,10 +15,10 @@ BENCHMARK = Path(__file__).resolve().parent.parent / "benchmarks" / "deposit_pro
 
 
 def test_a_growing_deposit_steps_fewer_contacts_on_average_than_it_ends_with(tmp_path):
-    out = tmp_path / "profile.json"
+    out, keep = tmp_path / "profile.json", tmp_path / "kept"
     done = subprocess.run([sys.executable, str(BENCHMARK), "--set", "scene=plate",
                            "--set", "n_particles=20", "--set", "stiffness_scale=0.01",
-                           "--max-wall", "60", "--out", str(out)],
+                           "--max-wall", "60", "--keep", str(keep), "--out", str(out)],
                           capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
     record = json.loads(out.read_text())
@@ -32,3 +32,7 @@ def test_a_growing_deposit_steps_fewer_contacts_on_average_than_it_ends_with(tmp
     # the three phases split every step the engines ran, once
     assert sum(record["phase_steps"].values()) == record["steps"]
     assert record["phase_steps"]["filling"] > 0
+    # --keep leaves the script YADE ran and its raw record, which the result is made from
+    assert (keep / "profile.py").is_file()
+    raw = json.loads((keep / "profile.json").read_text())
+    assert raw["steps"] == record["steps"] and raw["contact_steps"] == record["contact_steps"]
