@@ -302,7 +302,8 @@ def plot_time_error(result, path):
                  % (base.get("scene", "scenes"), base.get("n_particles", "unequal"),
                     base.get("stiffness_scale", "unequal"), result["seeds"],
                     ", rest_ke_fraction %g" % rest if rest else "",
-                    "".join(", %s %g" % (k, base[k]) for k in shown if k in base)), fontsize=10)
+                    "".join(", %s %g" % (k, base[k]) for k in shown if k in base)),
+                 fontsize=10, wrap=True)  # a one-panel figure is narrower than the title
     save_figure(fig, path)
 
 
