@@ -6,6 +6,7 @@ parameters on YADE's command line and reads back the files the scene writes.
 
 import json
 import os
+import pwd
 import shutil
 import subprocess
 import sys
@@ -23,14 +24,106 @@ LOG_TAIL_LINES = 12
 EXIT_BAD_INPUT, EXIT_INCOMPLETE, EXIT_UNSTABLE = 2, 3, 4
 
 
+# What a deposit folder may hold: the files of a finished, stopped or failed run, and what
+# `fouling analyze` adds (its figures are analysis.analyze.FIGURES). --force replaces only that.
+DEPOSIT_FILES = ("packing.csv", "scene.json", "deposit.vtk", "target.vtk", "yade.log",
+                 "last_state.csv", "analysis.json")
+FORCE_SCOPE = ("--force replaces only a deposit folder this project wrote (a scene.json of a "
+               "deposit beside its packing, VTK, log and analysis files), never the working "
+               "directory, a parent of it or the home directory")
+
+
 def check_out_dir(out_dir, force):
-    """Refuse an existing, non-empty output directory unless ``force``."""
-    if os.path.exists(out_dir):
-        if not os.path.isdir(out_dir):
-            raise UserError("output %s exists and is not a directory" % out_dir)
-        if os.listdir(out_dir) and not force:
-            raise UserError("output directory %s exists and is not empty (--force replaces it)"
-                            % out_dir)
+    """Refuse an output directory that a run may not create or replace.
+
+    Parameters
+    ----------
+    out_dir : str
+        The directory as the user gave it (messages name it so).
+    force : bool
+        Allow replacing a non-empty directory, if it is a deposit folder this project wrote
+        (``deposit_folder_fault``) and not the working directory, a parent of it or the home
+        directory.
+
+    Raises
+    ------
+    UserError
+        One line naming ``out_dir`` and what is allowed.
+    """
+    if not out_dir:
+        raise UserError('--out "": give a directory to create')
+    if not os.path.lexists(out_dir):
+        return
+    if os.path.islink(out_dir) or not os.path.isdir(out_dir):
+        raise UserError("output %s exists and is not a directory (a symbolic link is not "
+                        "followed)" % out_dir)
+    if os.path.realpath(out_dir) in _protected_dirs():
+        raise UserError("output directory %s is the working directory, a parent of it or the "
+                        "home directory: %s" % (out_dir, FORCE_SCOPE))
+    if not os.listdir(out_dir):
+        return
+    if not force:
+        raise UserError("output directory %s exists and is not empty (--force replaces it if "
+                        "it is a deposit folder this project wrote)" % out_dir)
+    fault = deposit_folder_fault(out_dir)
+    if fault:
+        raise UserError("output directory %s is not a deposit folder (%s): %s"
+                        % (out_dir, fault, FORCE_SCOPE))
+
+
+def _protected_dirs():
+    """Real paths no run replaces: the working directory, each of its parents, the home
+    directory (of $HOME and of the user database, so an unset HOME does not open it)."""
+    here = os.path.realpath(os.getcwd())
+    dirs = {here}
+    while os.path.dirname(here) != here:
+        here = os.path.dirname(here)
+        dirs.add(here)
+    homes = [os.environ.get("HOME")]
+    try:
+        homes.append(pwd.getpwuid(os.getuid()).pw_dir)
+    except KeyError:  # a uid without an entry (some containers)
+        pass
+    dirs.update(os.path.realpath(h) for h in homes if h)
+    return dirs
+
+
+def deposit_folder_fault(path):
+    """Why ``path`` is not a deposit folder this project wrote, or None if it is one.
+
+    A deposit folder holds a scene.json that is a JSON object written by a deposit: a finished
+    or stopped run's (keys "params" and "yade_version") or a failed run's ("complete": false,
+    "stop_reason": "unstable", the key "unstable", and no packing.csv); and nothing but
+    DEPOSIT_FILES and the figures of `fouling analyze`, as plain files.
+
+    Returns
+    -------
+    str or None
+        A few words naming the first thing that is not a deposit's.
+    """
+    from analysis.analyze import FIGURES  # imported here: numpy and OpenCV are slow to load
+
+    allowed = set(DEPOSIT_FILES) | set(FIGURES)
+    with os.scandir(path) as entries:
+        for entry in sorted(entries, key=lambda e: e.name):
+            if entry.name not in allowed:
+                return "it holds %s" % entry.name
+            if entry.is_dir(follow_symlinks=False):
+                return "its %s is a directory" % entry.name
+    try:
+        with open(os.path.join(path, "scene.json")) as f:
+            scene = json.load(f)
+    except FileNotFoundError:
+        return "it has no scene.json"
+    except (OSError, ValueError):
+        return "its scene.json is not JSON"
+    if not isinstance(scene, dict):
+        return "its scene.json is not a JSON object"
+    finished = isinstance(scene.get("params"), dict) and "yade_version" in scene
+    failed = (scene.get("complete") is False and scene.get("stop_reason") == "unstable"
+              and "unstable" in scene
+              and not os.path.lexists(os.path.join(path, "packing.csv")))
+    return None if finished or failed else "its scene.json is not a deposit's"
 
 
 def yade_command(params, out_dir, threads):
@@ -52,7 +145,8 @@ def run_deposit(params, out_dir, threads=1, force=False, progress=None):
     threads : int
         OpenMP threads of the YADE process (1 gives byte-reproducible packings).
     force : bool
-        Replace an existing non-empty ``out_dir`` (only once the new run has succeeded).
+        Replace an existing non-empty ``out_dir`` that is a deposit folder this project wrote
+        (check_out_dir; refused before YADE starts, replaced once the new run has succeeded).
     progress : callable(str), optional
         Receives YADE's progress lines.
 
@@ -66,22 +160,27 @@ def run_deposit(params, out_dir, threads=1, force=False, progress=None):
     stability.check_stability(params)
     if not isinstance(threads, int) or threads < 1:
         raise UserError("--threads=%r: allowed an integer >= 1" % (threads,))
+    shown = out_dir  # messages name the directory as the caller gave it, not its temporary
+    check_out_dir(shown, force)
     out_dir = os.path.abspath(out_dir)
-    check_out_dir(out_dir, force)
     if shutil.which("yade") is None:
         raise UserError("yade is not installed (./install.sh installs it)", exit_code=1)
     parent = os.path.dirname(out_dir)
-    os.makedirs(parent, exist_ok=True)
-    work = tempfile.mkdtemp(prefix=".deposit-", dir=parent)
+    try:
+        os.makedirs(parent, exist_ok=True)
+        work = tempfile.mkdtemp(prefix=".deposit-", dir=parent)
+    except OSError as exc:
+        raise UserError("cannot create output directory %s: %s" % (shown, exc.strerror))
     try:
         run_dir = os.path.join(work, "run")
         log_path = os.path.join(work, "yade.log")
-        code, tail, cpu_s = _run_yade(yade_command(params, run_dir, threads), log_path,
-                                      progress)
+        code, tail, cpu_s = _run_yade(
+            yade_command(params, run_dir, threads), log_path,
+            progress and (lambda line: progress(line.replace(run_dir, shown))))
         if code not in (0, EXIT_INCOMPLETE) or not os.path.isfile(os.path.join(run_dir,
                                                                               "scene.json")):
             for line in tail:
-                print("  yade| " + line, file=sys.stderr)
+                print("  yade| " + line.replace(run_dir, shown), file=sys.stderr)
             reason = next((ln.split("error:", 1)[1].strip() for ln in reversed(tail)
                            if "error:" in ln), None)
             if code == EXIT_BAD_INPUT:
@@ -92,9 +191,7 @@ def run_deposit(params, out_dir, threads=1, force=False, progress=None):
                             % (code, ": " + reason if reason else ""), exit_code=1)
         shutil.move(log_path, os.path.join(run_dir, "yade.log"))
         _record_cpu(os.path.join(run_dir, "scene.json"), cpu_s)
-        if os.path.exists(out_dir):
-            shutil.rmtree(out_dir)
-        os.replace(run_dir, out_dir)
+        _move_into_place(run_dir, out_dir, shown, force)
     finally:
         shutil.rmtree(work, ignore_errors=True)
     with open(os.path.join(out_dir, "scene.json")) as f:
@@ -104,8 +201,21 @@ def run_deposit(params, out_dir, threads=1, force=False, progress=None):
         raise UserError("stopped at %s with %d of %d particles deposited (%d fed); files in %s "
                         "are marked complete=false"
                         % (scene["stop_reason"], counts["deposited"], params["n_particles"],
-                           counts["fed"], out_dir), exit_code=3)
+                           counts["fed"], shown), exit_code=3)
     return scene
+
+
+def _move_into_place(run_dir, out_dir, shown, force):
+    """Rename the run's folder to ``out_dir``, replacing only what check_out_dir allows there
+    now: it is checked again, since the folder may have changed while the run took its time."""
+    check_out_dir(shown, force)
+    try:
+        if os.path.exists(out_dir):
+            shutil.rmtree(out_dir)
+        os.replace(run_dir, out_dir)
+    except OSError as exc:
+        raise UserError("cannot write output directory %s: %s" % (shown, exc.strerror),
+                        exit_code=1)
 
 
 def _record_cpu(scene_path, cpu_s):

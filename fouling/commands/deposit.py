@@ -17,12 +17,16 @@ def register(sub):
     p.add_argument("--out", required=True, metavar="DIR", help="output directory (created)")
     p.add_argument("--threads", type=int, default=1,
                    help="OpenMP threads of YADE (default 1: byte-reproducible packings)")
-    p.add_argument("--force", action="store_true", help="replace a non-empty DIR")
+    p.add_argument("--force", action="store_true",
+                   help="replace DIR if it is a deposit folder this project wrote (a finished, "
+                        "stopped or failed run's, analysed or not); anything else is refused "
+                        "before YADE starts, and so are the working directory, its parents and "
+                        "the home directory")
     p.set_defaults(func=run)
 
 
 def run(args):
-    given = dict(schema.parse_assignment(a) for a in args.set)
+    given = schema.parse_assignments(args.set)
     if args.scene:
         if given.get("scene", args.scene) != args.scene:
             raise schema.ParamError("--scene %s contradicts --set scene=%s"
