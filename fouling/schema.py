@@ -248,6 +248,21 @@ def parse_assignment(text, table=None):
     return name, parse_value(name, raw, table)
 
 
+def parse_assignments(texts, table=None):
+    """Parse ``NAME=VALUE`` strings (repeated --set options) into a dict of checked values.
+
+    A name given twice is refused (ParamError), not silently taken from its last assignment.
+    """
+    values = {}
+    for text in texts:
+        name, value = parse_assignment(text, table)
+        if name in values:
+            raise ParamError("%s is set twice (%r and %r): set each parameter once"
+                             % (name, values[name], value))
+        values[name] = value
+    return values
+
+
 def resolve(values=None):
     """Complete and check a parameter set.
 

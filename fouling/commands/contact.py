@@ -25,13 +25,10 @@ def register(sub):
 
 def parse_sets(assignments, case):
     """Contact parameter values from NAME=VALUE strings, checked (ParamError names the fault)."""
-    values = {"case": case}
-    for text in assignments:
-        name, value = schema.parse_assignment(text, schema.CONTACT_PARAMS)
-        if name == "case":
-            raise UserError("give the case with --case, not --set case=...")
-        values[name] = value
-    return schema.resolve_contact(values)
+    values = schema.parse_assignments(assignments, schema.CONTACT_PARAMS)
+    if "case" in values:
+        raise UserError("give the case with --case, not --set case=...")
+    return schema.resolve_contact(dict(values, case=case))
 
 
 def run(args):
