@@ -28,9 +28,8 @@ EXIT_BAD_INPUT, EXIT_INCOMPLETE, EXIT_UNSTABLE = 2, 3, 4
 # `fouling analyze` adds (its figures are analysis.analyze.FIGURES). --force replaces only that.
 DEPOSIT_FILES = ("packing.csv", "scene.json", "deposit.vtk", "target.vtk", "yade.log",
                  "last_state.csv", "analysis.json")
-FORCE_SCOPE = ("--force replaces only a deposit folder this project wrote (a scene.json of a "
-               "deposit beside its packing, VTK, log and analysis files), never the working "
-               "directory, a parent of it or the home directory")
+FORCE_SCOPE = ("--force replaces only a deposit folder this project wrote: a deposit's "
+               "scene.json beside its packing, VTK, log and analysis files")
 
 
 def check_out_dir(out_dir, force):
@@ -57,9 +56,10 @@ def check_out_dir(out_dir, force):
     if os.path.islink(out_dir) or not os.path.isdir(out_dir):
         raise UserError("output %s exists and is not a directory (a symbolic link is not "
                         "followed)" % out_dir)
-    if os.path.realpath(out_dir) in _protected_dirs():
-        raise UserError("output directory %s is the working directory, a parent of it or the "
-                        "home directory: %s" % (out_dir, FORCE_SCOPE))
+    what = _protected_dirs().get(os.path.realpath(out_dir))
+    if what:
+        raise UserError("output directory %s is %s, which no run replaces (%s)"
+                        % (out_dir, what, FORCE_SCOPE))
     if not os.listdir(out_dir):
         return
     if not force:
@@ -72,19 +72,20 @@ def check_out_dir(out_dir, force):
 
 
 def _protected_dirs():
-    """Real paths no run replaces: the working directory, each of its parents, the home
-    directory (of $HOME and of the user database, so an unset HOME does not open it)."""
-    here = os.path.realpath(os.getcwd())
-    dirs = {here}
-    while os.path.dirname(here) != here:
-        here = os.path.dirname(here)
-        dirs.add(here)
+    """Real paths no run replaces, each with what it is: the home directory (of $HOME and of
+    the user database, so an unset HOME does not open it), the working directory and each of
+    its parents."""
     homes = [os.environ.get("HOME")]
     try:
         homes.append(pwd.getpwuid(os.getuid()).pw_dir)
     except KeyError:  # a uid without an entry (some containers)
         pass
-    dirs.update(os.path.realpath(h) for h in homes if h)
+    dirs = {os.path.realpath(h): "the home directory" for h in homes if h}
+    here = os.path.realpath(os.getcwd())
+    dirs[here] = "the working directory"
+    while os.path.dirname(here) != here:
+        here = os.path.dirname(here)
+        dirs.setdefault(here, "a parent of the working directory")
     return dirs
 
 

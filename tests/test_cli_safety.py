@@ -103,7 +103,9 @@ def test_force_refuses_a_folder_of_the_users_and_names_it_as_typed(tmp_path, mon
     (tmp_path / "thesis" / "ch1.tex").write_text("chapter one")
     message = refusal("thesis")
     assert message.startswith("output directory thesis is not a deposit folder (it holds ch1.tex)")
-    assert "--force replaces only a deposit folder this project wrote" in message
+    assert message.endswith(": --force replaces only a deposit folder this project wrote: a "
+                            "deposit's scene.json beside its packing, VTK, log and analysis "
+                            "files")
     assert snapshot(tmp_path / "thesis") == {"ch1.tex": b"chapter one"}
 
 
@@ -155,23 +157,25 @@ def test_force_never_replaces_the_working_directory_even_a_deposit(tmp_path, mon
     make_deposit(tmp_path / "run1")
     monkeypatch.chdir(tmp_path / "run1")
     for typed in (".", os.path.join("..", "run1"), str(tmp_path / "run1")):
-        assert refusal(typed).startswith("output directory %s is the working directory, a "
-                                         "parent of it or the home directory" % typed)
+        assert refusal(typed).startswith("output directory %s is the working directory, which "
+                                         "no run replaces" % typed)
 
 
 def test_force_never_replaces_a_parent_of_the_working_directory(tmp_path, monkeypatch):
     (tmp_path / "a" / "b").mkdir(parents=True)
     monkeypatch.chdir(tmp_path / "a" / "b")
     for typed in ("..", os.path.join("..", ".."), "/"):
-        assert "is the working directory, a parent of it" in refusal(typed)
+        assert refusal(typed).startswith("output directory %s is a parent of the working "
+                                         "directory, which no run replaces" % typed)
 
 
 def test_force_never_replaces_the_home_directory_even_a_deposit(tmp_path, monkeypatch):
     home = make_deposit(tmp_path / "home")
     monkeypatch.setenv("HOME", str(home))
     monkeypatch.chdir(tmp_path)
-    assert "home directory" in refusal("home")
-    assert "home directory" in refusal(os.path.expanduser("~"))
+    for typed in ("home", os.path.expanduser("~")):
+        assert refusal(typed).startswith("output directory %s is the home directory, which no "
+                                         "run replaces" % typed)
 
 
 def test_force_does_not_follow_a_symbolic_link(tmp_path, monkeypatch):
@@ -202,7 +206,8 @@ def test_deposit_force_on_the_users_folder_is_refused_before_yade_starts(tmp_pat
     assert proc.returncode == 2
     lines = proc.stderr.splitlines()
     assert len(lines) == 1 and lines[0].startswith(
-        "fouling deposit: error: output directory . is the working directory")
+        "fouling deposit: error: output directory . is the working directory, which no run "
+        "replaces (--force replaces only a deposit folder this project wrote")
     assert snapshot(thesis) == {"ch1.tex": b"chapter one"}
     # nothing started: no YADE, no temporary folder beside the output
     assert not fake_yade.exists()
