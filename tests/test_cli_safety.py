@@ -327,3 +327,18 @@ def test_yade_batch_logs_go_to_runs_in_the_docs_and_are_ignored_beside_the_scrip
     proc = subprocess.run(["git", "-C", REPO, "check-ignore", "-q",
                            "yade_scripts/deposit.py.tube_gam03.log"])
     assert proc.returncode == 0
+
+
+@pytest.mark.parametrize("out, message", [
+    ("", '--out "": give a directory for the report'),
+    ("/proc/x", "cannot create output directory /proc/x: No such file or directory"),
+])
+def test_validate_refuses_an_unusable_out_before_running_the_suite(out, message, capsys,
+                                                                   monkeypatch):
+    from validation import contact_suite
+
+    def suite_must_not_run(*args, **kwargs):
+        raise AssertionError("the suite ran before --out was checked")
+    monkeypatch.setattr(contact_suite, "run_suite", suite_must_not_run)
+    assert cli.main(["validate", "contact", "--out", out, "--quiet"]) == 2
+    assert capsys.readouterr().err == "fouling validate: error: %s\n" % message

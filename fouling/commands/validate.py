@@ -30,8 +30,16 @@ def run_contact(args):
     from validation import contact_suite, report
     tests = [t.strip() for t in args.tests.split(",")] if args.tests else None
     compare = contact_suite.read_compare(args.compare) if args.compare else None
+    if not args.out:
+        raise UserError('--out "": give a directory for the report')
     if os.path.exists(args.out) and not os.path.isdir(args.out):
         raise UserError("--out %s exists and is not a directory" % args.out)
+    try:  # before the suite's minutes of YADE, not after them
+        os.makedirs(args.out, exist_ok=True)
+    except OSError as exc:
+        raise UserError("cannot create output directory %s: %s" % (args.out, exc.strerror))
+    if not os.access(args.out, os.W_OK | os.X_OK):
+        raise UserError("cannot write into output directory %s: permission denied" % args.out)
 
     def progress(note):
         if not args.quiet:
@@ -47,7 +55,6 @@ def run_contact(args):
               "Machine: %s, %d cores, %s; YADE %s; date %s UTC" % (
                   platform.platform(), os.cpu_count(), platform.python_version(), version,
                   datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M"))]
-    os.makedirs(args.out, exist_ok=True)
     # everything is written to a temporary directory beside the output and moved in at the end
     tmp = tempfile.mkdtemp(prefix=".contact-validation-", dir=args.out)
     try:
