@@ -51,21 +51,22 @@ def check_out_dir(out_dir, force):
     """
     if not out_dir:
         raise UserError('--out "": give a directory to create')
-    if not os.path.lexists(out_dir):
+    path = os.path.abspath(out_dir)  # what run_deposit replaces ("link/" is the link itself)
+    if not os.path.lexists(path):
         return
-    if os.path.islink(out_dir) or not os.path.isdir(out_dir):
+    if os.path.islink(path) or not os.path.isdir(path):
         raise UserError("output %s exists and is not a directory (a symbolic link is not "
                         "followed)" % out_dir)
-    what = _protected_dirs().get(os.path.realpath(out_dir))
+    what = _protected_dirs().get(os.path.realpath(path))
     if what:
         raise UserError("output directory %s is %s, which no run replaces (%s)"
                         % (out_dir, what, FORCE_SCOPE))
-    if not os.listdir(out_dir):
+    if not os.listdir(path):
         return
     if not force:
         raise UserError("output directory %s exists and is not empty (--force replaces it if "
                         "it is a deposit folder this project wrote)" % out_dir)
-    fault = deposit_folder_fault(out_dir)
+    fault = deposit_folder_fault(path)
     if fault:
         raise UserError("output directory %s is not a deposit folder (%s): %s"
                         % (out_dir, fault, FORCE_SCOPE))

@@ -182,7 +182,8 @@ def test_force_does_not_follow_a_symbolic_link(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     make_deposit(tmp_path / "run1")
     os.symlink("run1", "link")
-    assert refusal("link").startswith("output link exists and is not a directory")
+    for typed in ("link", "link/"):
+        assert refusal(typed).startswith("output %s exists and is not a directory" % typed)
 
 
 def test_without_force_a_non_empty_folder_is_refused_even_a_deposit(tmp_path, monkeypatch):
