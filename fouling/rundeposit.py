@@ -12,7 +12,7 @@ import sys
 import tempfile
 from collections import deque
 
-from fouling import schema, stability
+from fouling import schema, stability, yadelaunch
 from fouling.errors import UserError
 from fouling.jsonfile import write_json
 
@@ -34,9 +34,10 @@ def check_out_dir(out_dir, force):
 
 
 def yade_command(params, out_dir, threads):
-    """The YADE command line running deposit.py on ``params`` (every value given explicitly)."""
+    """The command line and environment (``fouling.yadelaunch.command``) running deposit.py on
+    ``params`` (every value given explicitly) in YADE's Python, with no server listening."""
     assignments = ["%s=%r" % (name, value) for name, value in params.items() if value is not None]
-    return ["yade", "-n", "-j", str(threads), "-x", DEPOSIT_SCRIPT, "--out", out_dir] + assignments
+    return yadelaunch.command(DEPOSIT_SCRIPT, ["--out", out_dir] + assignments, threads)
 
 
 def run_deposit(params, out_dir, threads=1, force=False, progress=None):
@@ -69,7 +70,7 @@ def run_deposit(params, out_dir, threads=1, force=False, progress=None):
     out_dir = os.path.abspath(out_dir)
     check_out_dir(out_dir, force)
     if shutil.which("yade") is None:
-        raise UserError("yade is not installed (./install.sh installs it)", exit_code=1)
+        raise UserError(yadelaunch.MISSING, exit_code=1)
     parent = os.path.dirname(out_dir)
     os.makedirs(parent, exist_ok=True)
     work = tempfile.mkdtemp(prefix=".deposit-", dir=parent)
@@ -119,14 +120,15 @@ def _record_cpu(scene_path, cpu_s):
 
 
 def _run_yade(command, log_path, progress):
-    """Run YADE, writing its output to ``log_path`` and progress lines to ``progress``.
+    """Run YADE's ``command`` (argv, env), writing its output to ``log_path`` and progress lines
+    to ``progress``.
 
     Returns the exit code, the last lines of output and the process' CPU time (user + system,
     s; of this child alone, so runs in parallel threads are each timed right)."""
     tail = deque(maxlen=LOG_TAIL_LINES)
-    env = dict(os.environ, OMP_NUM_THREADS=command[command.index("-j") + 1])
+    argv, env = command
     with open(log_path, "w") as log:
-        proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+        proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                 stdin=subprocess.DEVNULL, text=True, env=env)
         try:
             for line in proc.stdout:

@@ -17,13 +17,12 @@ import csv
 import json
 import math
 import os
-import shutil
 import subprocess
 import tempfile
 
 import numpy as np
 
-from fouling import schema
+from fouling import schema, yadelaunch
 from fouling.errors import UserError
 from validation import hertz, integrator
 
@@ -37,8 +36,8 @@ OBLIQUE_QUANTITIES = ("vt1", "spin1")
 SCENE_PHASE = 0.5
 # Steps of a YADE impact kept for the force-overlap figures (a captured sphere runs thousands).
 SERIES_POINTS = 100
-# YADE writes its banner and a localhost console port per process; a run of a few hundred steps
-# takes about a second, so a minute means it hangs.
+# A run of a few hundred steps takes about a second (most of it YADE's start), so a minute means
+# it hangs.
 YADE_TIMEOUT_S = 120.0
 
 
@@ -316,16 +315,13 @@ def run_case(values, workdir=None):
 
 
 def _run_yade_script(args, out_name, workdir=None):
-    """Run ``yade -n -x`` with args (the output file's name is ``out_name`` in a temporary
-    directory, passed where args hold None) and return the JSON it wrote."""
-    yade = shutil.which("yade")
-    if yade is None:
-        raise UserError("yade not found on PATH: install it (./install.sh)", exit_code=1)
+    """Run the YADE script ``args[0]`` with ``args[1:]`` (fouling.yadelaunch: no server
+    listening; the output file's name is ``out_name`` in a temporary directory, passed where
+    args hold None) and return the JSON it wrote."""
     with tempfile.TemporaryDirectory(dir=workdir) as tmp:
         out_path = os.path.join(tmp, out_name)
         try:
-            proc = subprocess.run([yade, "-n", "-x"] + [out_path if a is None else a
-                                                        for a in args],
+            proc = yadelaunch.run(args[0], [out_path if a is None else a for a in args[1:]],
                                   capture_output=True, text=True, timeout=YADE_TIMEOUT_S, cwd=tmp)
         except subprocess.TimeoutExpired:
             raise UserError("yade %s did not finish in %g s" % (os.path.basename(args[0]),
