@@ -31,14 +31,13 @@ import argparse
 import datetime
 import json
 import os
-import subprocess
 import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.dirname(HERE))
 
 from deposit_levers import machine, work_directory, write_json_atomic  # noqa: E402
-from fouling import schema  # noqa: E402
+from fouling import schema, yadelaunch  # noqa: E402
 
 TOP_FUNCTIONS = 15
 
@@ -91,12 +90,12 @@ json.dump({"stop_reason": stop, "steps": O.iter, "sim_time_s": O.time, "cpu_s": 
 
 def profile(params, repo, work):
     """Run the profiled deposit; return its record (see SCRIPT)."""
-    script, out = os.path.join(work, "profile.py"), os.path.join(work, "profile.json")
+    # not profile.py: the script's folder comes first on sys.path, and cProfile imports profile
+    script, out = os.path.join(work, "profiled.py"), os.path.join(work, "profile.json")
     with open(script, "w") as f:
         f.write(SCRIPT % {"scripts": os.path.join(repo, "yade_scripts"), "repo": repo,
                           "params": json.dumps(params), "top": TOP_FUNCTIONS})
-    done = subprocess.run(["yade", "-n", "-j", "1", "-x", script, out], capture_output=True,
-                          text=True, cwd=work)
+    done = yadelaunch.run(script, [out], threads=1, capture_output=True, text=True, cwd=work)
     if done.returncode != 0 or not os.path.isfile(out):
         tail = (done.stdout + done.stderr).strip().splitlines()[-1:] or ["no output"]
         raise SystemExit("deposit_profile.py: error: the profiled run failed: %s" % tail[0])

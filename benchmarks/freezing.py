@@ -21,7 +21,6 @@ import argparse
 import datetime
 import json
 import os
-import subprocess
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -29,7 +28,7 @@ from deposit_levers import (STATISTICS, deposit_record, difference_summary, fmt,
                             machine, save_figure, value_summary, work_directory,
                             write_json_atomic)
 
-from fouling import schema  # noqa: E402
+from fouling import schema, yadelaunch  # noqa: E402
 from fouling.errors import UserError  # noqa: E402
 
 SCENE = {"scene": "tube", "tube_diameter": 1e-3, "section_length": 3e-4, "stiffness_scale": 0.01,
@@ -44,8 +43,8 @@ def block_costs(sides, checks, work_dir):
     rows = []
     for n in sides:
         out = os.path.join(work_dir, "block-%d.json" % n)
-        subprocess.run(["yade", "-n", "-x", BLOCK_SCRIPT, out, str(n), str(checks)]
-                       + list(BLOCK_FRACTIONS), check=True, capture_output=True)
+        yadelaunch.run(BLOCK_SCRIPT, [out, n, checks] + list(BLOCK_FRACTIONS), check=True,
+                       capture_output=True)
         with open(out) as f:
             block = json.load(f)["rows"]
         base = block[0]["cpu_s_per_step"]

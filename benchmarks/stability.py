@@ -32,12 +32,12 @@ import argparse
 import datetime
 import json
 import os
-import subprocess
 import tempfile
 
 import numpy as np
 
 from deposit_levers import log_axes, machine, save_figure, write_json_atomic
+from fouling import yadelaunch
 from fouling.stability import OVERLAP_LIMIT, critical_factor, elastic_overlap_ratio
 from validation.contact_suite import IMPACT_SCRIPT, YADE_TIMEOUT_S
 from validation.integrator import beta_for_restitution, dimensionless_restitution
@@ -68,8 +68,8 @@ def run_impact(contact, work_dir):
         case_path, out_path = os.path.join(tmp, "case.json"), os.path.join(tmp, "out.json")
         with open(case_path, "w") as f:
             json.dump(contact, f)
-        proc = subprocess.run(["yade", "-n", "-x", IMPACT_SCRIPT, case_path, out_path],
-                              capture_output=True, text=True, timeout=YADE_TIMEOUT_S, cwd=tmp)
+        proc = yadelaunch.run(IMPACT_SCRIPT, [case_path, out_path], capture_output=True,
+                              text=True, timeout=YADE_TIMEOUT_S, cwd=tmp)
         if not os.path.exists(out_path):
             return {"crash": (proc.stderr.strip().splitlines() or ["no message"])[-1]}
         with open(out_path) as f:

@@ -33,6 +33,6 @@ def test_a_growing_deposit_steps_fewer_contacts_on_average_than_it_ends_with(tmp
     assert sum(record["phase_steps"].values()) == record["steps"]
     assert record["phase_steps"]["filling"] > 0
     # --keep leaves the script YADE ran and its raw record, which the result is made from
-    assert (keep / "profile.py").is_file()
+    assert (keep / "profiled.py").is_file()
     raw = json.loads((keep / "profile.json").read_text())
     assert raw["steps"] == record["steps"] and raw["contact_steps"] == record["contact_steps"]
