@@ -13,10 +13,11 @@ Deposit.resort sets doSort and calls the collider at once. One YADE subprocess o
 import json
 import re
 import shutil
-import subprocess
 from pathlib import Path
 
 import pytest
+
+from fouling import yadelaunch
 
 pytestmark = pytest.mark.skipif(shutil.which("yade") is None, reason="yade not installed")
 
@@ -25,6 +26,7 @@ DEPOSIT = Path(__file__).resolve().parent.parent / "yade_scripts" / "deposit.py"
 SCRIPT = r"""
 import json, sys
 from yade import *
+from yade.utils import sphere
 BURIED_RADIUS_FRACTION = %(fraction)s
 collider = InsertionSortCollider([Bo1_Sphere_Aabb()], verletDist=1e-6)
 O.engines = [ForceResetter(), collider,
@@ -86,8 +88,7 @@ def outcome(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("freezing")
     script, out = tmp / "contacts.py", tmp / "out.json"
     script.write_text(SCRIPT % {"fraction": deposit_constant("BURIED_RADIUS_FRACTION")})
-    done = subprocess.run(["yade", "-n", "-x", str(script), str(out)], capture_output=True,
-                          text=True, timeout=120)
+    done = yadelaunch.run(script, [out], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
     return json.loads(out.read_text())
 

@@ -11,7 +11,7 @@ import sys
 
 import pytest
 
-from fouling import schema
+from fouling import schema, yadelaunch
 from validation import contact_suite, hertz, integrator
 
 pytestmark = pytest.mark.skipif(shutil.which("yade") is None, reason="yade not installed")
@@ -84,8 +84,8 @@ with open(sys.argv[2], "w") as f:
 def test_deposits_get_the_damping_solved_for_their_design_impact(tmp_path):
     script, out = tmp_path / "betan.py", tmp_path / "betan.json"
     script.write_text(DEPOSIT_BETAN_SCRIPT)
-    done = subprocess.run([shutil.which("yade"), "-n", "-x", str(script), contact_suite.REPO,
-                           str(out)], capture_output=True, text=True, timeout=60)
+    done = yadelaunch.run(script, [contact_suite.REPO, out], capture_output=True, text=True,
+                          timeout=60)
     assert done.returncode == 0, done.stderr[-2000:]
     betan = json.loads(out.read_text())
     params = schema.resolve({})
@@ -169,9 +169,8 @@ def test_two_spheres_touch_along_z_as_the_references_assume(values):
 def test_impact_script_refuses_bad_parameters_with_one_line(tmp_path):
     case = tmp_path / "case.json"
     case.write_text(json.dumps({"case": "sphere-wall", "poisson": 0.5}))
-    proc = subprocess.run([shutil.which("yade"), "-n", "-x", contact_suite.IMPACT_SCRIPT,
-                           str(case), str(tmp_path / "out.json")], capture_output=True,
-                          text=True, timeout=60)
+    proc = yadelaunch.run(contact_suite.IMPACT_SCRIPT, [case, tmp_path / "out.json"],
+                          capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2
     assert "impact.py: poisson=0.5 -: allowed float in [0, 0.5)" in proc.stderr
     assert "Traceback" not in proc.stderr

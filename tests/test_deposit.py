@@ -12,7 +12,7 @@ import sys
 import numpy as np
 import pytest
 
-from fouling import cli
+from fouling import cli, yadelaunch
 from fouling.rundeposit import run_deposit
 
 SMALL = {"n_particles": 40, "max_wall_time": 300.0}
@@ -212,8 +212,8 @@ def test_cached_bookkeeping_matches_yade_through_removals_and_fast_forwards(tmp_
     script, out = tmp_path / "bookkeeping.py", tmp_path / "out.json"
     script.write_text(BOOKKEEPING_SCRIPT % {"scripts": os.path.join(repo, "yade_scripts"),
                                             "repo": repo})
-    done = subprocess.run(["yade", "-n", "-x", str(script), str(out), json.dumps(params)],
-                          capture_output=True, text=True, timeout=300, cwd=tmp_path)
+    done = yadelaunch.run(script, [out, json.dumps(params)], capture_output=True, text=True,
+                          timeout=300, cwd=tmp_path)
     assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
     seen = json.loads(out.read_text())
     assert seen["stop"] == "rest" and seen["checks"] > 10

@@ -9,11 +9,11 @@ YADE subprocess of a few seconds.
 
 import json
 import shutil
-import subprocess
 
 import numpy as np
 import pytest
 
+from fouling import yadelaunch
 from validation import contact_suite, resistance
 
 pytestmark = pytest.mark.skipif(shutil.which("yade") is None, reason="yade not installed")
@@ -24,13 +24,14 @@ SIZES = [{"d_min": 30e-6, "d_max": 60e-6, "inlet_speed": 2.0},
 
 def run(tmp_path, mode, values, checks=None, after=None):
     out = tmp_path / ("%s.json" % mode)
-    args = ["yade", "-n", "-x", "yade_scripts/resistance.py", mode, str(out)]
+    args = [mode, out]
     if checks:
         args += ["--checks", str(checks)]
     if after:
         args += ["--after", str(after)]
     args += ["%s=%r" % item for item in values.items()]
-    done = subprocess.run(args, capture_output=True, text=True, timeout=300)
+    done = yadelaunch.run(contact_suite.RESISTANCE_SCRIPT, args, capture_output=True, text=True,
+                          timeout=300)
     assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
     record = json.loads(out.read_text())
     rows = np.array(record["rows"])

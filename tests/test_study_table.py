@@ -4,11 +4,11 @@ import glob
 import json
 import math
 import os
-import subprocess
 import textwrap
 
 import pytest
 
+from fouling import yadelaunch
 from fouling.errors import UserError
 from studies.runner import read_table
 
@@ -116,8 +116,7 @@ def test_yade_batch_reads_the_shipped_tables_as_the_checker_does(tmp_path):
     script = tmp_path / "read.py"
     script.write_text(YADE_READER)
     for table in SHIPPED:
-        out = subprocess.run(["yade", "-n", "-x", str(script), table], capture_output=True,
-                             text=True, timeout=120)
+        out = yadelaunch.run(script, [table], capture_output=True, text=True, timeout=120)
         line = [t for t in out.stdout.splitlines() if t.startswith("ROWS=")]
         assert line, out.stdout + out.stderr
         yade_rows = json.loads(line[0][5:])

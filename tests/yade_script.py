@@ -2,8 +2,9 @@
 YADE's Python, which the project's Python never imports)."""
 
 import json
-import subprocess
 from pathlib import Path
+
+from fouling import yadelaunch
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -15,7 +16,6 @@ def run_deposit_script(tmp, name, script, **values):
     output when it does not exit 0."""
     path, out = tmp / (name + ".py"), tmp / "out.json"
     path.write_text(script % dict(values, scripts=str(REPO / "yade_scripts"), repo=str(REPO)))
-    done = subprocess.run(["yade", "-n", "-x", str(path), str(out)], capture_output=True,
-                          text=True, timeout=300, cwd=tmp)
+    done = yadelaunch.run(path, [out], capture_output=True, text=True, timeout=300, cwd=tmp)
     assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
     return json.loads(out.read_text())
