@@ -5,10 +5,13 @@ gas along their parabola, hit the target (tube or plate) or the deposit, bounce,
 come to rest or leave the domain. Contacts: Hertz normal force with viscous damping, Mindlin
 tangential spring, Coulomb slip (yade_scripts/physics.py). No numerical damping.
 
-The same script runs three ways:
+The same script runs four ways:
+    fouling deposit --scene tube --out DIR [--set NAME=VALUE ...]
+    .venv/bin/python -m fouling.yadelaunch yade_scripts/deposit.py [--out DIR] [NAME=VALUE ...]
     yade -n -x yade_scripts/deposit.py [--out DIR] [NAME=VALUE ...]
     yade-batch studies/demo.table yade_scripts/deposit.py      (one row = one deposit)
-    fouling deposit --scene tube --out DIR [--set NAME=VALUE ...]
+The first two run it in YADE's Python with nothing listening (fouling/yadelaunch.py); the yade
+launcher, and so yade-batch, opens YADE's console and info server on all interfaces.
 It writes DIR/packing.csv (id,x,y,z,r; SI; %.17g), DIR/scene.json and DIR/deposit.vtk,
 DIR/target.vtk, into a temporary directory renamed to DIR when complete.
 Exit codes: 0 deposit complete and at rest; 2 bad parameters; 3 stopped at a time or feed limit

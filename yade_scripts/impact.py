@@ -1,9 +1,10 @@
 """Two-body impact benchmark scene: a sphere against a sphere, a wall, a facet or the tube.
 
-Run inside YADE: ``yade -n -x yade_scripts/impact.py CASE.json OUT.json``. CASE.json holds
-contact parameters (fouling.schema.CONTACT_PARAMS names; missing ones take their defaults);
-OUT.json receives the resolved parameters, the contact physics YADE built (kno, kso, radii)
-and the time series of the impact, one row per step.
+Run in YADE's Python: ``python -m fouling.yadelaunch yade_scripts/impact.py CASE.json OUT.json``
+(or ``yade -n -x``, which also opens YADE's servers). CASE.json holds contact parameters
+(fouling.schema.CONTACT_PARAMS names; missing ones take their defaults); OUT.json receives
+the resolved parameters, the contact physics YADE built (kno, kso, radii) and the time series of
+the impact, one row per step.
 
 Geometry: body 1 is a sphere moving towards -z with normal speed ``speed cos(angle)`` and
 tangential speed ``speed sin(angle)`` along +x, spinning about y; body 2 (second sphere centred
@@ -197,7 +198,7 @@ def run(contact):
 
 def main(argv):
     if len(argv) != 3:
-        sys.stderr.write("usage: yade -n -x impact.py CASE.json OUT.json\n")
+        sys.stderr.write("usage: impact.py CASE.json OUT.json\n")
         return 2
     with open(argv[1]) as f:
         try:

@@ -1,8 +1,8 @@
 """Rolling and twisting resistance benchmark: one adhesive sphere on the plate.
 
-Run inside YADE:
-``yade -n -x yade_scripts/resistance.py roll|twist OUT.json [--checks N] [--after N]
-[NAME=VALUE ...]``
+Run in YADE's Python (``yade -n -x`` runs it too, and opens YADE's servers):
+``python -m fouling.yadelaunch yade_scripts/resistance.py roll|twist OUT.json [--checks N]
+[--after N] [NAME=VALUE ...]``
 (deposit parameter names, fouling/schema.py). The sphere (diameter d_min) sits on the deposit
 plate at its equilibrium overlap under gravity and adhesion, then either rolls along +x at
 ``inlet_speed`` (``roll``) or spins about the plate normal at ``inlet_speed / r`` (``twist``).
