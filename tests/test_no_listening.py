@@ -82,13 +82,12 @@ def test_the_contact_and_validation_runs_listen_on_nothing(tmp_path):
 
 @pytest.mark.parametrize("threads", [1, 2])
 def test_the_launcher_sets_the_number_of_yade_threads(tmp_path, threads):
-    # without OMP_NUM_THREADS YADE would take one thread per core, as OpenMP does
+    # without OMP_NUM_THREADS YADE would take one thread per core, as OpenMP does; run as the
+    # docs show it, python -m fouling.yadelaunch -j N SCRIPT ARGS
     script, out = tmp_path / "self_check.py", tmp_path / "out.json"
     script.write_text(SELF_CHECK % TESTS)
-    done = yadelaunch.run(script, [out], threads=threads, capture_output=True, text=True,
-                          timeout=120)
-    assert done.returncode == 0, done.stderr[-2000:]
-    assert json.loads(out.read_text())["threads"] == threads
+    assert yadelaunch.main(["-j", str(threads), str(script), str(out)]) == 0
+    assert json.loads(out.read_text()) == {"listening": 0, "threads": threads}
 
 
 @pytest.mark.parametrize("scene", ["tube", "plate"])
