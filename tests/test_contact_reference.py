@@ -9,15 +9,65 @@ from scipy.integrate import quad
 from fouling import schema
 from validation import contact_suite, hertz, integrator
 
-# The integrator runs at rtol 1e-11 with events at every switch; against the closed-form Hertz
-# impact it is exact to what that tolerance, the dense-output interpolation and the bounded
-# search for the maxima leave: a few 1e-10 measured, so 1e-8 is a wide but still sharp bound.
-EXACT = 1e-8
+# The integrator's error control (validation/integrator.py): DOP853 keeps each step's local error
+# within RTOL of each component's scale (integrate's atol: the Hertz overlap and force, the impact
+# speed |vn| + |vt|; its rtol: the value). A contact takes 27-45 steps (max_step caps one at
+# tc / 20) and half an oscillation does not amplify their errors, so the global error is at most
+# about 50 RTOL of those scales; reading event times and maxima from the dense output adds its
+# own RTOL-sized error: 100 RTOL in all, relative to the normal quantities for a normal impact,
+# times (|vn| + |vt|) / |vn| for an oblique one (``integration_bound``). The force, kn d^1.5,
+# carries 1.5 times the overlap's relative error. Measured: up to 35 RTOL on normal impacts,
+# 8 RTOL times that speed ratio on oblique ones, in proportion to RTOL from 1e-10 to 1e-12.
+INTEGRATION = 100.0 * integrator.RTOL
+# The relative error of float round-off over a contact's steps, for what the integrator keeps
+# exactly (linear invariants): ~1e-16 per step, a few hundred steps at most.
+ROUND_OFF = 1e-12
+# 2 int_0^1 dx / sqrt(1 - x^(5/2)): t_c v / d_max of the Hertz impact (Johnson, Contact
+# Mechanics, 1985, section 11.4: 2.94), by quadrature here, independent of validation/hertz.py.
+CONTACT_TIME_FACTOR = 2.0 * quad(lambda x: 1.0 / math.sqrt(1.0 - x ** 2.5), 0.0, 1.0)[0]
+
+
+def integration_bound(y0):
+    """Relative error bound of the integrator's normal quantities for an impact from ``y0``."""
+    vn, vt = abs(y0[3] - y0[8]), abs(y0[2] - y0[7])
+    return INTEGRATION * (vn + vt) / vn
+
+
+def johnson_hertz(contact, normal_speed):
+    """The elastic Hertz impact of a contact case in closed form (Johnson 1985, section 11.4),
+    with its own constants and effective properties, so that an error in validation/hertz.py
+    or in the integrator's constants shows.
+
+    d_max = (15 m* v^2 / (16 E* sqrt(R*)))^(2/5), F_max = 4/3 E* sqrt(R*) d_max^(3/2),
+    t_c = CONTACT_TIME_FACTOR d_max / v, restitution 1. The wall and facet are half-spaces, the
+    tube (its axis normal to the incidence plane) a fixed circle of radius ``radius2``.
+
+    Returns
+    -------
+    dict
+        ``contact_time`` (s), ``max_overlap`` (m), ``max_force`` (N), ``restitution``.
+    """
+    r1, r2 = contact["radius"], contact["radius2"]
+    m1 = 4.0 / 3.0 * math.pi * r1 ** 3 * contact["density"]
+    if contact["case"] == "sphere-sphere":
+        young2, poisson2 = contact["young"], contact["poisson"]
+        m_star = 1.0 / (1.0 / m1 + 1.0 / (4.0 / 3.0 * math.pi * r2 ** 3 * contact["density"]))
+    else:
+        young2, poisson2 = contact["wall_young"], contact["wall_poisson"]
+        m_star = m1
+    r_star = 1.0 / (1.0 / r1 + 1.0 / r2) if contact["case"] in ("sphere-sphere",
+                                                               "sphere-tube") else r1
+    e_star = 1.0 / ((1.0 - contact["poisson"] ** 2) / contact["young"]
+                    + (1.0 - poisson2 ** 2) / young2)
+    max_overlap = (15.0 * m_star * normal_speed ** 2 / (16.0 * e_star * math.sqrt(r_star))) ** 0.4
+    return {"contact_time": CONTACT_TIME_FACTOR * max_overlap / normal_speed,
+            "max_overlap": max_overlap,
+            "max_force": 4.0 / 3.0 * e_star * math.sqrt(r_star) * max_overlap ** 1.5,
+            "restitution": 1.0}
 
 
 def test_contact_time_factor_is_the_hertz_integral():
-    integral, _ = quad(lambda x: 1.0 / math.sqrt(1.0 - x ** 2.5), 0.0, 1.0)
-    assert hertz.CONTACT_TIME_FACTOR == pytest.approx(2.0 * integral, rel=1e-12)
+    assert hertz.CONTACT_TIME_FACTOR == pytest.approx(CONTACT_TIME_FACTOR, rel=1e-12)  # quad's
     assert hertz.CONTACT_TIME_FACTOR == pytest.approx(2.9432, abs=1e-4)
 
 
@@ -26,7 +76,8 @@ def test_sphere_against_plane_is_the_infinite_sphere_limit():
                          hertz.effective(2e-9, math.inf))
     big = hertz.impact(3.0, 5e10, hertz.effective(1e-5, 1e7), hertz.effective(2e-9, 1e9))
     for name in ("max_overlap", "max_force", "contact_time"):
-        assert big[name] == pytest.approx(plane[name], rel=1e-11)
+        # R* and m* differ by 1e-12 relative: the results by less (powers 1/5, 2/5)
+        assert big[name] == pytest.approx(plane[name], rel=1e-11, abs=0.0)
 
 
 @pytest.mark.parametrize("values", [
@@ -43,9 +94,11 @@ def test_integrator_matches_hertz_for_elastic_normal_impacts(values):
     contact = schema.resolve_contact(values)
     model, y0 = integrator.from_case(contact, beta=0.0)
     got = integrator.integrate(model, y0)
-    ref = hertz.impact(contact["speed"], model.e_star, model.r_star, model.m_star)
-    for name in ("contact_time", "max_overlap", "max_force", "restitution"):
-        assert got[name] == pytest.approx(ref[name], rel=EXACT), name
+    ref = johnson_hertz(contact, contact["speed"])
+    bound = integration_bound(y0)
+    for name, factor in (("contact_time", 1.0), ("max_overlap", 1.0), ("max_force", 1.5),
+                         ("restitution", 1.0)):
+        assert got[name] == pytest.approx(ref[name], rel=factor * bound, abs=0.0), name
 
 
 @pytest.mark.parametrize("angle_deg", [20.0, 50.0, 80.0])
@@ -56,33 +109,42 @@ def test_frictionless_oblique_impact_keeps_tangential_velocity_and_spin(angle_de
     assert got["vt1"] == y0[2]
     assert got["spin1"] == 0.0
     vn = contact["speed"] * math.cos(math.radians(angle_deg))
-    ref = hertz.impact(vn, model.e_star, model.r_star, model.m_star)
-    assert got["contact_time"] == pytest.approx(ref["contact_time"], rel=EXACT)
+    ref = johnson_hertz(contact, vn)
+    assert got["contact_time"] == pytest.approx(ref["contact_time"], rel=integration_bound(y0),
+                                                abs=0.0)
 
 
 @pytest.mark.parametrize("angle_deg", [5.0, 30.0, 60.0, 85.0])
 def test_elastic_oblique_impact_conserves_energy_and_angular_momentum(angle_deg):
-    # No dashpot: the energy a Mindlin spring stores is given back only if the contact ends
-    # sticking; sliding dissipates. Angular momentum about the contact point on the plane is
-    # conserved exactly (the contact force passes through it) for the model's lever arm R.
+    # No dashpot: the normal motion on a plane is the elastic Hertz one, whatever the friction.
+    # Angular momentum about the contact point on the plane, L_y = m R vx + I w (the centre
+    # is R above it: (R z) x (m vx x) = +m R vx y), is conserved (the contact force passes
+    # through that point) for the model's lever arm R: m R vx' = R Ft, I w' = -R Ft. It is
+    # linear in the state, and Runge-Kutta steps and their dense output keep linear invariants
+    # exactly: only round-off remains. (m R vx - I w changes by 6-78 % through these.)
     contact = schema.resolve_contact({"angle_deg": angle_deg})
     model, y0 = integrator.from_case(contact, beta=0.0)
     got = integrator.integrate(model, y0)
-    assert got["restitution"] == pytest.approx(1.0, rel=EXACT)
+    assert got["restitution"] == pytest.approx(1.0, rel=integration_bound(y0), abs=0.0)
     m, r, i = model.m1, model.r1, model.i1
-    before = m * r * y0[2] - i * y0[4]
-    after = m * r * got["vt1"] - i * got["spin1"]
-    assert after == pytest.approx(before, rel=EXACT)
+    before = m * r * y0[2] + i * y0[4]
+    after = m * r * got["vt1"] + i * got["spin1"]
+    assert after == pytest.approx(before, rel=ROUND_OFF, abs=0.0)
 
 
 def test_gross_sliding_gives_coulomb_impulse():
-    # At 80 deg the contact slides throughout: the tangential impulse is mu times the normal one.
+    # At 80 deg the contact slides throughout: the tangential impulse is mu times the normal one
+    # (a linear invariant of the sliding equations, exact to round-off), and the normal impulse
+    # the elastic 2 m vn (to the integration error).
     contact = schema.resolve_contact({"angle_deg": 80.0, "friction": 0.3})
     model, y0 = integrator.from_case(contact, beta=0.0)
     got = integrator.integrate(model, y0)
     assert got["switches"] == []
-    normal_impulse = model.m1 * 2.0 * -y0[3]
-    assert model.m1 * (y0[2] - got["vt1"]) == pytest.approx(0.3 * normal_impulse, rel=EXACT)
+    normal_impulse = model.m1 * (got["restitution"] + 1.0) * -y0[3]
+    assert model.m1 * (y0[2] - got["vt1"]) == pytest.approx(0.3 * normal_impulse, rel=ROUND_OFF,
+                                                            abs=0.0)
+    assert normal_impulse == pytest.approx(model.m1 * 2.0 * -y0[3],
+                                           rel=integration_bound(y0), abs=0.0)
 
 
 @pytest.mark.parametrize("restitution", [0.95, 0.7, 0.5, 0.2, 0.05])
@@ -101,7 +163,10 @@ def test_restitution_of_the_model_does_not_depend_on_speed_or_size(speed, beta_f
     beta = beta_for_04
     contact = schema.resolve_contact({"speed": speed, "radius": 80e-6, "beta": beta})
     model, y0 = integrator.from_case(contact, beta=beta)
-    assert integrator.integrate(model, y0)["restitution"] == pytest.approx(0.4, abs=1e-9)
+    # beta was solved from the dimensionless impact, integrated to its own error (INTEGRATION),
+    # and this impact adds its own
+    assert integrator.integrate(model, y0)["restitution"] == pytest.approx(
+        0.4, rel=0.0, abs=2.0 * INTEGRATION)
 
 
 @pytest.mark.parametrize("bad", [1.5, 0.0, -0.2])

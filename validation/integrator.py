@@ -107,11 +107,12 @@ class Contact:
                     else self.kn * d ** 1.5 - 2.0 * self.adhesion)
         return max(0.0, force) - self.adhesion
 
-    def forces(self, y, mode, sign):
-        """(Fn, Ft) on body 1 in N."""
+    def forces(self, y, mode, sign, clip=True):
+        """(Fn, Ft) on body 1 in N; ``clip=False`` leaves the normal force unclipped (see
+        ``rhs``)."""
         d, d_rate, *_ = self.kinematics(y)
         fn = self.normal_force_raw(d, d_rate)
-        if not self.adhesion:
+        if clip and not self.adhesion:
             fn = max(0.0, fn)
         if mode == _STICK:
             return fn, y[10]
@@ -122,9 +123,13 @@ class Contact:
         return 0.0, 0.0
 
     def rhs(self, mode, sign):
+        # The normal force unclipped: a piece ends where it crosses zero (the clip event), so
+        # clipping would act only in the solver's step that overshoots that event, whose dense
+        # output the event's state is taken from; that step must see the smooth force, not the
+        # kink (clipped, it cost up to 4e-9 of the restitution at rtol 1e-11).
         def f(_, y):
             d, _, n, t, v, vs, _ = self.kinematics(y)
-            fn, ft = self.forces(y, mode, sign)
+            fn, ft = self.forces(y, mode, sign, clip=False)
             force = fn * n + ft * t
             lever1, lever2 = self.levers(d)
             dy = np.zeros(11)
