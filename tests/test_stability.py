@@ -24,12 +24,37 @@ def deposit_params(record):
     return schema.resolve(values)
 
 
-FAILED = [r for r in MAP["records"] if r["class"] != "stable" and r["contact"]["case"] ==
-          "sphere-wall" and r["contact"].get("angle_deg", 0) == 0]
+def normal_wall_records(keep):
+    """The map's records of normal sphere-wall impacts whose class passes ``keep``."""
+    return [r for r in MAP["records"] if keep(r["class"]) and r["contact"]["case"] ==
+            "sphere-wall" and r["contact"].get("angle_deg", 0) == 0]
+
+
+FAILED = normal_wall_records(lambda c: c != "stable")
+
+
+def assert_accepted(params):
+    """Both rules pass, and the time-step rule decides here: dt_fraction just past its limit
+    is refused (when that limit is below the schema's cap of 1)."""
+    assert stability.worst_overlap_ratio(params) <= stability.OVERLAP_LIMIT
+    limit = stability.max_dt_fraction(params)
+    assert params["dt_fraction"] <= limit
+    assert stability.check_stability(params) is None
+    if limit < 1.0:
+        with pytest.raises(schema.ParamError, match="dt_fraction"):
+            stability.check_stability(dict(params, dt_fraction=1.01 * limit))
 
 
 def test_defaults_are_accepted():
-    stability.check_stability(schema.resolve({}))
+    params = schema.resolve({})
+    assert_accepted(params)
+    # and the map measured them: a stable sphere-wall impact at least as hard on every axis
+    # (speed, softness, step, damping)
+    stable = map(deposit_params, normal_wall_records(lambda c: c == "stable"))
+    assert any(p["inlet_speed"] >= params["inlet_speed"]
+               and p["stiffness_scale"] <= params["stiffness_scale"]
+               and p["dt_fraction"] >= params["dt_fraction"]
+               and stability.damping_beta(p) >= stability.damping_beta(params) for p in stable)
 
 
 @pytest.mark.parametrize("values", [
@@ -39,7 +64,7 @@ def test_defaults_are_accepted():
     {"stiffness_scale": 0.01, "inlet_speed": 15.0},
     {"stiffness_scale": 0.01, "inlet_speed": 10.0, "restitution": 0.8}])
 def test_settings_inside_the_map_are_accepted(values):
-    stability.check_stability(schema.resolve(values))
+    assert_accepted(schema.resolve(values))
 
 
 def test_the_map_has_failures_to_refuse():
@@ -87,7 +112,8 @@ def test_elastic_overlap_is_hertz(speed, e_star, density, mass_factor, radius_fa
                                                 radius_factor)
     m_star = mass_factor * 4.0 / 3.0 * math.pi * r ** 3 * density
     work = 8.0 / 15.0 * e_star * math.sqrt(radius_factor * r) * delta ** 2.5
-    assert work == pytest.approx(0.5 * m_star * speed ** 2, rel=1e-12)  # float round-off only
+    # float round-off only (the work is ~1e-10 J: abs=0)
+    assert work == pytest.approx(0.5 * m_star * speed ** 2, rel=1e-12, abs=0.0)
 
 
 @pytest.mark.parametrize("beta", [0.0, 1.0, 5.0, 10.0])
