@@ -131,7 +131,7 @@ def test_section_region_of_a_tube_uses_wedges_a_pixel_wide_at_the_outer_edge():
     radii = np.full(len(centres), 0.02)
     sec = section_region(centres, radii, target, "x", 0.5, (-1.3, 1.3, -1.3, 1.3), 0.005)
     outer = max(np.hypot(centres[:, 1], centres[:, 2]) + 0.02) - 0.2
-    assert sec["bin_m"] == pytest.approx(0.005 * 0.2 / (0.2 + outer), rel=1e-12)
+    assert sec["bin_m"] == pytest.approx(0.005 * 0.2 / (0.2 + outer), rel=1e-12, abs=0.0)
 
 
 @pytest.mark.parametrize("kind, exact", [

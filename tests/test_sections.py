@@ -105,8 +105,10 @@ def test_lattice_section_area_fraction(kind, z_over_a):
 
 
 def test_default_pixel_is_a_tenth_of_the_smallest_radius_capped_at_4096():
-    assert default_px((0.0, 1e-3, 0.0, 2e-3), 2e-5) == pytest.approx(2e-6)
-    assert default_px((0.0, 1e-2, 0.0, 2e-3), 2e-5) == pytest.approx(1e-2 / 4096)
+    # one division each: round-off (abs=0: the pixel is ~1e-6 m)
+    assert default_px((0.0, 1e-3, 0.0, 2e-3), 2e-5) == pytest.approx(2e-6, rel=1e-15, abs=0.0)
+    assert default_px((0.0, 1e-2, 0.0, 2e-3), 2e-5) == pytest.approx(1e-2 / 4096, rel=1e-15,
+                                                                     abs=0.0)
 
 
 @pytest.mark.parametrize("text, expected", [("x=2.5e-4", ("x", 2.5e-4)), ("Z = -1", ("z", -1.0))])

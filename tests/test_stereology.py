@@ -81,9 +81,9 @@ def test_stripes_give_exact_chords_and_intercepts(width, gap):
     region = np.ones_like(solid)
     out = intercept_stereology(solid, region, px)
     rows = out["per_direction"]["rows"]
-    assert rows["mean_solid_chord_m"] == pytest.approx(width * px, rel=1e-15)
+    assert rows["mean_solid_chord_m"] == pytest.approx(width * px, rel=1e-15, abs=0.0)
     # Pore runs at both image edges are cut by the edge; only the 5 between stripes count.
-    assert rows["mean_pore_chord_m"] == pytest.approx(gap * px, rel=1e-15)
+    assert rows["mean_pore_chord_m"] == pytest.approx(gap * px, rel=1e-15, abs=0.0)
     crossings = 10 * 2 * n_periods
     assert rows["intercepts_per_m"] == pytest.approx(crossings / (solid.size * px), rel=1e-15)
     columns = out["per_direction"]["columns"]

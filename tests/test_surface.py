@@ -28,7 +28,7 @@ def test_plate_coordinates_are_height_and_position_along_y():
 def test_tube_coordinates_are_arc_length_from_the_top_and_radial_distance(y, z, s_over_r):
     s, d = wall_coordinates(check_target(TUBE), "x", 2e-4, y, z)
     assert s == pytest.approx(s_over_r * 1e-3, abs=1e-15)
-    assert d == pytest.approx(0.5e-3, rel=1e-12)
+    assert d == pytest.approx(0.5e-3, rel=1e-12, abs=0.0)
 
 
 @pytest.mark.parametrize("change, words", [
@@ -83,7 +83,7 @@ def test_plate_profile_is_the_top_of_the_disks_and_the_bare_plate_between():
     radii = np.array([5e-5, 3e-5])
     step = 1e-6
     s, h = envelope_profile(centres, radii, target, "x", 0.0, step, (-1e-4, 2e-4))
-    assert len(s) == 300 and s[0] == pytest.approx(-1e-4 + 0.5 * step, rel=1e-12)
+    assert len(s) == 300 and s[0] == pytest.approx(-1e-4 + 0.5 * step, rel=1e-12, abs=0.0)
     np.testing.assert_allclose(np.diff(s), step, rtol=1e-9)
     top = np.zeros(s.shape)
     for (y, z), r in zip(centres, radii):
@@ -135,7 +135,7 @@ def test_tube_profile_over_a_sector_samples_only_the_sector():
     centres, radii = _tube_disks(0.2)
     sector = deposit_sector(target, "x", np.column_stack([np.zeros(2), centres]), radii)
     s, h = envelope_profile(centres, radii, target, "x", 0.0, 1e-6, sector)
-    assert s[0] == pytest.approx(sector[0] + 0.5e-6, rel=1e-12) and s[-1] < sector[1]
+    assert s[0] == pytest.approx(sector[0] + 0.5e-6, rel=1e-12, abs=0.0) and s[-1] < sector[1]
     expected = np.array([max(_ray_exit(t, c, rr, 1e-3) for c, rr in zip(centres, radii))
                          for t in s / 1e-3])
     np.testing.assert_allclose(h, expected, rtol=1e-9, atol=1e-18)
@@ -149,8 +149,8 @@ def test_deposit_sector_is_the_arc_the_spheres_shade():
     centres = np.column_stack([np.full(3, 5e-4), rho * np.sin(theta), rho * np.cos(theta)])
     lo, hi = deposit_sector(target, "x", centres, radii)
     half = np.arcsin(radii / rho)
-    assert lo == pytest.approx(1e-3 * (-0.2 - half[1]), rel=1e-12)
-    assert hi == pytest.approx(1e-3 * (0.3 + half[0]), rel=1e-12)
+    assert lo == pytest.approx(1e-3 * (-0.2 - half[1]), rel=1e-12, abs=0.0)
+    assert hi == pytest.approx(1e-3 * (0.3 + half[0]), rel=1e-12, abs=0.0)
 
 
 @pytest.mark.parametrize("theta", [

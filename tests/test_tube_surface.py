@@ -115,7 +115,7 @@ def test_every_particle_on_the_cylinder_has_one_contact_of_its_true_overlap(outc
     # the geometry is exact: the overlap is the one the spheres were placed with (to rounding
     # of positions ~1e-3 m at 1e-16 relative)
     for depth in cyl["depths_m"]:
-        assert depth == pytest.approx(cyl["depth_m"], rel=1e-6)
+        assert depth == pytest.approx(cyl["depth_m"], rel=1e-6, abs=0.0)
     r, big_r = cyl["radius_m"], cyl["tube_radius_m"]
     expected = hertz.normal_stiffness(effective_modulus(), r * big_r / (r + big_r))
     for kno in cyl["kno"]:
@@ -148,8 +148,8 @@ def test_an_impact_on_the_cylinder_is_hertz_with_the_tube_radius(outcome):
     flat = hertz.impact(IMPACT_SPEED, e_star, r, imp["mass_kg"])
     # ~1500 steps in contact: steps count the time to +-1 step (7e-4); the peak overlap is
     # sampled within a step of the top, where it changes by ~(dt/t_c)^2 (measured 8e-7)
-    assert imp["contact_time_s"] == pytest.approx(cylinder["contact_time"], rel=1.5e-3)
-    assert imp["max_overlap_m"] == pytest.approx(cylinder["max_overlap"], rel=1e-5)
+    assert imp["contact_time_s"] == pytest.approx(cylinder["contact_time"], rel=1.5e-3, abs=0.0)
+    assert imp["max_overlap_m"] == pytest.approx(cylinder["max_overlap"], rel=1e-5, abs=0.0)
     # the flat R* = r is 3.7 % away in time at r/R = 0.2: the test tells the two apart
     assert abs(flat["contact_time"] / cylinder["contact_time"] - 1.0) > 0.03
     # elastic: the leapfrog returns the energy (measured 3e-9)
