@@ -287,6 +287,12 @@ def integrate(model, y0, rtol=RTOL):
         ``series``: dict of arrays ``t`` (s), ``overlap`` (m), ``fn``, ``ft`` (N) of shape
         (samples,).
     """
+    return _summary(model, y0, *_pieces(model, y0, rtol))
+
+
+def _pieces(model, y0, rtol):
+    """The impact's smooth pieces: (final state, end time s, [(solution, mode, sign)],
+    switches, captured)."""
     hz = hertz.impact(-y0[3] + y0[8], model.e_star, model.r_star, model.m_star)
     scale = np.array([hz["max_overlap"]] * 2 + [abs(y0[3] - y0[8]) + abs(y0[2] - y0[7])] * 2
                      + [1.0 / model.r1] + [hz["max_overlap"]] * 2
@@ -306,8 +312,7 @@ def integrate(model, y0, rtol=RTOL):
                         max_step=max_step)
         if model.adhesion and sol.status == 1 and len(sol.t_events[1]):
             pieces.append((sol, mode, sign))
-            return _summary(model, y0, sol.y_events[1][0], sol.t_events[1][0], pieces, switches,
-                            captured=True)
+            return sol.y_events[1][0], sol.t_events[1][0], pieces, switches, True
         if sol.status != 1:
             raise RuntimeError("contact did not end within %g s (solver: %s)" % (span, sol.message))
         pieces.append((sol, mode, sign))
@@ -326,10 +331,15 @@ def integrate(model, y0, rtol=RTOL):
         switches.append((t0, mode))
         if len(switches) > MAX_SWITCHES:
             raise RuntimeError("more than %d stick/slide switches: chattering" % MAX_SWITCHES)
-    return _summary(model, y0, y, t0, pieces, switches)
+    return y, t0, pieces, switches, False
 
 
-def _summary(model, y0, y_end, t_end, pieces, switches, captured=False):
+def _restitution(y0, y_end, captured):
+    """Normal restitution: relative velocity along z after over before (0 when captured)."""
+    return 0.0 if captured else -(y_end[3] - y_end[8]) / (y0[3] - y0[8])
+
+
+def _summary(model, y0, y_end, t_end, pieces, switches, captured):
     def evaluate(t):
         for sol, mode, sign in pieces:
             if t <= sol.t[-1]:
@@ -351,7 +361,7 @@ def _summary(model, y0, y_end, t_end, pieces, switches, captured=False):
                                    options={"xatol": 1e-9 * t_end}).fun
     return {"contact_time": math.inf if captured else t_end, "max_overlap": max_overlap,
             "max_force": max_force, "captured": captured,
-            "restitution": 0.0 if captured else -(y_end[3] - y_end[8]) / (y0[3] - y0[8]),
+            "restitution": _restitution(y0, y_end, captured),
             "vt1": y_end[2], "vt2": y_end[7], "spin1": y_end[4], "spin2": y_end[9],
             "switches": switches,
             "series": {"t": times, "overlap": values[:, 0], "fn": values[:, 1],
@@ -367,7 +377,8 @@ def dimensionless_restitution(beta, rtol=RTOL):
     unit = Contact(1.0, 1.0, math.inf, math.inf, 0.75, 0.0, beta, 0.0)
     y0 = np.zeros(11)
     y0[1], y0[3] = 1.0, -1.0
-    return integrate(unit, y0, rtol)["restitution"]
+    y_end, _, _, _, captured = _pieces(unit, y0, rtol)  # no time series: only the rebound
+    return _restitution(y0, y_end, captured)
 
 
 @functools.lru_cache(maxsize=256)  # a pure function of its arguments; the suite asks repeatedly
