@@ -1,6 +1,9 @@
 """YADE impacts (yade_scripts/impact.py) against Hertz theory and the model's integrator.
 
-Each impact is a YADE subprocess of about a hundred steps (about a second).
+Every impact case of this module runs in one YADE process (``yade_runs``): starting YADE takes
+about a second of CPU, an impact of a few hundred steps a fraction of that. The batch resets the
+scene between cases and runs impact.py itself, unmodified, on each (its results equal those
+of separate processes bit for bit, measured).
 """
 
 import json
@@ -16,8 +19,60 @@ from validation import contact_suite, hertz, integrator
 
 pytestmark = pytest.mark.skipif(shutil.which("yade") is None, reason="yade not installed")
 
+# A hang guard for the whole batch (about 30 impacts, each a second at most).
+BATCH_TIMEOUT_S = 600.0
 
-@pytest.mark.parametrize("values", [
+
+def launch_yade(args, cwd=None, timeout=contact_suite.YADE_TIMEOUT_S):
+    """This module's one way to start YADE: ``yade -n -x ARGS`` (a script and its arguments);
+    returns the CompletedProcess (text output captured)."""
+    return subprocess.run([shutil.which("yade"), "-n", "-x"] + [str(a) for a in args],
+                          capture_output=True, text=True, timeout=timeout, cwd=cwd)
+
+
+# Runs impact.py on each case file in one YADE process, O.reset() before each (a fresh scene:
+# bodies, materials, engines, interactions, time); writes each case's exit code.
+BATCH_SCRIPT = """
+import json, runpy, sys
+from yade import O
+impact, cases = sys.argv[1], sys.argv[2:]
+codes = []
+for case in cases:
+    O.reset()
+    sys.argv = [impact, case, case + ".out"]
+    try:
+        runpy.run_path(impact)  # not as __main__: YADE binds engine labels in __main__
+        codes.append(0)
+    except SystemExit as exc:
+        codes.append(exc.code)
+with open("codes.json", "w") as f:
+    json.dump(codes, f)
+"""
+
+
+def case_key(values):
+    """The resolved contact case of ``values`` and a key naming it."""
+    contact = schema.resolve_contact(values)
+    return contact, json.dumps(contact, sort_keys=True)
+
+
+def run_impacts(contacts, tmp):
+    """impact.py's result (dict) for each resolved contact case, in one YADE process run in
+    directory ``tmp``; a case whose impact failed gets its exit code (int) instead."""
+    cases = []
+    for k, contact in enumerate(contacts):
+        cases.append(tmp / ("case%d.json" % k))
+        cases[-1].write_text(json.dumps(contact))
+    (tmp / "batch.py").write_text(BATCH_SCRIPT)
+    done = launch_yade([tmp / "batch.py", contact_suite.IMPACT_SCRIPT] + cases, cwd=tmp,
+                       timeout=BATCH_TIMEOUT_S)
+    assert done.returncode == 0, done.stderr[-2000:]
+    codes = json.loads((tmp / "codes.json").read_text())
+    return [json.loads((tmp / (c.name + ".out")).read_text()) if code == 0 else code
+            for c, code in zip(cases, codes)]
+
+
+ELASTIC_NORMAL = [
     {"case": "sphere-wall"},
     {"case": "sphere-facet"},
     {"case": "sphere-sphere"},
@@ -26,9 +81,64 @@ pytestmark = pytest.mark.skipif(shutil.which("yade") is None, reason="yade not i
      "density": 1800.0, "wall_young": 1e13},
     {"case": "sphere-tube"},
     {"case": "sphere-tube", "radius": 100e-6, "radius2": 0.5e-3, "speed": 2.0},
-])
-def test_elastic_normal_impact_is_hertz_within_half_percent(values):
-    record = contact_suite.run_case(values)
+]
+WALLS = [{"case": "sphere-wall"}, {"case": "sphere-facet"}]
+RESTITUTIONS = [0.05, 0.1, 0.3, 0.9]
+OBLIQUE = [
+    {"case": "sphere-wall", "angle_deg": 30.0},
+    {"case": "sphere-facet", "angle_deg": 60.0, "restitution": 0.5},
+    {"case": "sphere-wall", "angle_deg": 80.0, "friction": 0.2},
+    {"case": "sphere-wall", "speed": 5.0, "spin": 4e5},
+    {"case": "sphere-sphere", "angle_deg": 45.0},
+]
+LEVER = [
+    {"case": "sphere-wall", "angle_deg": 30.0},
+    {"case": "sphere-facet", "angle_deg": 30.0},
+    {"case": "sphere-wall", "angle_deg": 60.0, "dt_fraction": 0.05},
+]
+REPLICA = [
+    dict(contact_suite.oblique_at_normal_speed(5.0, 0.5), case="sphere-wall"),  # stick
+    {"case": "sphere-wall", "speed": 5.0, "spin": 2e5},
+    {"case": "sphere-facet", "angle_deg": 60.0, "restitution": 0.5},
+    {"case": "sphere-sphere", "angle_deg": 80.0, "restitution": 0.5},
+    {"case": "sphere-sphere", "radius": 100e-6, "radius2": 10e-6, "angle_deg": 40.0},
+    {"case": "sphere-tube", "angle_deg": 40.0, "restitution": 0.5},
+]
+TWO_SPHERES = [
+    {"case": "sphere-sphere", "angle_deg": 80.0, "friction": 0.0},
+    {"case": "sphere-sphere", "angle_deg": 80.0, "restitution": 0.5},
+]
+ADHESION = {"restitution": 0.1, "surface_energy": 1.0, "speed": 2.0, "dt_fraction": 0.05}
+ALL_CASES = (ELASTIC_NORMAL + WALLS + [{"case": "sphere-wall", "restitution": e}
+                                       for e in RESTITUTIONS]
+             + [contact_suite.deposit_design_case(schema.resolve({}))] + OBLIQUE + LEVER
+             + REPLICA + TWO_SPHERES + [ADHESION])
+
+
+@pytest.fixture(scope="module")
+def yade_runs(tmp_path_factory):
+    """impact.py's result for every case of this module, by ``case_key``: one YADE process."""
+    contacts = dict(case_key(values)[::-1] for values in ALL_CASES)
+    results = run_impacts(list(contacts.values()), tmp_path_factory.mktemp("impacts"))
+    return dict(zip(contacts, results))
+
+
+def yade_result(yade_runs, values):
+    """(resolved contact, impact.py's result) of a case of ``ALL_CASES``."""
+    contact, key = case_key(values)
+    result = yade_runs[key]
+    assert not isinstance(result, int), "impact.py exited %d on %s" % (result, key)
+    return contact, result
+
+
+def yade_record(yade_runs, values):
+    """contact_suite.evaluate's record of a case of ``ALL_CASES`` (as run_case gives it)."""
+    return contact_suite.evaluate(*yade_result(yade_runs, values))
+
+
+@pytest.mark.parametrize("values", ELASTIC_NORMAL)
+def test_elastic_normal_impact_is_hertz_within_half_percent(yade_runs, values):
+    record = yade_record(yade_runs, values)
     assert record["hertz"] is not None
     for name in ("contact_time", "max_overlap", "max_force", "restitution"):
         row = record["table"][name]
@@ -36,12 +146,12 @@ def test_elastic_normal_impact_is_hertz_within_half_percent(values):
         assert abs(row["rel_error"]) <= contact_suite.TARGET_ELASTIC, (name, row)
 
 
-@pytest.mark.parametrize("case", ["sphere-wall", "sphere-facet"])
-def test_walls_and_facets_are_infinite_bodies_with_mindlin_shear_modulus(case):
+@pytest.mark.parametrize("values", WALLS)
+def test_walls_and_facets_are_infinite_bodies_with_mindlin_shear_modulus(yade_runs, values):
     # hertzian=True makes R* the sphere's radius (YADE's default halves it for walls); kso is
     # Mindlin's 8 G* sqrt(R*) with G* = [(2-nu1)/G1 + (2-nu2)/G2]^-1, not an averaged G.
-    contact = schema.resolve_contact({"case": case})
-    phys = contact_suite.run_yade(contact)["phys"]
+    contact, result = yade_result(yade_runs, values)
+    phys = result["phys"]
     args = (contact["young"], contact["poisson"], contact["wall_young"], contact["wall_poisson"])
     r = contact["radius"]
     # YADE's wall and facet use a reference radius 1e8 R: R* = R / (1 + 1e-8)
@@ -51,9 +161,10 @@ def test_walls_and_facets_are_infinite_bodies_with_mindlin_shear_modulus(case):
                                         rel=1e-7)
 
 
-@pytest.mark.parametrize("restitution", [0.05, 0.1, 0.3, 0.9])
-def test_restitution_matches_the_model_within_one_percent_at_the_default_step(restitution):
-    record = contact_suite.run_case({"case": "sphere-wall", "restitution": restitution})
+@pytest.mark.parametrize("restitution", RESTITUTIONS)
+def test_restitution_matches_the_model_within_one_percent_at_the_default_step(yade_runs,
+                                                                              restitution):
+    record = yade_record(yade_runs, {"case": "sphere-wall", "restitution": restitution})
     assert abs(record["table"]["restitution"]["rel_error"]) <= contact_suite.TARGET_RESTITUTION
     # YADE's restitution is the leapfrog scheme's at its betan and this scene's phase: physics.py
     # solved betan for YADE's own discrete scheme, not a fit (measured 1e-11 apart)
@@ -81,11 +192,10 @@ with open(sys.argv[2], "w") as f:
 """
 
 
-def test_deposits_get_the_damping_solved_for_their_design_impact(tmp_path):
+def test_deposits_get_the_damping_solved_for_their_design_impact(yade_runs, tmp_path):
     script, out = tmp_path / "betan.py", tmp_path / "betan.json"
     script.write_text(DEPOSIT_BETAN_SCRIPT)
-    done = subprocess.run([shutil.which("yade"), "-n", "-x", str(script), contact_suite.REPO,
-                           str(out)], capture_output=True, text=True, timeout=60)
+    done = launch_yade([script, contact_suite.REPO, out])
     assert done.returncode == 0, done.stderr[-2000:]
     betan = json.loads(out.read_text())
     params = schema.resolve({})
@@ -95,34 +205,24 @@ def test_deposits_get_the_damping_solved_for_their_design_impact(tmp_path):
         assert betan[kind] == pytest.approx(
             integrator.leapfrog_betan(params["restitution"], steps[kind]), rel=1e-4), kind
     # the same impact run in YADE: its betan is the deposit's, and its restitution the model's
-    record = contact_suite.run_case(contact_suite.deposit_design_case(params))
+    record = yade_record(yade_runs, contact_suite.deposit_design_case(params))
     assert record["phys"]["betan"] == pytest.approx(betan["target"], rel=1e-9)
     assert abs(record["table"]["restitution"]["rel_error"]) <= contact_suite.TARGET_RESTITUTION
 
 
-@pytest.mark.parametrize("values", [
-    {"case": "sphere-wall", "angle_deg": 30.0},
-    {"case": "sphere-facet", "angle_deg": 60.0, "restitution": 0.5},
-    {"case": "sphere-wall", "angle_deg": 80.0, "friction": 0.2},
-    {"case": "sphere-wall", "speed": 5.0, "spin": 4e5},
-    {"case": "sphere-sphere", "angle_deg": 45.0},
-])
-def test_oblique_rebound_matches_the_model_within_two_percent(values):
-    record = contact_suite.run_case(values)
+@pytest.mark.parametrize("values", OBLIQUE)
+def test_oblique_rebound_matches_the_model_within_two_percent(yade_runs, values):
+    record = yade_record(yade_runs, values)
     for name in ("vt1", "spin1"):
         assert abs(record["table"][name]["rel_error"]) <= contact_suite.TARGET_OBLIQUE, name
 
 
-@pytest.mark.parametrize("values", [
-    {"case": "sphere-wall", "angle_deg": 30.0},
-    {"case": "sphere-facet", "angle_deg": 30.0},
-    {"case": "sphere-wall", "angle_deg": 60.0, "dt_fraction": 0.05},
-])
-def test_lever_arm_and_branch_explain_the_oblique_difference(values):
+@pytest.mark.parametrize("values", LEVER)
+def test_lever_arm_and_branch_explain_the_oblique_difference(yade_runs, values):
     # With YADE's lever arm (R - d on a wall, R - d/2 on a facet) and slip branch, the
     # integrator reproduces YADE's elastic rebound to the time-step error: measured 2e-5..9e-5
     # at 30 deg and dt_fraction 0.2, 1e-3 at 60 deg (2.5e-4 at dt_fraction 0.05).
-    record = contact_suite.run_case(values)
+    record = yade_record(yade_runs, values)
     geometry = record["model_yade_geometry"]
     for name in ("vt1", "spin1"):
         assert record["yade"][name] == pytest.approx(geometry[name], rel=1e-3), name
@@ -130,38 +230,26 @@ def test_lever_arm_and_branch_explain_the_oblique_difference(values):
     assert model_error > 2e-3  # the lever arm's difference is visible, and measured
 
 
-@pytest.mark.parametrize("values", [
-    dict(contact_suite.oblique_at_normal_speed(5.0, 0.5), case="sphere-wall"),  # stick
-    {"case": "sphere-wall", "speed": 5.0, "spin": 2e5},
-    {"case": "sphere-facet", "angle_deg": 60.0, "restitution": 0.5},
-    {"case": "sphere-sphere", "angle_deg": 80.0, "restitution": 0.5},
-    {"case": "sphere-sphere", "radius": 100e-6, "radius2": 10e-6, "angle_deg": 40.0},
-    {"case": "sphere-tube", "angle_deg": 40.0, "restitution": 0.5},
-])
-def test_replica_of_yade_stepping_reproduces_its_oblique_rebound(values):
+@pytest.mark.parametrize("values", REPLICA)
+def test_replica_of_yade_stepping_reproduces_its_oblique_rebound(yade_runs, values):
     # YADE's misses at small tangential speed are its own stepping (the shear stiffness taken
     # at the end of each increment: first order) plus its lever arm, not a builder setting:
     # the replica with the same betan, dt and phase gives YADE's rebound to 5e-9 on a wall,
     # 2e-11 on a facet, 1e-13 for two spheres; the tube steps as two spheres do (YADE meets it
     # as a sphere at the nearest axis point; the replica's sphere-sphere lever and branch:
     # measured 5e-13)
-    contact = schema.resolve_contact(values)
-    result = contact_suite.run_yade(contact)
-    record = contact_suite.evaluate(contact, result)
+    record = yade_record(yade_runs, values)
     for name in ("vt1", "spin1", "restitution"):
         assert record["yade"][name] == pytest.approx(record["yade_scheme"][name], rel=1e-7), name
 
 
-@pytest.mark.parametrize("values", [
-    {"case": "sphere-sphere", "angle_deg": 80.0, "friction": 0.0},
-    {"case": "sphere-sphere", "angle_deg": 80.0, "restitution": 0.5},
-])
-def test_two_spheres_touch_along_z_as_the_references_assume(values):
+@pytest.mark.parametrize("values", TWO_SPHERES)
+def test_two_spheres_touch_along_z_as_the_references_assume(yade_runs, values):
     # impact.py starts the spheres where free flight brings them to touch with the line of
     # centres along z; starting one above the other tilted that line by 6e-4 rad at 80 deg and
     # moved the restitution by -0.8 % (frictionless) / -1.4 % (e 0.5). Now: measured +4e-6
     # frictionless (the time-step error of an elastic impact), +0.04 % damped.
-    record = contact_suite.run_case(values)
+    record = yade_record(yade_runs, values)
     tolerance = 1e-4 if "restitution" not in values else contact_suite.TARGET_RESTITUTION
     assert abs(record["table"]["restitution"]["rel_error"]) <= tolerance
 
@@ -169,9 +257,7 @@ def test_two_spheres_touch_along_z_as_the_references_assume(values):
 def test_impact_script_refuses_bad_parameters_with_one_line(tmp_path):
     case = tmp_path / "case.json"
     case.write_text(json.dumps({"case": "sphere-wall", "poisson": 0.5}))
-    proc = subprocess.run([shutil.which("yade"), "-n", "-x", contact_suite.IMPACT_SCRIPT,
-                           str(case), str(tmp_path / "out.json")], capture_output=True,
-                          text=True, timeout=60)
+    proc = launch_yade([contact_suite.IMPACT_SCRIPT, case, tmp_path / "out.json"])
     assert proc.returncode == 2
     assert "impact.py: poisson=0.5 -: allowed float in [0, 0.5)" in proc.stderr
     assert "Traceback" not in proc.stderr
@@ -188,17 +274,15 @@ def test_fouling_contact_json_has_yade_reference_and_error(tmp_path):
                  "rebound_tangential_velocity", "rebound_spin"):
         row = out[name]
         assert row["rel_error"] == pytest.approx((row["yade"] - row["reference"])
-                                                 / abs(row["reference"]), rel=1e-12)
+                                                 / abs(row["reference"]), rel=1e-12, abs=0.0)
 
 
-def test_yade_adhesion_drops_the_dashpot_and_doubles_the_pull_off_where_it_pulls():
+def test_yade_adhesion_drops_the_dashpot_and_doubles_the_pull_off_where_it_pulls(yade_runs):
     # Measured YADE 2023.02a law with includeAdhesion: where kn d^1.5 + dashpot - Fa < 0 the
     # force is kn d^1.5 - 2 Fa. So at the deposits' gamma = 1 J/m^2 and e = 0.1 a fly-ash sphere
     # hitting steel at 2 m/s rebounds in YADE, while the model (DMT pull-off on the clipped
     # Hertz force and dashpot) captures it.
-    contact = schema.resolve_contact({"restitution": 0.1, "surface_energy": 1.0, "speed": 2.0,
-                                      "dt_fraction": 0.05})
-    result = contact_suite.run_yade(contact)
+    contact, result = yade_result(yade_runs, ADHESION)
     pull_off = 4.0 * math.pi * contact["surface_energy"] * contact["radius"]
     s = result["series"]
     pulling = [(d, f) for d, f in zip(s["overlap_yade"], s["fn"]) if d is not None and f < 0]
