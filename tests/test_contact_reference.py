@@ -147,10 +147,16 @@ def test_gross_sliding_gives_coulomb_impulse():
                                            rel=integration_bound(y0), abs=0.0)
 
 
-@pytest.mark.parametrize("restitution", [0.95, 0.7, 0.5, 0.2, 0.05])
+# The root solve is the same at every e: the near-elastic end, the middle and the most damped
+# case (where the bracket is doubled most) cover it; they are also damping the YADE tests run,
+# and beta_for_restitution caches its roots.
+@pytest.mark.parametrize("restitution", [0.9, 0.5, 0.05])
 def test_beta_for_restitution_inverts_the_dimensionless_impact(restitution):
     beta = integrator.beta_for_restitution(restitution)
-    assert integrator.dimensionless_restitution(beta) == pytest.approx(restitution, abs=1e-10)
+    # brentq stops within 1e-12 (+ 1e-12 relative) of the root of this very function, whose
+    # slope |de/dbeta| is below 3: 1e-11 is a bound with room
+    assert integrator.dimensionless_restitution(beta) == pytest.approx(restitution, rel=0.0,
+                                                                       abs=1e-11)
 
 
 @pytest.fixture(scope="module")
