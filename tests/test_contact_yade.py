@@ -118,9 +118,19 @@ ALL_CASES = (ELASTIC_NORMAL + WALLS + [{"case": "sphere-wall", "restitution": e}
 @pytest.fixture(scope="module")
 def yade_runs(tmp_path_factory):
     """impact.py's result for every case of this module, by ``case_key``: one YADE process."""
-    contacts = dict(case_key(values)[::-1] for values in ALL_CASES)
+    contacts = {}
+    for values in ALL_CASES:
+        contact, key = case_key(values)
+        contacts[key] = contact
     results = run_impacts(list(contacts.values()), tmp_path_factory.mktemp("impacts"))
     return dict(zip(contacts, results))
+
+
+def test_an_impact_in_the_batch_is_the_impact_run_alone(yade_runs):
+    # The batch's last case follows 25 others in the same process: what the scene reset might
+    # leave behind would show there. Run alone as the project runs it, it is the same, bit for bit.
+    contact, result = yade_result(yade_runs, ALL_CASES[-1])
+    assert contact_suite.run_yade(contact) == result
 
 
 def yade_result(yade_runs, values):
