@@ -86,7 +86,8 @@ def _table_error(path, line, message, row=None, column=None):
 def _raw_lines(path):
     """(line number, cell list) of every non-empty line, comments removed as yade-batch does."""
     try:
-        with open(path) as f:
+        # utf-8-sig: a byte-order mark (as some editors and spreadsheets write) is not a heading
+        with open(path, encoding="utf-8-sig") as f:
             text = f.read()
     except OSError as exc:
         raise UserError("cannot read table %s: %s" % (path, exc.strerror or exc)) from None

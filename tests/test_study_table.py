@@ -129,3 +129,10 @@ def test_yade_batch_reads_the_shipped_tables_as_the_checker_does(tmp_path):
             for name, value in row.values.items():
                 # readParamsFromTable evaluates the cell text in math's namespace
                 assert eval(theirs[name], dict(math.__dict__)) == value, (table, row.line, name)
+
+
+def test_table_with_a_utf8_byte_order_mark_is_read(tmp_path):
+    path = tmp_path / "bom.table"  # as Notepad and spreadsheets save UTF-8
+    path.write_bytes(b"\xef\xbb\xbfdescription seed\na 1\n")
+    (row,) = read_table(str(path))
+    assert (row.description, row.values) == ("a", {"seed": 1})
