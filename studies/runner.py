@@ -5,8 +5,9 @@ A study directory ``DIR`` holds::
     DIR/rows/<description>/   one finished row: packing.csv, scene.json, VTK, yade.log,
                               analysis.json, the analysis figures, row.json
     DIR/failed/<description>/ the last failed attempt at a row (its log and status.json)
-    DIR/.staging/             rows in progress; a row directory appears in rows/ only by one
-                              rename of a complete staging directory
+    DIR/.staging/             rows in progress, each in a folder its run owns by a lock
+                              (RowStaging); a row directory appears in rows/ only by one
+                              rename of a complete one
     DIR/summary.csv, DIR/report.html, DIR/figures/*.png
 
 A row is finished exactly when ``DIR/rows/<description>/analysis.json`` (with row.json) exists,
@@ -22,6 +23,7 @@ The ``description`` column names each row; the special columns ``!THREADS`` and
 """
 
 import ast
+import contextlib
 import csv
 import fcntl
 import io
@@ -31,7 +33,9 @@ import re
 import resource
 import secrets
 import shutil
+import signal
 import socket
+import threading
 import time
 import traceback
 from dataclasses import dataclass
@@ -272,11 +276,58 @@ def check_resumable(out_dir, rows):
                                stored.get(name), row.params[name]))
 
 
+# Descriptors of the locks this process holds (the study's, a row's staging): a forked child
+# closes its copies, so a lock lives exactly as long as the process that took it.
+_HELD_LOCKS = set()
+
+
+def _close_inherited_locks():
+    for fd in _HELD_LOCKS:
+        os.close(fd)
+    _HELD_LOCKS.clear()
+
+
+os.register_at_fork(after_in_child=_close_inherited_locks)
+
+
+def _take_lock(path, flags=0, block=False):
+    """Open ``path`` and ``flock`` it exclusively; the descriptor, or None if it is held.
+
+    The kernel drops an flock when the last descriptor of it closes, so when its holder dies,
+    however it dies. ``flags`` are added to ``os.open``'s (O_CREAT, O_EXCL); without O_CREAT a
+    missing file raises FileNotFoundError. The file is opened for writing: NFS emulates flock
+    by a write lock.
+    """
+    fd = os.open(path, os.O_RDWR | flags, 0o644)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | (0 if block else fcntl.LOCK_NB))
+    except BlockingIOError:
+        os.close(fd)
+        return None
+    _HELD_LOCKS.add(fd)
+    return fd
+
+
+def _release_lock(fd):
+    _HELD_LOCKS.discard(fd)
+    os.close(fd)
+
+
+def _is_at(fd, path):
+    """True when ``path`` still names the file open as ``fd`` (not unlinked or replaced)."""
+    try:
+        here, there = os.stat(path), os.fstat(fd)
+    except FileNotFoundError:
+        return False
+    return (here.st_dev, here.st_ino) == (there.st_dev, there.st_ino)
+
+
 class StudyLock:
     """An exclusive lock on a study directory, so two studies never write one row twice.
 
-    The lock is an ``flock`` on ``DIR/.lock``: the kernel releases it when the process dies,
-    however it dies, so a killed study never leaves a stale lock.
+    The lock is an ``flock`` on ``DIR/.lock`` held by the study process alone (its workers
+    close their copies): the kernel releases it when the study dies, however it dies, so a
+    killed study never leaves a stale lock.
     """
 
     def __init__(self, out_dir):
@@ -284,17 +335,100 @@ class StudyLock:
         self.fd = None
 
     def __enter__(self):
-        self.fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
-        try:
-            fcntl.flock(self.fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            os.close(self.fd)
+        self.fd = _take_lock(self.path, os.O_CREAT)
+        if self.fd is None:
             raise UserError("another study is running in %s (it holds %s); wait for it or use "
-                            "another --out" % (os.path.dirname(self.path), self.path)) from None
+                            "another --out" % (os.path.dirname(self.path), self.path))
         return self
 
     def __exit__(self, *exc):
-        os.close(self.fd)
+        _release_lock(self.fd)
+
+
+class RowStaging:
+    """The folder one run of a row is built in, owned by that run for as long as it lives.
+
+    ``DIR/.staging/<description>.<pid>-<hex>/`` is created only after its run holds the lock
+    ``DIR/.staging/<description>.<pid>-<hex>.lock``, and the lock file is removed only after the
+    folder is gone. So a folder whose lock is free, or which has no lock file, belongs to a run
+    that is dead (discard_dead_staging removes it), and one whose lock is held belongs to a run
+    still writing it, on this host or on any worker sharing the folder.
+
+    Attributes
+    ----------
+    folder : str
+        The owned folder; the YADE run's own scratch folder is made inside it.
+    run_dir : str
+        ``folder/<description>``: the row's files, renamed into ``rows/`` or ``failed/``.
+    """
+
+    def __init__(self, out_dir, description):
+        while True:  # a name whose lock a cleaner took first is given up for a new one
+            name = "%s.%d-%s" % (description, os.getpid(), secrets.token_hex(4))
+            self.lock = os.path.join(staging_dir(out_dir), name + ".lock")
+            self.fd = _take_lock(self.lock, os.O_CREAT | os.O_EXCL)
+            if self.fd is not None and _is_at(self.fd, self.lock):
+                break
+            if self.fd is not None:
+                _release_lock(self.fd)
+        self.folder = os.path.join(staging_dir(out_dir), name)
+        self.run_dir = os.path.join(self.folder, description)
+        os.makedirs(self.run_dir)
+
+    def close(self):
+        """Remove what is left of the folder, then the lock file, then release the lock."""
+        shutil.rmtree(self.folder, ignore_errors=True)
+        os.unlink(self.lock)
+        _release_lock(self.fd)
+
+
+def discard_dead_staging(out_dir):
+    """Remove from DIR/.staging what dead runs left; keep every folder a live run owns.
+
+    Call it holding the StudyLock (one cleaner at a time). See RowStaging for the protocol.
+    """
+    base = staging_dir(out_dir)
+    for entry in os.listdir(base):
+        path = os.path.join(base, entry)
+        if entry.endswith(".lock"):
+            try:
+                fd = _take_lock(path)
+            except FileNotFoundError:  # its run finished meanwhile
+                continue
+            if fd is None:  # held: a live run
+                continue
+            try:
+                if _is_at(fd, path):  # not removed by its run since it was listed
+                    _remove(path[:-len(".lock")])
+                    os.unlink(path)
+            finally:
+                _release_lock(fd)
+        elif not os.path.exists(path + ".lock"):  # a run makes its lock before its folder
+            _remove(path)
+
+
+def _remove(path):
+    """Remove a file or a folder tree; nothing if it is gone already."""
+    if os.path.isdir(path) and not os.path.islink(path):
+        shutil.rmtree(path, ignore_errors=True)
+    else:
+        try:
+            os.unlink(path)
+        except FileNotFoundError:
+            pass
+
+
+def wait_for_other_runs(out_dir, description):
+    """Block until no other run of the row lives (e.g. one a stopped study left on a worker)."""
+    pattern = re.compile(re.escape(description) + r"\.\d+-[0-9a-f]{8}\.lock\Z")
+    base = staging_dir(out_dir)
+    for entry in os.listdir(base):
+        if pattern.match(entry):
+            try:
+                fd = _take_lock(os.path.join(base, entry), block=True)
+            except FileNotFoundError:  # finished meanwhile
+                continue
+            _release_lock(fd)
 
 
 # --- one row, in a worker ------------------------------------------------------------------
@@ -334,8 +468,8 @@ def _one_line(exc):
     return text[0] if text else type(exc).__name__
 
 
-def _publish(staging, final):
-    """Move a complete staging directory to ``final``; False if another attempt got there first.
+def _publish(run_dir, final):
+    """Move a complete row folder to ``final``; False if another run got there first.
 
     ``os.rename`` of a directory is atomic, so a row appears complete or not at all. A folder
     already at ``final`` without analysis.json is stale (e.g. emptied by hand) and replaced.
@@ -344,9 +478,8 @@ def _publish(staging, final):
         if is_finished(os.path.dirname(os.path.dirname(final)), os.path.basename(final)):
             raise FileExistsError(final)
         shutil.rmtree(final, ignore_errors=True)
-        os.rename(staging, final)
-    except OSError:  # finished by another attempt (a worker orphaned by a killed study)
-        shutil.rmtree(staging, ignore_errors=True)
+        os.rename(run_dir, final)
+    except OSError:  # finished by another run (one a stopped study left on a Dask worker)
         return False
     return True
 
@@ -373,32 +506,49 @@ def _cpu_seconds():
     return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
 
 
+RESULT_KEYS = ("description", "status", "message", "run_time_s", "cpu_time_s", "host")
+
+
 def execute_row(task):
     """Run one row end to end: simulate, analyse, publish. Never raises for a row's failure.
+
+    A run of the same row that is still alive (a stopped study's, left on a Dask worker) is
+    waited for, and its result taken instead of computing the row again.
 
     Returns
     -------
     dict
         ``description``, ``status`` (ok | incomplete | failed | analysis_failed), ``message``,
         ``run_time_s`` (simulation and analysis, wall clock), ``cpu_time_s`` and ``host``
-        (host:pid).
+        (host:pid of the process that ran the row).
     """
+    wait_for_other_runs(task.out_dir, task.description)
+    if is_finished(task.out_dir, task.description):
+        record = read_json(os.path.join(rows_dir(task.out_dir), task.description, "row.json"))
+        return {k: record[k] for k in RESULT_KEYS}
+    staging = RowStaging(task.out_dir, task.description)
+    try:
+        record = _run_row(task, staging.run_dir)
+    finally:
+        staging.close()
+    return {k: record[k] for k in RESULT_KEYS}
+
+
+def _run_row(task, run_dir):
+    """Simulate and analyse the row in ``run_dir``, then move it to rows/ or failed/."""
     start, cpu_start = time.monotonic(), _cpu_seconds()
-    staging = os.path.join(staging_dir(task.out_dir), "%s.%d-%s" % (
-        task.description, os.getpid(), secrets.token_hex(4)))
-    os.makedirs(staging)
     record = {"description": task.description, "line": task.line, "params": task.params,
               "threads": task.threads, "status": STATUS_OK, "message": "",
               "host": "%s:%d" % (socket.gethostname(), os.getpid())}
     try:
         try:
-            task.simulate(task.params, staging, task.threads)
+            task.simulate(task.params, run_dir, task.threads)
         except UserError as exc:
             if getattr(exc, "exit_code", None) != 3:
                 raise
             record.update(status=STATUS_INCOMPLETE, message=_one_line(exc))
         try:
-            task.analyze(staging)
+            task.analyze(run_dir)
         except Exception as exc:  # noqa: BLE001 - a row's failure is recorded, the study goes on
             before = record["message"] + "; " if record["message"] else ""
             record.update(status=STATUS_ANALYSIS_FAILED,
@@ -412,19 +562,18 @@ def execute_row(task):
     finished = record["status"] in (STATUS_OK, STATUS_INCOMPLETE)
     final = os.path.join(rows_dir(task.out_dir) if finished else failed_dir(task.out_dir),
                          task.description)
-    record["message"] = record["message"].replace(staging, final)  # where the files will be
-    _relocate_analysis(staging, final)
+    record["message"] = record["message"].replace(run_dir, final)  # where the files will be
+    _relocate_analysis(run_dir, final)
     name = "row.json" if finished else "status.json"
-    write_atomic(os.path.join(staging, name), json.dumps(record, indent=1, sort_keys=True))
+    write_atomic(os.path.join(run_dir, name), json.dumps(record, indent=1, sort_keys=True))
     if finished:
-        if _publish(staging, final):
+        if _publish(run_dir, final):
             shutil.rmtree(os.path.join(failed_dir(task.out_dir), task.description),
                           ignore_errors=True)
     else:
         shutil.rmtree(final, ignore_errors=True)
-        os.rename(staging, final)
-    return {k: record[k] for k in ("description", "status", "message", "run_time_s",
-                                   "cpu_time_s", "host")}
+        os.rename(run_dir, final)
+    return record
 
 
 # --- the study -----------------------------------------------------------------------------
@@ -529,9 +678,51 @@ def summary_csv(records):
     return out.getvalue()
 
 
-def run_study(table, out_dir, jobs=1, backend="local", scheduler=None, simulate=simulate_deposit,
-              analyze=analyze_deposit, report=True, log=print):
+class StudyStopped(BaseException):
+    """A stop signal reached the study process (not an Exception: nothing swallows it).
+
+    Attributes
+    ----------
+    signum : int
+        The signal (SIGINT or SIGTERM).
+    finished, total : int
+        Rows finished in the study folder when it stopped, and rows in the table (set by
+        run_study).
+    """
+
+    def __init__(self, signum):
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+        self.finished = self.total = None
+
+
+def _raise_stopped(signum, frame):
+    raise StudyStopped(signum)
+
+
+@contextlib.contextmanager
+def stop_on_signals():
+    """Turn SIGINT and SIGTERM into StudyStopped while the rows run (main thread only)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = {signum: signal.signal(signum, _raise_stopped)
+                for signum in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+
+
+def run_study(table, out_dir, jobs=1, backend="local", scheduler=None, simulate=None,
+              analyze=None, report=True, log=print):
     """Run every unfinished row of a study table, then write summary.csv and report.html.
+
+    The table, the backend and (for Dask) the scheduler are checked before the study folder
+    is created. SIGINT and SIGTERM stop the study at once: the local backend kills every
+    running row (its worker and YADE), a Dask cluster is asked to drop the rows not yet
+    started; finished rows are kept and the folder is left to be resumed.
 
     Parameters
     ----------
@@ -544,8 +735,9 @@ def run_study(table, out_dir, jobs=1, backend="local", scheduler=None, simulate=
     backend : {"local", "dask"}
     scheduler : str, optional
         Dask scheduler address (``tcp://host:8786``); required for the dask backend.
-    simulate, analyze : callable
-        The row's simulation and analysis (see RowTask); the defaults run YADE and the analysis.
+    simulate, analyze : callable, optional
+        The row's simulation and analysis (see RowTask); by default simulate_deposit and
+        analyze_deposit (YADE and the analysis).
     report : bool
         Write report.html and figures (summary.csv is always written).
     log : callable
@@ -555,31 +747,49 @@ def run_study(table, out_dir, jobs=1, backend="local", scheduler=None, simulate=
     -------
     list of dict
         The summary records, one per row in table order.
+
+    Raises
+    ------
+    StudyStopped
+        When SIGINT or SIGTERM stopped it (its ``finished`` and ``total`` count the rows).
     """
     from studies import backends
 
     rows = read_table(table)
-    if backend not in backends.BACKENDS:
-        raise UserError("backend %r: allowed %s" % (backend, "|".join(backends.BACKENDS)))
-    os.makedirs(out_dir, exist_ok=True)
-    with StudyLock(out_dir):
-        check_resumable(out_dir, rows)
-        shutil.rmtree(staging_dir(out_dir), ignore_errors=True)  # leftovers of a killed study
-        for path in (rows_dir(out_dir), failed_dir(out_dir), staging_dir(out_dir)):
-            os.makedirs(path, exist_ok=True)
-        todo = [r for r in rows if not is_finished(out_dir, r.description)]
-        done = len(rows) - len(todo)
-        if done:
-            log("%d of %d rows already finished in %s: skipped" % (done, len(rows), out_dir))
-        tasks = [RowTask(os.path.abspath(out_dir), r.description, r.line, r.params, r.threads,
-                         simulate, analyze) for r in todo]
-        start, ran = time.monotonic(), 0
-        for result in backends.BACKENDS[backend](tasks, jobs=jobs, scheduler=scheduler):
+    with backends.connect(backend, jobs=jobs, scheduler=scheduler) as pool:
+        os.makedirs(out_dir, exist_ok=True)
+        with StudyLock(out_dir):
+            try:
+                with stop_on_signals():
+                    _run_rows(rows, out_dir, pool, simulate or simulate_deposit,
+                              analyze or analyze_deposit, log)
+            except StudyStopped as stop:
+                stop.finished = sum(is_finished(out_dir, r.description) for r in rows)
+                stop.total = len(rows)
+                raise
+            records = [row_record(out_dir, r) for r in rows]
+            write_atomic(os.path.join(out_dir, "summary.csv"), summary_csv(records))
+            if report:
+                from studies.report import write_report
+                write_report(out_dir, records, title=os.path.basename(table))
+    return records
+
+
+def _run_rows(rows, out_dir, pool, simulate, analyze, log):
+    """Run the unfinished rows on ``pool`` (a backends object), logging a line per row."""
+    check_resumable(out_dir, rows)
+    for path in (rows_dir(out_dir), failed_dir(out_dir), staging_dir(out_dir)):
+        os.makedirs(path, exist_ok=True)
+    discard_dead_staging(out_dir)  # a stopped study's leftovers; a live worker's stay
+    todo = [r for r in rows if not is_finished(out_dir, r.description)]
+    done = len(rows) - len(todo)
+    if done:
+        log("%d of %d rows already finished in %s: skipped" % (done, len(rows), out_dir))
+    tasks = [RowTask(os.path.abspath(out_dir), r.description, r.line, r.params, r.threads,
+                     simulate, analyze) for r in todo]
+    start, ran = time.monotonic(), 0
+    with contextlib.closing(pool.run(tasks)) as results:  # closed: its rows stop with it
+        for result in results:
             done, ran = done + 1, ran + 1
             log(progress_line(done, len(rows), result, time.monotonic() - start, ran))
-        records = [row_record(out_dir, r) for r in rows]
-        write_atomic(os.path.join(out_dir, "summary.csv"), summary_csv(records))
-        if report:
-            from studies.report import write_report
-            write_report(out_dir, records, title=os.path.basename(table))
-    return records
+    discard_dead_staging(out_dir)  # e.g. the folder of a Dask worker that died mid-row

@@ -5,9 +5,13 @@ with made-up numbers, in a few milliseconds, so the tests pin the runner's bookk
 atomicity, summary, backends), not the physics. Their behaviour is steered by the row's
 parameters and by environment variables (inherited by pool and Dask worker processes):
 
-- ``STUDY_TEST_LOG``: a file each simulate() call appends ``<STUDY_TEST_RUN> <description>`` to,
-  so a test counts executions;
-- ``STUDY_TEST_SLEEP``: seconds each simulate() sleeps (a row long enough to be killed mid-run);
+- ``STUDY_TEST_LOG``: a file each simulate() call appends ``<STUDY_TEST_RUN> <description>
+  <pid> <child pid>`` to (``-`` without a child), so a test counts executions and finds the
+  processes a row ran in;
+- ``STUDY_TEST_SLEEP``: seconds each simulate() runs a child process (``sleep``, a stand-in for
+  the YADE process run_deposit starts), so a row is long enough to be stopped mid-run;
+- ``STUDY_TEST_SLOW``: the same, for rows with friction == SLOW_FRICTION only;
+- ``STUDY_TEST_GATE``: gated_simulate() waits until this file exists;
 - friction == FAIL_FRICTION: the simulation fails (UserError, exit code 1, no deposit);
 - friction == TIME_LIMIT_FRICTION: the simulation stops at a time limit (files written,
   UserError with exit code 3), as run_deposit does.
@@ -15,6 +19,7 @@ parameters and by environment variables (inherited by pool and Dask worker proce
 
 import json
 import os
+import subprocess
 import time
 
 import numpy as np
@@ -23,21 +28,38 @@ from fouling.errors import UserError
 
 FAIL_FRICTION = 1.5
 TIME_LIMIT_FRICTION = 1.25
+SLOW_FRICTION = 1.75
 
 
-def _log_execution(run_dir):
+def _log_execution(run_dir, child=None):
     path = os.environ.get("STUDY_TEST_LOG")
     if path:
-        description = os.path.basename(run_dir).rsplit(".", 1)[0]
         with open(path, "a") as f:  # one short append per line: atomic under O_APPEND
-            f.write("%s %s %d\n" % (os.environ.get("STUDY_TEST_RUN", "-"), description,
-                                    os.getpid()))
+            f.write("%s %s %d %s\n" % (os.environ.get("STUDY_TEST_RUN", "-"),
+                                       os.path.basename(run_dir), os.getpid(),
+                                       child.pid if child else "-"))
 
 
 def simulate(params, run_dir, threads):
     """Write a small random packing and its scene.json into run_dir; return the scene dict."""
+    slow = params["friction"] == SLOW_FRICTION
+    seconds = float(os.environ.get("STUDY_TEST_SLOW" if slow else "STUDY_TEST_SLEEP", "0"))
+    child = subprocess.Popen(["sleep", "%r" % seconds]) if seconds > 0 else None
+    _log_execution(run_dir, child)
+    if child is not None and child.wait() != 0:
+        raise UserError("the stand-in YADE ended with code %d" % child.returncode, exit_code=1)
+    return _fake_deposit(params, run_dir)
+
+
+def gated_simulate(params, run_dir, threads):
+    """As simulate (without a child), once the file named by STUDY_TEST_GATE exists."""
     _log_execution(run_dir)
-    time.sleep(float(os.environ.get("STUDY_TEST_SLEEP", "0")))
+    while not os.path.exists(os.environ["STUDY_TEST_GATE"]):
+        time.sleep(0.01)
+    return _fake_deposit(params, run_dir)
+
+
+def _fake_deposit(params, run_dir):
     if params["friction"] == FAIL_FRICTION:
         with open(os.path.join(run_dir, "yade.log"), "w") as f:
             f.write("stand-in failure\n")

@@ -91,6 +91,92 @@ def test_study_killed_mid_run_then_restarted_repeats_no_finished_row(tmp_path, k
         assert len(f.read().splitlines()) == 1 + ROWS
 
 
+CLI_SCRIPT = """
+import sys
+sys.path.insert(0, %r)
+import study_doubles
+from studies import runner
+runner.simulate_deposit, runner.analyze_deposit = study_doubles.simulate, study_doubles.analyze
+from fouling.cli import main
+sys.exit(main(["study", sys.argv[1], "--out", sys.argv[2], "--jobs", "2"]))
+""" % TESTS
+
+
+def alive(pid):
+    """True while ``pid`` runs (a zombie, dead but not yet reaped by its parent, is not)."""
+    try:
+        with open("/proc/%d/stat" % pid) as f:
+            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except FileNotFoundError:
+        return False
+
+
+def processes_of(log, run):
+    """The worker and stand-in YADE pids of every row the run started."""
+    with open(log) as f:
+        return {int(pid) for line in f if line.split()[0] == run
+                for pid in line.split()[2:] if pid != "-"}
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM, signal.SIGKILL])
+def test_signal_to_the_study_stops_every_row_frees_the_lock_and_the_study_resumes(tmp_path,
+                                                                                  monkeypatch,
+                                                                                  signum):
+    fast, slow = ["f0", "f1"], ["s0", "s1", "s2", "s3"]
+    table = tmp_path / "s.table"
+    table.write_text("description seed friction\n" + "".join(
+        "%s %d %r\n" % (d, i + 1, 0.4 if d in fast else study_doubles.SLOW_FRICTION)
+        for i, d in enumerate(fast + slow)))
+    out, log = str(tmp_path / "out"), str(tmp_path / "exec.log")
+    # slow rows: a stand-in YADE of 60 s, so only a stop ends them within the test
+    env = dict(os.environ, STUDY_TEST_LOG=log, STUDY_TEST_RUN="first", STUDY_TEST_SLOW="60")
+    # output to a file: a pipe would wait for every process that inherited it
+    stderr_path = tmp_path / "stderr"
+    with open(stderr_path, "w") as stderr_file:
+        study = subprocess.Popen([sys.executable, "-c", CLI_SCRIPT, str(table), out], env=env,
+                                 start_new_session=True, stdout=subprocess.DEVNULL,
+                                 stderr=stderr_file)
+    try:
+        deadline = time.monotonic() + 60
+        while not (finished(out) == set(fast) and os.path.exists(log)
+                   and sorted(executions(log, "first")) == fast + slow[:2]):
+            assert time.monotonic() < deadline and study.poll() is None, stderr_path.read_text()
+            time.sleep(0.02)
+        kept = {d: digest(os.path.join(out, "rows", d)) for d in fast}
+        os.kill(study.pid, signum)  # the study process alone, as kill PID does
+        study.wait(timeout=60)
+        stderr = stderr_path.read_text()
+        with StudyLock(out):  # free at once: no worker holds it
+            pass
+        pids = processes_of(log, "first")
+        deadline = time.monotonic() + 10
+        while any(alive(pid) for pid in pids) and time.monotonic() < deadline:
+            time.sleep(0.02)
+        assert not [pid for pid in pids if alive(pid)], "workers or YADE outlived the study"
+    finally:
+        for pid in processes_of(log, "first") if os.path.exists(log) else ():
+            if alive(pid):
+                os.kill(pid, signal.SIGKILL)
+    assert sorted(executions(log, "first")) == fast + slow[:2]  # the queued rows never ran
+    if signum == signal.SIGKILL:
+        assert study.returncode == -signal.SIGKILL
+    else:
+        assert study.returncode == 128 + signum
+        assert ("fouling study: stopped by %s: 2 of 6 rows finished, kept in %s"
+                % (signal.Signals(signum).name, os.path.join(out, "rows"))) in stderr
+    assert finished(out) == set(fast)
+
+    monkeypatch.setenv("STUDY_TEST_LOG", log)
+    monkeypatch.setenv("STUDY_TEST_RUN", "second")
+    records = run_study(str(table), out, jobs=2, simulate=study_doubles.simulate,
+                        analyze=study_doubles.analyze, report=False, log=lambda line: None)
+    assert [r["status"] for r in records] == ["ok"] * 6
+    assert sorted(executions(log, "second")) == slow  # the stopped and the queued rows, once
+    assert {d: digest(os.path.join(out, "rows", d)) for d in fast} == kept
+    assert finished(out) == set(fast + slow)
+    assert os.listdir(os.path.join(out, ".staging")) == []
+
+
 def test_finished_study_started_again_runs_nothing(tmp_path, monkeypatch):
     log = str(tmp_path / "exec.log")
     monkeypatch.setenv("STUDY_TEST_LOG", log)

@@ -1,6 +1,7 @@
 """``fouling study TABLE``: run a parameter table, resume where it stopped, summarise, report."""
 
 import os
+import sys
 
 from fouling.errors import UserError
 
@@ -10,8 +11,10 @@ def register(sub):
         "study", help="run every row of a yade-batch table, analyse each, write summary and report",
         description="Runs every row of TABLE (yade-batch format) as one YADE deposit, analyses it, "
                     "and writes DIR/rows/<description>/, DIR/summary.csv and DIR/report.html. "
-                    "Started again, it skips the rows already finished. Exit code 0 when every "
-                    "row succeeded, 1 otherwise.")
+                    "Started again, it skips the rows already finished. SIGINT (Ctrl-C) or "
+                    "SIGTERM stops every running row at once and keeps the finished ones. Exit "
+                    "code 0 when every row succeeded, 1 otherwise, 2 for bad input, 128 + the "
+                    "signal when stopped (130, 143).")
     p.add_argument("table", metavar="TABLE", help="parameter table, e.g. studies/demo.table")
     p.add_argument("--jobs", "-j", type=int, default=None, metavar="N",
                    help="local backend: rows run at once, each one YADE process of one thread "
@@ -44,8 +47,15 @@ def run(args):
         jobs = None
     stem = os.path.splitext(os.path.basename(args.table))[0]
     out_dir = args.out or os.path.join("runs", stem)
-    records = runner.run_study(args.table, out_dir, jobs=jobs, backend=args.backend,
-                               scheduler=args.scheduler, log=lambda line: print(line, flush=True))
+    try:
+        records = runner.run_study(args.table, out_dir, jobs=jobs, backend=args.backend,
+                                   scheduler=args.scheduler,
+                                   log=lambda line: print(line, flush=True))
+    except runner.StudyStopped as stop:
+        print("fouling study: stopped by %s: %d of %d rows finished, kept in %s; the same "
+              "command resumes" % (stop, stop.finished, stop.total, runner.rows_dir(out_dir)),
+              file=sys.stderr, flush=True)
+        return 128 + stop.signum
     failed = sum(r["status"] != runner.STATUS_OK for r in records)
     print("%d of %d rows ok%s; summary: %s" % (
         len(records) - failed, len(records),
