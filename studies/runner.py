@@ -388,7 +388,7 @@ def discard_dead_staging(out_dir):
     Call it holding the StudyLock (one cleaner at a time). See RowStaging for the protocol.
     """
     base = staging_dir(out_dir)
-    for entry in os.listdir(base):
+    for entry in os.listdir(base) if os.path.isdir(base) else ():
         path = os.path.join(base, entry)
         if entry.endswith(".lock"):
             try:
@@ -764,6 +764,7 @@ def run_study(table, out_dir, jobs=1, backend="local", scheduler=None, simulate=
                     _run_rows(rows, out_dir, pool, simulate or simulate_deposit,
                               analyze or analyze_deposit, log)
             except StudyStopped as stop:
+                discard_dead_staging(out_dir)  # the killed rows' folders (live ones stay)
                 stop.finished = sum(is_finished(out_dir, r.description) for r in rows)
                 stop.total = len(rows)
                 raise

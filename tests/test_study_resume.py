@@ -162,6 +162,7 @@ def test_signal_to_the_study_stops_every_row_frees_the_lock_and_the_study_resume
         assert study.returncode == -signal.SIGKILL
     else:
         assert study.returncode == 128 + signum
+        assert os.listdir(os.path.join(out, ".staging")) == []  # the killed rows' folders
         assert ("fouling study: stopped by %s: 2 of 6 rows finished, kept in %s"
                 % (signal.Signals(signum).name, os.path.join(out, "rows"))) in stderr
     assert finished(out) == set(fast)
