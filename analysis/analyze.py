@@ -33,21 +33,24 @@ import numpy as np
 from analysis import plots, porosity, stereology, surface
 from analysis.boxcount import FractalFit, default_sizes, fit_power_law
 from analysis.contours import contour_dimension, find_contours
-from analysis.packing import coordination_number, read_packing
+from analysis.packing import connected_to, coordination_number, read_packing, subset
 from analysis.profile import profile_dimension
-from analysis.sections import default_px, packing_window, plane_cuts, section_disks
+from analysis.sections import (MAX_DEFAULT_SIDE, default_px, packing_window, plane_cuts,
+                               section_disks)
 
 N_PLANES = 5
 N_BULK_SECTIONS = 16
 # Planes stay this many largest diameters from the ends of the section (and of the plate's
 # width): the deposit there feels the end of the feed.
 END_MARGIN_DMAX = 3.0
-# The bulk sections use pixels this much coarser than the analysis planes: porosity is an area
-# fraction, little changed by the pixel (20 000-sphere ballistic deposits: bulk porosity moved
-# by 1e-5 on a plate, 1.4e-4 on a tube from px to 2 px, against plane-to-plane sd ~0.006).
-BULK_PX_FACTOR = 2.0
 # Relative tolerance of a contact: distance <= (r_i + r_j)(1 + tol).
 CONTACT_REL_TOL = 1e-3
+# The deposit is the spheres joined to the target by chains of contacts; a sphere is in contact
+# (with another or with the target) when the gap between the surfaces is at most this fraction
+# of the smaller radius. Resting DEM grains overlap (gap < 0: every grain of the YADE reference
+# deposit does); the slack admits coordinates rounded in an export (%.6g: 1e-6 relative) and
+# codes whose contacts keep a small gap, and leaves out grains in flight, which are far off.
+CONNECT_GAP_FRACTION = 0.05
 SECTION_AXIS = "x"
 # Pore-contour box sizes are fitted from CONTOUR_S_MIN_PX (above the 1-2 px of drawn curves and
 # pixel steps, boxcount's own default) to the deposit's mean thickness / THICKNESS_PER_S_MAX:
@@ -107,6 +110,31 @@ def load_run(run_dir):
     target = surface.check_target(scene["target"], where=scene_path)
     packing = read_packing(packing_path)
     return packing, scene, target, packing_path
+
+
+def deposit_spheres(packing, target, where):
+    """The spheres of the deposit: those joined to the target by chains of contacts.
+
+    Returns (the deposit's Packing, the ids of the spheres left out (k,) int). A sphere touches
+    the target, or another sphere, when the gap is at most ``CONNECT_GAP_FRACTION`` of the
+    (smaller) radius; ValueError, naming ``where``, when no sphere touches the target.
+    """
+    gaps = surface.target_gaps(target, packing.centres_m, packing.radii_m)
+    on_target = gaps <= CONNECT_GAP_FRACTION * packing.radii_m
+    if not on_target.any():
+        k = int(np.argmin(gaps / packing.radii_m))
+        raise ValueError("%s: no particle touches the %s of scene.json (the nearest, id %d, is "
+                         "%.3g m off it; a contact is a gap <= %g radius): the target and the "
+                         "packing do not match" % (where, target["type"], packing.ids[k],
+                                                   gaps[k], CONNECT_GAP_FRACTION))
+    keep = connected_to(packing.centres_m, packing.radii_m, on_target, CONNECT_GAP_FRACTION)
+    return subset(packing, keep), packing.ids[~keep]
+
+
+def _id_list(ids, shown=10):
+    """'3, 17, 60' or '3, 17, ... (+40 more)'."""
+    text = ", ".join(str(int(i)) for i in ids[:shown])
+    return text + (", ... (+%d more)" % (len(ids) - shown) if len(ids) > shown else "")
 
 
 def plane_positions(x_range_m, d_max_m, n):
@@ -207,6 +235,19 @@ def fit_lower_bounds(r_min_m, px_m):
             "coarse": FIT_MIN_RMIN * per_px < CONTOUR_S_MIN_PX - 1e-9}
 
 
+def coarse_pixel_warning(px_m, r_min_m, window_m, default):
+    """The one-line warning for a pixel too coarse for the fit bands (``fit_lower_bounds``)."""
+    fine = r_min_m / (CONTOUR_S_MIN_PX / FIT_MIN_RMIN)
+    why = ("the default pixel is coarsened so the %.3g x %.3g mm window is at most %d px a side"
+           % ((window_m[1] - window_m[0]) * 1e3, (window_m[3] - window_m[2]) * 1e3,
+              MAX_DEFAULT_SIDE) if default else "--px was given")
+    return ("px = %.3g um is coarser than r_min/%g = %.3g um (%s): the fits start at %d px = "
+            "%.3g um instead of %g r_min = %.3g um, so the dimensions are not comparable with "
+            "those of other deposits; give --px %.3g or less"
+            % (px_m * 1e6, r_min_m / fine, fine * 1e6, why, CONTOUR_S_MIN_PX,
+               CONTOUR_S_MIN_PX * px_m * 1e6, FIT_MIN_RMIN, FIT_MIN_RMIN * r_min_m * 1e6, fine))
+
+
 def judge_fit(fit):
     """("ok", None) when a fit means something, else (status, the one-line reason).
 
@@ -242,14 +283,18 @@ def _plane(packing, target, cut, window, px_m, s_range, bin_m, sizes, fit_mask, 
     sec = porosity.section_region(packing.centres_m, packing.radii_m, target, SECTION_AXIS, x_m,
                                   window, px_m, s_range)
     solid, region = sec["solid"], sec["region"]
-    if not region.any():
+    solid_m2, area_m2 = porosity.exact_section_areas(packing.centres_m, packing.radii_m, target,
+                                                     SECTION_AXIS, x_m, s_range)
+    if area_m2 == 0.0:
         return None, "no deposit region: no solid above the wall within the analysed width"
-    area_m2 = np.count_nonzero(region) * px_m ** 2
+    if not region.any():
+        return None, ("the deposit region (%.3g um^2) holds no pixel centre at px = %.3g um"
+                      % (area_m2 * 1e12, px_m * 1e6))
     s_c, _ = surface.wall_coordinates(target, SECTION_AXIS, x_m, sec["disk_centres_m"][:, 0],
                                       sec["disk_centres_m"][:, 1])
     counted = (s_c >= s_range[0]) & (s_c <= s_range[1])
-    out = {"x_m": x_m, "porosity": porosity.region_porosity(solid, region),
-           "region_area_m2": float(area_m2),
+    # min: rounding (1e-16) must not make a region full of solid slightly negative in porosity
+    out = {"x_m": x_m, "porosity": 1.0 - min(solid_m2 / area_m2, 1.0), "region_area_m2": area_m2,
            "mean_thickness_m": float(np.mean(cut["profile_h_m"])),
            "porosity_vs_distance": porosity.porosity_profile(solid, region, sec["d_m"], bin_m)}
     out.update(stereology.perimeter_stereology(sec["disk_centres_m"], sec["disk_radii_m"],
@@ -451,6 +496,13 @@ def analyze_run(run_dir, px_m=None, figures=True):
         What analysis.json holds (see docs/analysis.md).
     """
     packing, scene, target, packing_path = load_run(run_dir)
+    read = packing
+    packing, loose = deposit_spheres(packing, target, packing_path)
+    warnings = []
+    if loose.size:
+        warnings.append("%d particle(s) not connected to the deposit on the target left out "
+                        "(ids %s): no chain of contacts (gap <= %g of the smaller radius) joins "
+                        "them to the target" % (loose.size, _id_list(loose), CONNECT_GAP_FRACTION))
     radii = packing.radii_m
     d_max = 2.0 * float(radii.max())
     planes_x, margin = plane_positions(target["x_range"], d_max, N_PLANES)
@@ -470,6 +522,8 @@ def analyze_run(run_dir, px_m=None, figures=True):
     # One fit range for every plane, from their mean thickness, so their counts pool.
     thickness_m = float(np.mean([np.mean(c["profile_h_m"]) for c in cuts])) if cuts else 0.0
     bounds = fit_lower_bounds(float(radii.min()), px)
+    if bounds["coarse"]:
+        warnings.append(coarse_pixel_warning(px, float(radii.min()), window, px_m is None))
     s_min_px = bounds["contour_s_min_px"]
     sizes, fit_mask = contour_box_sizes(thickness_m / px, s_min_px)
     thin = None
@@ -481,11 +535,15 @@ def analyze_run(run_dir, px_m=None, figures=True):
                    thickness_m / px / THICKNESS_PER_S_MAX,
                    "largest %d px" % top if top else "none", MIN_DECADES))
     cover = float(np.mean([np.mean(c["profile_h_m"] > 0.0) for c in cuts])) if cuts else 0.0
-    sparse = None
+    sparse = porosity_note = None
     if cover < MIN_PROFILE_COVER:
-        sparse = ("sparse_cover", "the deposit covers %.0f%% of the analysed wall, less than "
-                  "%.0f%%: its outer profile is separate grains on the bare wall, not a deposit "
-                  "surface" % (100 * cover, 100 * MIN_PROFILE_COVER))
+        covers = ("the deposit covers %.0f%% of the analysed wall, less than %.0f%%: "
+                  % (100 * cover, 100 * MIN_PROFILE_COVER))
+        sparse = ("sparse_cover", covers + "its outer profile is separate grains on the bare "
+                  "wall, not a deposit surface")
+        porosity_note = covers + ("its porosity is that of separate grains on the bare wall, "
+                                  "not of a deposit layer")
+        warnings.append("porosity: " + porosity_note)
     planes, arts = [], []
     for cut in cuts:
         out, art = _plane(packing, target, cut, window, px, s_range, bin_m, sizes,
@@ -509,8 +567,8 @@ def analyze_run(run_dir, px_m=None, figures=True):
     middle = int(np.argmin([abs(p["x_m"] - float(np.mean(planes_x))) for p in planes]))
 
     bulk_x, _ = plane_positions(target["x_range"], d_max, N_BULK_SECTIONS)
-    bulk = porosity.bulk_porosity(packing.centres_m, radii, target, SECTION_AXIS, bulk_x, window,
-                                  BULK_PX_FACTOR * px, s_range)
+    bulk = porosity.bulk_porosity(packing.centres_m, radii, target, SECTION_AXIS, bulk_x,
+                                  s_range)
     x_lo, x_hi = planes_x[0] - 0.5 * (planes_x[1] - planes_x[0]), planes_x[-1] + 0.5 * (
         planes_x[1] - planes_x[0])
     s_c, _ = surface.wall_coordinates(target, SECTION_AXIS, packing.centres_m[:, 0],
@@ -522,7 +580,11 @@ def analyze_run(run_dir, px_m=None, figures=True):
         "run_dir": os.path.abspath(run_dir),
         "packing": os.path.basename(packing_path),
         "particles": len(packing),
+        "particles_in_file": len(read),
+        "particles_not_connected": int(loose.size),
+        "not_connected_ids": [int(i) for i in loose],
         "target": target["type"],
+        "warnings": warnings,
         "analysed": {"section_axis": SECTION_AXIS, "planes_x_m": [p["x_m"] for p in planes],
                      "planes_skipped": skipped,
                      "end_margin_m": margin, "px_m": px, "window_m": list(window),
@@ -541,11 +603,13 @@ def analyze_run(run_dir, px_m=None, figures=True):
                      "fit_rules": {"min_decades": MIN_DECADES, "min_r2": MIN_R2,
                                    "min_dimension": 1.0},
                      "bulk_sections_x_m": [float(x) for x in bulk_x],
-                     "bulk_px_m": BULK_PX_FACTOR * px, "distance_bin_m": bin_m},
+                     "distance_bin_m": bin_m},
         "porosity": float(np.mean([p["porosity"] for p in planes])),
         "porosity_sd": (float(np.std([p["porosity"] for p in planes], ddof=1))
                         if len(planes) > 1 else None),
         "porosity_per_plane": [p["porosity"] for p in planes],
+        "porosity_status": "ok" if porosity_note is None else "sparse_cover",
+        "porosity_note": porosity_note,
         "porosity_vs_distance": porosity.pool_profiles(
             [p["porosity_vs_distance"] for p in planes], bin_m),
         "bulk_porosity": bulk["porosity"],

@@ -189,6 +189,49 @@ def contact_pairs(centres_m, radii_m, rel_tol=1e-3):
     return i[close], j[close], dist[close]
 
 
+
+def connected_to(centres_m, radii_m, seeds, gap_fraction):
+    """Spheres joined to a seed sphere by a chain of contacts.
+
+    Parameters
+    ----------
+    centres_m : (n, 3) float
+    radii_m : (n,) float
+    seeds : (n,) bool
+        The spheres the chains start from (those touching the target).
+    gap_fraction : float
+        Two spheres are in contact when the gap between their surfaces is at most this
+        fraction of the smaller radius (overlapping pairs have a negative gap).
+
+    Returns
+    -------
+    (n,) bool
+        True for every sphere in a cluster of contacts that holds a seed. Cost O(n log n): the
+        pairs from a k-d tree, the clusters from the graph's connected components.
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+    from scipy.spatial import cKDTree
+
+    n = len(radii_m)
+    seeds = np.asarray(seeds, bool)
+    if n < 2:
+        return seeds.copy()
+    reach = float(np.max(radii_m)) * (2.0 + gap_fraction)
+    pairs = cKDTree(centres_m).query_pairs(reach, output_type="ndarray")
+    i, j = pairs[:, 0], pairs[:, 1]
+    gap = (np.linalg.norm(centres_m[i] - centres_m[j], axis=1) - radii_m[i] - radii_m[j])
+    touch = gap <= gap_fraction * np.minimum(radii_m[i], radii_m[j])
+    graph = coo_matrix((np.ones(np.count_nonzero(touch)), (i[touch], j[touch])), shape=(n, n))
+    _, label = connected_components(graph, directed=False)
+    return np.isin(label, np.unique(label[seeds]))
+
+
+def subset(packing, keep):
+    """The spheres of ``packing`` where ``keep`` (n,) bool is True, as a Packing."""
+    return Packing(packing.ids[keep], packing.centres_m[keep], packing.radii_m[keep])
+
+
 def coordination_number(centres_m, radii_m, rel_tol=1e-3, counted=None):
     """Mean number of sphere contacts per sphere (``contact_pairs``), over ``counted`` spheres.
 

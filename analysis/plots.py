@@ -143,15 +143,29 @@ def plot_boxcount(fit, unit_m, path, title, size_label="box size", note=None):
     _save(fig, path)
 
 
+def fit_title(fig, ax, title, fontsize=10):
+    """Set a line plot's title wrapped to the figure's width, and make room above for it.
+
+    A title longer than the figure is cut at both sides (the fixed margins leave one line):
+    it is wrapped at the characters a line holds (a character is about 0.6 em wide) and the
+    top margin grows by a line height (1.3 em) for each extra line.
+    """
+    width_in, height_in = fig.get_size_inches()
+    chars = int(width_in * 72.0 / (0.6 * fontsize))
+    lines = textwrap.wrap(title, chars) or [""]
+    ax.set_title("\n".join(lines), fontsize=fontsize)
+    extra = (len(lines) - 1) * 1.3 * fontsize / 72.0 / height_in
+    fig.subplots_adjust(**dict(_MARGINS, top=_MARGINS["top"] - extra))
+
+
 def plot_profile(s_m, h_m, path, title, along_label, height_label):
     """The deposit's outer boundary: height h (um) against position along the wall s (mm)."""
     fig, ax = plt.subplots(figsize=(8.0, 3.6))
     ax.plot(np.asarray(s_m) * _MM, np.asarray(h_m) * _UM, "-", lw=0.7, color="#333333")
     ax.set_xlabel("%s (mm)" % along_label)
     ax.set_ylabel("%s (um)" % height_label)
-    ax.set_title(title, fontsize=10)
     ax.grid(True, alpha=0.3)
-    fig.subplots_adjust(**_MARGINS)
+    fit_title(fig, ax, title)
     _save(fig, path)
 
 
@@ -162,7 +176,6 @@ def plot_porosity_profile(distance_m, porosity, path, title):
     ax.set_xlabel("distance from the wall (um)")
     ax.set_ylabel("porosity")
     ax.set_ylim(0.0, 1.0)
-    ax.set_title(title, fontsize=10)
     ax.grid(True, alpha=0.3)
-    fig.subplots_adjust(**_MARGINS)
+    fit_title(fig, ax, title)
     _save(fig, path)

@@ -4,7 +4,10 @@ The deposit region of a section is the set of points between the target's surfac
 deposit's outer envelope: a point at along-wall position s and wall distance d belongs to it when
 0 <= d <= H(s), H(s) being the largest wall distance of solid at that s (the envelope, per bin of
 s). Pores under an overhang are inside; the free space above the envelope is not. Porosity is
-the pore fraction of that region.
+the pore fraction of that region, computed from the exact disks (``exact_section_areas``: the
+disks' union by Green's theorem, the region under their upper envelope in closed form); the
+raster images (``section_region``) serve the contours, chords and the profile against wall
+distance.
 
 Bulk 3-D porosity integrates sections over the axis normal to them (Cavalieri): solid and region
 areas of equally spaced parallel sections (midpoint rule) give their volumes up to a common
@@ -16,11 +19,13 @@ whose centres lie in the box (less the lens volumes of overlapping pairs) over t
 exact for a lattice whose box holds whole cells.
 """
 
+import math
+
 import numpy as np
 
 from analysis.packing import contact_pairs
-from analysis.sections import (check_window, pixel_centres, plane_cuts, rasterise_disks,
-                               section_disks)
+from analysis.sections import (AXES, pixel_centres, plane_cuts, rasterise_disks,
+                               section_disks, union_area)
 from analysis.surface import wall_coordinates
 
 
@@ -76,14 +81,6 @@ def deposit_region(solid, s_m, d_m, bin_m, s_range_m=None):
     region = inside & (d_m <= envelope[bins])
     envelope[~np.isfinite(envelope)] = np.nan
     return region, envelope, s0
-
-
-def region_porosity(solid, region):
-    """Pore fraction of ``region`` (bool images of one shape); ValueError if the region is empty."""
-    n = int(np.count_nonzero(region))
-    if n == 0:
-        raise ValueError("the deposit region of the section is empty (no solid above the wall)")
-    return 1.0 - np.count_nonzero(solid & region) / n
 
 
 def porosity_profile(solid, region, d_m, bin_m):
@@ -155,7 +152,7 @@ def section_region(centres_m, radii_m, target, axis, value_m, window_m, px_m, s_
             "s0_m": s0, "bin_m": bin_m, "disk_centres_m": disk_c, "disk_radii_m": disk_r}
 
 
-def bulk_porosity(centres_m, radii_m, target, axis, values_m, window_m, px_m, s_range_m=None):
+def bulk_porosity(centres_m, radii_m, target, axis, values_m, s_range_m):
     """Bulk porosity of the deposit from parallel sections (Cavalieri, midpoint rule).
 
     Parameters
@@ -167,28 +164,27 @@ def bulk_porosity(centres_m, radii_m, target, axis, values_m, window_m, px_m, s_
     axis : {'x', 'y', 'z'}
     values_m : (k,) float
         Equally spaced section positions, the midpoints of k equal slabs of the analysed volume.
-    window_m, px_m, s_range_m
-        As for ``section_region``.
+    s_range_m : (2,) floats
+        The wall range, m.
 
     Returns
     -------
     dict
         ``porosity``, ``solid_volume_fraction``, ``sections`` (k) and ``region_area_m2`` (the
-        sum of the sections' region areas).
+        sum of the sections' region areas). Each section's areas are exact
+        (``exact_section_areas``): the error is the midpoint rule's alone.
     """
-    check_window(window_m, px_m)
-    solid_px = region_px = 0
+    solid = region = 0.0
     for value in values_m:
         if not plane_cuts(centres_m, radii_m, axis, value):
             continue  # a plane through no sphere (at most touching points) adds no area
-        sec = section_region(centres_m, radii_m, target, axis, float(value), window_m, px_m,
-                             s_range_m)
-        region_px += int(np.count_nonzero(sec["region"]))
-        solid_px += int(np.count_nonzero(sec["solid"] & sec["region"]))
-    if region_px == 0:
+        s, r = exact_section_areas(centres_m, radii_m, target, axis, float(value), s_range_m)
+        solid, region = solid + s, region + r
+    if region == 0.0:
         raise ValueError("no deposit region in any of the %d bulk sections" % len(values_m))
-    return {"porosity": 1.0 - solid_px / region_px, "solid_volume_fraction": solid_px / region_px,
-            "sections": len(values_m), "region_area_m2": region_px * px_m ** 2}
+    fraction = min(solid / region, 1.0)   # a region full of solid: rounding must not pass 1
+    return {"porosity": 1.0 - fraction, "solid_volume_fraction": fraction,
+            "sections": len(values_m), "region_area_m2": region}
 
 
 def lens_volumes(distance_m, r1_m, r2_m):
@@ -233,3 +229,189 @@ def box_porosity(centres_m, radii_m, lo_m, hi_m):
     weight = 0.5 * (inside[i].astype(float) + inside[j])
     solid -= float(np.sum(weight * lens_volumes(dist, radii_m[i], radii_m[j])))
     return 1.0 - solid / float(np.prod(hi - lo))
+
+
+# --- exact areas of the deposit region ------------------------------------------------------
+
+
+def _segment_area(x, r):
+    """Integral of sqrt(r^2 - u^2) du from 0 to x (|x| <= r; arrays), m^2.
+
+    Written with atan2 of the half-chord w = sqrt((r - x)(r + x)) rather than asin(x / r):
+    near x = +-r the two terms then cancel as they should; asin of a rounded ratio near 1 errs
+    by sqrt(1e-16), a 1e-8 relative error in the area.
+    """
+    x = np.clip(x, -r, r)
+    w = np.sqrt(np.maximum((r - x) * (r + x), 0.0))
+    return 0.5 * (x * w + r * r * np.arctan2(x, w))
+
+
+def circle_crossings(centres_m, radii_m):
+    """The points where the circles of overlapping disks cross, (k, 2), m."""
+    from scipy.spatial import cKDTree
+
+    if len(radii_m) < 2:
+        return np.zeros((0, 2))
+    pairs = cKDTree(centres_m).query_pairs(2.0 * float(radii_m.max()), output_type="ndarray")
+    c1, c2 = centres_m[pairs[:, 0]], centres_m[pairs[:, 1]]
+    r1, r2 = radii_m[pairs[:, 0]], radii_m[pairs[:, 1]]
+    delta = c2 - c1
+    dist = np.hypot(delta[:, 0], delta[:, 1])
+    cross = (dist < r1 + r2) & (dist > np.abs(r1 - r2))
+    c1, r1, r2, delta, dist = c1[cross], r1[cross], r2[cross], delta[cross], dist[cross]
+    along = (dist ** 2 + r1 ** 2 - r2 ** 2) / (2.0 * dist)
+    half = np.sqrt(np.maximum(r1 ** 2 - along ** 2, 0.0))
+    unit = delta / dist[:, None]
+    foot = c1 + along[:, None] * unit
+    normal = np.column_stack([-unit[:, 1], unit[:, 0]]) * half[:, None]
+    return np.vstack([foot + normal, foot - normal])
+
+
+def envelope_integral(lo, hi, breaks, clip, height, integral):
+    """Integral over ``clip`` of the upper envelope max(0, max_i h_i(x)) of arcs.
+
+    Arc i is defined on [lo_i, hi_i]. Between consecutive points of ``breaks`` and the arcs'
+    ends no two arcs cross and none crosses 0 (the caller's ``breaks`` hold every crossing),
+    so one arc is on top over each piece: the one highest at the piece's middle.
+
+    Parameters
+    ----------
+    lo, hi : (m,) float
+    breaks : (k,) float
+    clip : (float, float)
+    height : callable(arc (p,) int, x (p,) float) -> (p,) float
+    integral : callable(arc, x1, x2) -> integral of h_arc from x1 to x2
+
+    Returns
+    -------
+    float
+    """
+    a, b = clip
+    events = np.unique(np.clip(np.concatenate([lo, hi, breaks, [a, b]]), a, b))
+    if len(events) < 2 or len(lo) == 0:
+        return 0.0
+    mids = 0.5 * (events[:-1] + events[1:])
+    first = np.searchsorted(mids, lo)
+    counts = np.maximum(np.searchsorted(mids, hi) - first, 0)
+    arc = np.repeat(np.arange(len(lo)), counts)
+    piece = first[arc] + (np.arange(arc.size) - (np.cumsum(counts) - counts)[arc])
+    h = height(arc, mids[piece])
+    order = np.lexsort((h, piece))
+    arc, piece, h = arc[order], piece[order], h[order]
+    top = np.append(piece[1:] != piece[:-1], True) & (h > 0.0)
+    arc, piece = arc[top], piece[top]
+    return float(np.sum(integral(arc, events[piece], events[piece + 1])))
+
+
+def plate_region_areas(s_m, t_m, radii_m, s_range_m):
+    """Solid and region areas of a plate's section, exact.
+
+    Parameters
+    ----------
+    s_m, t_m : (m,) float
+        Disk centres along the plate and in-plane distance above it, m.
+    radii_m : (m,) float
+    s_range_m : (float, float)
+
+    Returns
+    -------
+    (float, float)
+        The disks' union over s in the range and t >= 0; the area under their upper envelope
+        over the range, m^2.
+    """
+    lo, hi = s_range_m
+    xy = np.column_stack([s_m, t_m])
+    solid = union_area(xy, radii_m, [[-1.0, 0.0], [1.0, 0.0], [0.0, -1.0]], [-lo, hi, 0.0])
+    floor = np.abs(t_m) < radii_m
+    zero = np.sqrt(np.maximum(radii_m[floor] ** 2 - t_m[floor] ** 2, 0.0))
+    breaks = np.concatenate([circle_crossings(xy, radii_m)[:, 0], s_m[floor] - zero,
+                             s_m[floor] + zero])
+
+    def height(k, x):
+        return t_m[k] + np.sqrt(np.maximum(radii_m[k] ** 2 - (x - s_m[k]) ** 2, 0.0))
+
+    def integral(k, x1, x2):
+        r = radii_m[k]
+        return (t_m[k] * (x2 - x1) + _segment_area(x2 - s_m[k], r)
+                - _segment_area(x1 - s_m[k], r))
+
+    region = envelope_integral(s_m - radii_m, s_m + radii_m, breaks, (lo, hi), height, integral)
+    return solid, region
+
+
+def tube_region_areas(theta, rho_m, radii_m, tube_radius_m, theta_range):
+    """Solid and region areas of a tube's section, exact.
+
+    Parameters
+    ----------
+    theta, rho_m : (m,) float
+        Disk centres in polar coordinates about the tube's axis (rad, m).
+    radii_m : (m,) float
+    tube_radius_m : float
+    theta_range : (float, float)
+        Within [-pi, pi]; the whole turn when its length is 2 pi.
+
+    Returns
+    -------
+    (float, float)
+        The disks' union outside the tube within the angles; the area between the wall and
+        the farthest point of solid on each ray from the axis, m^2.
+    """
+    R = tube_radius_m
+    xy = np.column_stack([rho_m * np.cos(theta), rho_m * np.sin(theta)])
+    lo, hi = theta_range
+    if hi - lo >= 2.0 * math.pi * (1.0 - 1e-12):
+        wedges = [None]
+    else:
+        # a wedge wider than a half turn is not convex: cut it in two halves that are
+        cuts = np.linspace(lo, hi, 2 if hi - lo <= math.pi else 3)
+        wedges = list(zip(cuts[:-1], cuts[1:]))
+    solid = 0.0
+    for wedge in wedges:
+        normals = [] if wedge is None else [[math.sin(wedge[0]), -math.cos(wedge[0])],
+                                            [-math.sin(wedge[1]), math.cos(wedge[1])]]
+        solid += union_area(xy, radii_m, normals or None, [0.0] * len(normals) or None,
+                            outside=((0.0, 0.0), R))
+    # Rays from the axis: disk k (outside the axis, rho > r) spans theta_k +- asin(r / rho);
+    # each disk is also placed a turn up and down, so that the range may wrap round.
+    shift = np.repeat([-2.0 * math.pi, 0.0, 2.0 * math.pi], len(theta))
+    th, rho, r = np.tile(theta, 3) + shift, np.tile(rho_m, 3), np.tile(radii_m, 3)
+    span = np.arcsin(np.clip(r / np.maximum(rho, r), 0.0, 1.0))
+    wall = np.vstack([circle_crossings(np.vstack([xy, [[0.0, 0.0]]]),
+                                       np.append(radii_m, R)), circle_crossings(xy, radii_m)])
+    angles = np.arctan2(wall[:, 1], wall[:, 0])
+    breaks = np.concatenate([angles - 2.0 * math.pi, angles, angles + 2.0 * math.pi])
+
+    def height(k, x):
+        phi = x - th[k]
+        return (rho[k] * np.cos(phi)
+                + np.sqrt(np.maximum(r[k] ** 2 - (rho[k] * np.sin(phi)) ** 2, 0.0)) - R)
+
+    def sector(k, phi):
+        # (1/2) integral of (rho_far^2 - R^2) dphi, rho_far = p cos + sqrt(r^2 - p^2 sin^2)
+        p = rho[k]
+        return 0.5 * (0.5 * p * p * np.sin(2.0 * phi) + (r[k] ** 2 - R * R) * phi
+                      + 2.0 * _segment_area(p * np.sin(phi), r[k]))
+
+    def integral(k, x1, x2):
+        return sector(k, x2 - th[k]) - sector(k, x1 - th[k])
+
+    region = envelope_integral(th - span, th + span, breaks, (lo, hi), height, integral)
+    return solid, region
+
+
+def exact_section_areas(centres_m, radii_m, target, axis, value_m, s_range_m):
+    """Solid and region areas of one section of the deposit, exact (m^2, m^2).
+
+    The region is the one of ``section_region`` in the limit of a vanishing pixel: between
+    the wall and the deposit's outer envelope over the wall range. Every solid point of the
+    range above the wall lies in it, so the solid area is the disks' union over the range.
+    """
+    disk_c, disk_r, _ = section_disks(centres_m, radii_m, axis, value_m)
+    s_c, d_c = wall_coordinates(target, axis, value_m, disk_c[:, 0], disk_c[:, 1])
+    if target["type"] == "plate":
+        # d is the distance from the plate in 3-D; in the plane it is d / |n in the plane|
+        in_plane = math.sqrt(max(1.0 - float(target["normal"][AXES.index(axis)]) ** 2, 0.0))
+        return plate_region_areas(s_c, d_c / in_plane, disk_r, s_range_m)
+    R = target["radius"]
+    return tube_region_areas(s_c / R, d_c + R, disk_r, R, (s_range_m[0] / R, s_range_m[1] / R))

@@ -234,3 +234,249 @@ def pixel_centres(window_m, px_m, shape):
     a = window_m[0] + (np.arange(shape[1]) + 0.5) * px_m
     b = window_m[2] + (np.arange(shape[0]) + 0.5) * px_m
     return a, b
+
+
+# --- exact areas ----------------------------------------------------------------------------
+#
+# The area of a union of disks inside a clip region K is computed from its boundary (Green's
+# theorem, area = the integral of x dy round the boundary, region on the left). The boundary of
+# (union of disks) & K is made of (1) the arcs of each disk's circle that lie in no other disk
+# and inside K, traversed anticlockwise, and (2) the pieces of K's own boundary that lie in some
+# disk and inside K's other constraints, traversed with K on the left. This is exact for any
+# number of overlaps (three disks sharing a point included): no inclusion-exclusion is needed.
+# K is an intersection of half-planes {n . p <= c} and, optionally, the outside of one circle
+# (a tube's wall). Each curve is cut into elementary pieces by the ends of the intervals in which
+# it is covered (by a disk) or excluded (outside a constraint); a piece belongs to the boundary
+# when no interval excludes it, and it is uncovered (a disk's circle) or covered (K's curve).
+
+_TWO_PI = 2.0 * math.pi
+
+
+def window_half_planes(window_m):
+    """The rectangle (a0, a1, b0, b1) as half-planes: normals (4, 2) and offsets (4,)."""
+    a0, a1, b0, b1 = (float(v) for v in window_m)
+    return (np.array([[-1.0, 0.0], [1.0, 0.0], [0.0, -1.0], [0.0, 1.0]]),
+            np.array([-a0, a1, -b0, b1]))
+
+
+def _arc_in_disk(centre_m, radius_m, other_m, other_radius_m):
+    """Arcs of circles (centre, radius) inside disks (other, other_radius), arrays (k,).
+
+    Returns (mid_angle, half_width, some): the arc of each circle inside its disk is
+    mid_angle +- half_width (half_width = pi: the whole circle); ``some`` is False where the
+    circle has no arc inside the disk (apart, or the disk inside the circle). The crossings'
+    half-chord comes from a product of differences symmetric in the two circles, so both
+    circles' arcs end at the same points to rounding, however nearly the circles touch (an
+    arccos of a ratio near 1 would misplace them by sqrt(1e-16) of a radius).
+    """
+    delta = other_m - centre_m
+    dist = np.hypot(delta[:, 0], delta[:, 1])
+    mid = np.arctan2(delta[:, 1], delta[:, 0])
+    r, q = radius_m, other_radius_m
+    whole = dist + r <= q
+    some = whole | ((dist < r + q) & (dist + q > r))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        along = (dist * dist + r * r - q * q) / (2.0 * dist)
+        chord = np.sqrt(np.maximum((r + q - dist) * (q - r + dist) * (r - q + dist)
+                                   * (r + q + dist), 0.0)) / (2.0 * dist)
+    half = np.where(whole, math.pi, np.arctan2(np.nan_to_num(chord), np.nan_to_num(along)))
+    return mid, half, some
+
+
+def _arc_outside_half_plane(radius_m, slack_m, normal):
+    """Arcs of circles (radius (k,)) outside the half-plane n . p <= c, with slack c - n . centre.
+
+    Returns (mid_angle, half_width, some) as ``_arc_in_disk``: outside is where
+    r cos(t - angle(n)) > slack; the half-width is atan2 of the half-chord ``_half_chord``.
+    """
+    some = slack_m < radius_m
+    half = np.where(slack_m <= -radius_m, math.pi,
+                    np.arctan2(_half_chord(radius_m, slack_m), slack_m))
+    return np.full(len(radius_m), math.atan2(normal[1], normal[0])), half, some
+
+
+def _half_chord(radius_m, distance_m):
+    """Half the chord a line at ``distance`` from a circle's centre cuts (0 if it misses)."""
+    return np.sqrt(np.maximum((radius_m - distance_m) * (radius_m + distance_m), 0.0))
+
+
+class _Pieces:
+    """Intervals on curves (owners), gathered before one sweep: covered or excluded."""
+
+    def __init__(self):
+        self.owner, self.lo, self.hi, self.kind = [], [], [], []
+
+    def add(self, owner, lo, hi, kind):
+        """Intervals [lo, hi] on curves ``owner`` (arrays); kind 0 covered, 1 excluded."""
+        owner, lo, hi = np.broadcast_arrays(np.asarray(owner), np.asarray(lo, float),
+                                            np.asarray(hi, float))
+        self.owner.append(owner.ravel())
+        self.lo.append(lo.ravel())
+        self.hi.append(hi.ravel())
+        self.kind.append(np.full(owner.size, kind, np.int8))
+
+    def add_arcs(self, owner, mid, half, kind):
+        """Arcs mid +- half on circles parametrised by angle in [0, 2 pi), split where they wrap."""
+        whole = half >= math.pi
+        lo = np.mod(mid - half, _TWO_PI)
+        hi = lo + 2.0 * half
+        lo, hi = np.where(whole, 0.0, lo), np.where(whole, _TWO_PI, hi)
+        wraps = hi > _TWO_PI
+        self.add(owner, lo, np.minimum(hi, _TWO_PI), kind)
+        self.add(owner[wraps], 0.0, hi[wraps] - _TWO_PI, kind)
+
+    def boundary_integral(self, n_owners, on_circle_disk, antiderivative):
+        """Sum over owners of the antiderivative's increments over their boundary pieces.
+
+        ``on_circle_disk`` (n_owners,) bool: True for a disk's circle (boundary where neither
+        covered nor excluded), False for a curve of the clip region (boundary where covered and
+        not excluded). ``antiderivative(owner, position)`` is vectorised.
+        """
+        owner = np.concatenate(self.owner + [np.zeros(0, np.int64)]).astype(np.int64)
+        lo, hi = (np.concatenate(v + [np.zeros(0)]) for v in (self.lo, self.hi))
+        kind = np.concatenate(self.kind + [np.zeros(0, np.int8)])
+        keep = hi > lo
+        owner, lo, hi, kind = owner[keep], lo[keep], hi[keep], kind[keep]
+        pos = np.concatenate([lo, hi])
+        own = np.concatenate([owner, owner])
+        step = np.concatenate([np.ones(len(lo), np.int64), -np.ones(len(lo), np.int64)])
+        cover = np.where(np.concatenate([kind, kind]) == 0, step, 0)
+        exclude = step - cover
+        # Circles of disks also start and end at 0 and 2 pi, where nothing may cover them.
+        circles = np.flatnonzero(on_circle_disk)
+        pos = np.concatenate([pos, np.zeros(len(circles)), np.full(len(circles), _TWO_PI)])
+        own = np.concatenate([own, circles, circles])
+        cover = np.concatenate([cover, np.zeros(2 * len(circles), np.int64)])
+        exclude = np.concatenate([exclude, np.zeros(2 * len(circles), np.int64)])
+        order = np.lexsort((pos, own))
+        pos, own, cover, exclude = pos[order], own[order], cover[order], exclude[order]
+        # Each owner's intervals open and close on it, so the running sums restart at 0 on
+        # each owner; the state after event k holds up to event k + 1.
+        covered, excluded = np.cumsum(cover)[:-1], np.cumsum(exclude)[:-1]
+        same = own[1:] == own[:-1]
+        disk = on_circle_disk[own[:-1]]
+        on = same & (excluded == 0) & np.where(disk, covered == 0, covered > 0)
+        k = np.flatnonzero(on)
+        return float(np.sum(antiderivative(own[k], pos[k + 1])
+                            - antiderivative(own[k], pos[k])))
+
+
+def union_area(disk_centres_m, disk_radii_m, normals=None, offsets=None, outside=None):
+    """Area of a union of disks inside a clip region, exact (Green's theorem, see above).
+
+    Parameters
+    ----------
+    disk_centres_m : (m, 2) float
+        Disk centres, m.
+    disk_radii_m : (m,) float
+        Disk radii, m.
+    normals, offsets : (h, 2), (h,) float, optional
+        Half-planes n . p <= c the region lies in (``window_half_planes`` for a rectangle).
+    outside : ((2,) float, float), optional
+        (centre, radius) of a circle the region lies outside of (a tube's wall), m.
+
+    Returns
+    -------
+    float
+        Area, m^2. Its error is rounding only: about 1e-15 of the area for disks far from
+        touching the curves of the region; a disk exactly tangent to another curve meets it in
+        a point, which has no length.
+    """
+    centres = np.asarray(disk_centres_m, float).reshape(-1, 2)
+    radii = np.asarray(disk_radii_m, float).ravel()
+    if len(radii) == 0:
+        return 0.0
+    # Identical disks would cover each other's circles whole: keep one of each.
+    unique = np.unique(np.column_stack([centres, radii]), axis=0)
+    # Work about the disks' middle: rounding is then relative to the disks' spread.
+    origin = 0.5 * (unique[:, :2].min(axis=0) + unique[:, :2].max(axis=0))
+    centres, radii = unique[:, :2] - origin, unique[:, 2]
+    normals = np.zeros((0, 2)) if normals is None else np.asarray(normals, float).reshape(-1, 2)
+    offsets = (np.zeros(0) if offsets is None else np.asarray(offsets, float).ravel()
+               - normals @ origin)
+    m, h = len(radii), len(offsets)
+    # Owners: m disk circles, h lines, then the outside circle if any.
+    tube = None if outside is None else (np.asarray(outside[0], float) - origin,
+                                         float(outside[1]))
+    n_owners = m + h + (tube is not None)
+    circle_centre = np.vstack([centres, np.zeros((h, 2))] + ([tube[0][None]] if tube else []))
+    circle_radius = np.concatenate([radii, np.zeros(h)] + ([[tube[1]]] if tube else []))
+    pieces = _Pieces()
+    own = np.arange(m)
+    # (1) disk circles: covered by other disks, excluded outside each constraint
+    if m > 1:
+        from scipy.spatial import cKDTree
+
+        pairs = cKDTree(centres).query_pairs(2.0 * float(radii.max()), output_type="ndarray")
+        i, j = np.concatenate([pairs[:, 0], pairs[:, 1]]), np.concatenate([pairs[:, 1],
+                                                                          pairs[:, 0]])
+        mid, half, some = _arc_in_disk(centres[i], radii[i], centres[j], radii[j])
+        pieces.add_arcs(i[some], mid[some], half[some], 0)
+    # slack[i, k] = c_k - n_k . centre_i: the same numbers decide where circle i leaves
+    # half-plane k and where line k enters disk i, so the two boundaries meet exactly
+    slack = offsets[None, :] - centres @ normals.T
+    for k, n in enumerate(normals):
+        mid, half, some = _arc_outside_half_plane(radii, slack[:, k], n)
+        pieces.add_arcs(own[some], mid[some], half[some], 1)
+    if tube is not None:
+        mid, half, some = _arc_in_disk(centres, radii, np.broadcast_to(tube[0], (m, 2)),
+                                       np.full(m, tube[1]))
+        pieces.add_arcs(own[some], mid[some], half[some], 1)
+    # (2) the lines of the half-planes, p = c n + tau d with d = (-n_y, n_x): K on the left
+    reach = 4.0 * (float(np.max(np.abs(centres)) + radii.max())
+                   + (float(np.linalg.norm(tube[0])) + tube[1] if tube else 0.0))
+    directions = np.column_stack([-normals[:, 1], normals[:, 0]]) if h else np.zeros((0, 2))
+    feet = normals * offsets[:, None] if h else np.zeros((0, 2))
+    for k in range(h):
+        line = m + k
+        along = (centres - feet[k]) @ directions[k]
+        chord = _half_chord(radii, slack[:, k])
+        hit = np.abs(slack[:, k]) < radii
+        pieces.add(np.full(np.count_nonzero(hit), line), along[hit] - chord[hit],
+                   along[hit] + chord[hit], 0)
+        for q in range(h):
+            if q == k:
+                continue
+            # outside half-plane q where tau (n_q . d_k) > c_q - n_q . foot_k
+            slope = float(normals[q] @ directions[k])
+            level = float(offsets[q] - normals[q] @ feet[k])
+            if abs(slope) < 1e-15:
+                if level < 0.0:
+                    pieces.add([line], -reach, reach, 1)
+                continue
+            cut = min(max(level / slope, -reach), reach)
+            pieces.add([line], *((cut, reach) if slope > 0 else (-reach, cut)), 1)
+        if tube is not None:
+            along_t = float((tube[0] - feet[k]) @ directions[k])
+            slack_t = float(offsets[k] - tube[0] @ normals[k])
+            if abs(slack_t) < tube[1]:
+                half_t = float(_half_chord(tube[1], slack_t))
+                pieces.add([line], along_t - half_t, along_t + half_t, 1)
+    # (3) the outside circle, traversed clockwise: covered by disks, excluded by half-planes
+    if tube is not None:
+        wall = n_owners - 1
+        mid, half, some = _arc_in_disk(np.broadcast_to(tube[0], (m, 2)), np.full(m, tube[1]),
+                                       centres, radii)
+        pieces.add_arcs(np.full(np.count_nonzero(some), wall), mid[some], half[some], 0)
+        for n, c in zip(normals, offsets):
+            mid, half, some = _arc_outside_half_plane(np.array([tube[1]]),
+                                                      np.array([c - tube[0] @ n]), n)
+            pieces.add_arcs(np.full(np.count_nonzero(some), wall), mid[some], half[some], 1)
+    is_disk = np.zeros(n_owners, bool)
+    is_disk[:m] = True
+    sign = np.ones(n_owners)
+    if tube is not None:
+        sign[-1] = -1.0
+
+    def antiderivative(owner, t):
+        """Integral of x dy up to parameter t: angle on circles, tau on lines."""
+        cx, r = circle_centre[owner, 0], circle_radius[owner]
+        on_line = (owner >= m) & (owner < m + h)
+        k = np.clip(owner - m, 0, max(h - 1, 0))
+        arc = cx * r * np.sin(t) + r * r * (0.5 * t + 0.25 * np.sin(2.0 * t))
+        if h:
+            x0, dx, dy = feet[k, 0], directions[k, 0], directions[k, 1]
+            arc = np.where(on_line, dy * (x0 * t + 0.5 * dx * t * t), arc)
+        return sign[owner] * arc
+
+    return pieces.boundary_integral(n_owners, is_disk, antiderivative)

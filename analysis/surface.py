@@ -96,6 +96,37 @@ def plate_edges(target):
     return np.array([p + (y - float(p @ c)) * c for y in target["y_range"]])
 
 
+
+def target_gaps(target, centres_m, radii_m):
+    """Gap between each sphere's surface and the target's surface, (n,) m (< 0: overlap).
+
+    The target is finite: a plate is the rectangle of its ``x_range`` (along its first in-plane
+    axis, ``in_plane_axes[0]`` or x projected on it) and ``y_range`` (along its cross axis, as
+    ``plate_edges``), a tube the side of its cylinder over ``x_range`` along its axis; the
+    distance is from a sphere's centre to the nearest point of that surface.
+    """
+    c = np.asarray(centres_m, float)
+    if target["type"] == "plate":
+        n = target["normal"]
+        edges = plate_edges(target)
+        cross = (edges[1] - edges[0]) / np.linalg.norm(edges[1] - edges[0])
+        first = (_unit(target["in_plane_axes"][0], "in_plane_axes[0]")
+                 if "in_plane_axes" in target else np.eye(3)[0] - n[0] * n)
+        first = first / np.linalg.norm(first)
+        along = [c @ first, c @ cross]
+        ranges = [target["x_range"], target["y_range"]]
+        off = [np.maximum(np.maximum(lo - u, u - hi), 0.0) for u, (lo, hi) in zip(along, ranges)]
+        normal = (c - target["point"]) @ n
+        return np.sqrt(off[0] ** 2 + off[1] ** 2 + normal ** 2) - radii_m
+    axis = target["axis_dir"]
+    rel = c - target["axis_point"]
+    radial = np.linalg.norm(rel - np.outer(rel @ axis, axis), axis=1) - target["radius"]
+    u = c @ axis
+    lo, hi = target["x_range"]
+    off = np.maximum(np.maximum(lo - u, u - hi), 0.0)
+    return np.sqrt(off ** 2 + radial ** 2) - radii_m
+
+
 def _frame(target, axis):
     """(origin (3,), e_s (3,), e_d (3,)) for a plate; (axis point, up, side) for a tube."""
     e_axis = np.eye(3)[AXES.index(axis)]

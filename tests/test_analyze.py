@@ -342,8 +342,18 @@ def test_lattice_on_a_plate_bulk_porosity_and_coordination(tmp_path):
     result = analyze_run(make_run(tmp_path, packing, target), px_m=px, figures=False)
     bulk = result["analysed"]
     slab = (bulk["bulk_sections_x_m"][1] - bulk["bulk_sections_x_m"][0])
-    assert abs(result["bulk_porosity"] - exact) <= sc_bulk_tolerance(layers, bulk["bulk_px_m"],
-                                                                     slab, exact)
+    assert abs(result["bulk_porosity"] - exact) <= sc_bulk_tolerance(slab, exact)
+    # Each plane, at distance delta from the nearest column centres, cuts disks of radius
+    # rho = sqrt(r^2 - delta^2); the wall range (-2.5 a, 2.5 a) holds four columns and two
+    # halves, each column's region a rectangle 2 rho wide up to the top centres (z_top = 5 r)
+    # and a half disk: every plane's porosity is one column's, exact to rounding.
+    r = A / 2
+    assert result["analysed"]["wall_range_m"] == pytest.approx([-2.5 * A, 2.5 * A], rel=1e-12)
+    for x, phi in zip(bulk["planes_x_m"], result["porosity_per_plane"]):
+        delta = abs((x - 0.1 * A) % A - r)
+        rho2 = r * r - delta * delta
+        region = 2 * math.sqrt(rho2) * 5 * r + math.pi * rho2 / 2
+        assert phi == pytest.approx(1 - layers * math.pi * rho2 / region, rel=1e-12)
     # Counted columns are a cell inside the lattice: 4 side neighbours, 1 (bottom, top) or
     # 2 (middle) vertical ones: (5 + 6 + 5) / 3 contacts on average.
     assert result["coordination_number"] == pytest.approx(16 / 3, rel=1e-15)
@@ -473,7 +483,11 @@ def test_slice_command_json_and_png(tmp_path, capsys):
     (["--plane", "z=1"], "misses the packing"),
     (["--plane", "q=1"], "AXIS=VALUE"),
     (["--plane", "z=5e-5", "--window", "1,2,3"], "four numbers"),
-    (["--plane", "z=5e-5", "--px", "0"], "must be a finite number > 0"),
+    (["--plane", "z=5e-5", "--px", "0"], "--px 0: the pixel size must be a finite number of "
+                                          "metres > 0"),
+    (["--plane", "z=5e-5", "--px", "-1e-6"], "--px -1e-6: the pixel size must be a finite "
+                                             "number of metres > 0"),
+    (["--plane", "z=5e-5", "--px", "nan"], "finite number of metres > 0"),
     (["--plane", "z=5e-5", "--out", "x.jpg"], "ending in .png"),
 ])
 def test_slice_command_refuses_bad_arguments(tmp_path, capsys, args, words):

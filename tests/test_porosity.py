@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from analysis.packing import lattice_packing
-from analysis.porosity import (box_porosity, bulk_porosity, deposit_region, lens_volumes,
-                               pool_profiles, porosity_profile, region_porosity,
-                               section_region, section_wall_coordinates)
+from analysis.porosity import (box_porosity, bulk_porosity, deposit_region, exact_section_areas,
+                               lens_volumes, plate_region_areas, pool_profiles, porosity_profile,
+                               section_region, section_wall_coordinates, tube_region_areas)
 from analysis.surface import check_target
 
 A = 1e-4  # lattice cell edge used below, m
@@ -38,9 +38,6 @@ def test_region_is_every_pixel_between_the_wall_and_the_top_solid_pixel_of_its_c
             expected[2:2 + rows.max() + 1, j] = True
     np.testing.assert_array_equal(region, expected)
     assert np.isnan(envelope[5]) and np.isnan(envelope[9])
-    # Pores under an overhang count: a column with solid only at the top is all region.
-    assert region_porosity(solid, region) == pytest.approx(
-        1 - np.count_nonzero(solid & expected) / np.count_nonzero(expected), rel=1e-15)
 
 
 def test_region_is_limited_to_the_lateral_range():
@@ -53,7 +50,7 @@ def test_region_is_limited_to_the_lateral_range():
 
 def test_empty_region_is_refused():
     with pytest.raises(ValueError, match="region of the section is empty"):
-        region_porosity(np.ones((3, 3), bool), np.zeros((3, 3), bool))
+        porosity_profile(np.ones((3, 3), bool), np.zeros((3, 3), bool), np.ones((3, 3)), 1.0)
 
 
 def test_porosity_profile_counts_each_distance_bin():
@@ -91,7 +88,7 @@ def test_tube_region_of_a_solid_ring_is_the_ring_and_the_gap_below_it():
     # Porosity: the gap's area over the annulus', to within the ring's outer band of pixels.
     gap, ring = math.pi * (1.2 ** 2 - 1.0 ** 2), math.pi * (1.3 ** 2 - 1.2 ** 2)
     band = 2 * math.pi * 1.3 * math.sqrt(2) * px
-    phi = region_porosity(solid, region)
+    phi = 1.0 - np.count_nonzero(solid & region) / np.count_nonzero(region)
     assert gap / (gap + ring) - 0.02 < phi < gap / (gap + ring - band) + 0.02
 
 
@@ -196,30 +193,23 @@ def sc_on_plate(layers=3, x_shift_m=0.0):
     return packing, target, exact
 
 
-def sc_bulk_tolerance(layers, px, slab_m, exact):
-    """Error bound of the bulk porosity of ``sc_on_plate`` from sections (per unit volume).
+def sc_bulk_tolerance(slab_m, exact):
+    """Error bound of the bulk porosity of ``sc_on_plate`` from exact sections.
 
-    (1) Pixels: a misclassified pixel lies within a pixel of the boundary of the solid (its
-    circles) or of the region (plate, envelope arcs and the columns' vertical sides, up to
-    z_top + r high), so each area errs by at most ~2 px x boundary length per unit area of
-    section. (2) The midpoint rule over slabs of width ``slab_m``: section areas vary as
-    sqrt(r^2 - x^2) near each sphere's ends, so its relative error is O((slab / r)^1.5).
+    The section areas are exact, so the error is the midpoint rule's over slabs of width
+    ``slab_m``: section areas vary as sqrt(r^2 - x^2) near each sphere's ends, so its relative
+    error is O((slab / r)^1.5).
     """
-    r = A / 2
-    z_top = A / 2 + (layers - 1) * A
-    region_per_column = math.pi * r * r * z_top + 2 / 3 * math.pi * r ** 3   # volume per cell
-    region_err = 2 * px * A * (2 * r + math.pi * r + 2 * (z_top + r)) / region_per_column
-    solid_err = 2 * px * A * layers * 2 * math.pi * r / ((1 - exact) * region_per_column)
-    return (1 - exact) * (region_err + solid_err + 2 * (slab_m / r) ** 1.5)
+    return (1 - exact) * 2 * (slab_m / (A / 2)) ** 1.5
 
 
 def test_bulk_porosity_of_a_lattice_standing_on_a_plate():
     layers = 3
     packing, target, exact = sc_on_plate(layers)
     assert exact == pytest.approx(5 / 17, rel=1e-14)   # z_top = 5 r
-    k, px = 64, A / 128
+    k = 64
     xs = 2 * A + (np.arange(k) + 0.5) * (2 * A / k)     # midpoints of 64 slabs over 2 cells
     result = bulk_porosity(packing.centres_m, packing.radii_m, check_target(target), "x", xs,
-                           (-4 * A, 4 * A, 0.0, 3 * A), px, s_range_m=(-2 * A, 2 * A))
-    assert abs(result["porosity"] - exact) <= sc_bulk_tolerance(layers, px, 2 * A / k, exact)
+                           s_range_m=(-2 * A, 2 * A))
+    assert abs(result["porosity"] - exact) <= sc_bulk_tolerance(2 * A / k, exact)
     assert result["sections"] == k

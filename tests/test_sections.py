@@ -1,5 +1,6 @@
-"""Planar sections: exact disks, their rasterisation, lattice area fractions."""
+"""Planar sections: exact disks, their rasterisation, exact union areas, lattice area fractions."""
 
+import json
 import math
 
 import numpy as np
@@ -7,7 +8,7 @@ import pytest
 
 from analysis.packing import lattice_packing
 from analysis.sections import (check_window, default_px, parse_plane, rasterise_disks,
-                               section_disks, section_image)
+                               section_disks, section_image, union_area, window_half_planes)
 
 
 def pixel_error_bound(disk_radii_m, px_m):
@@ -134,3 +135,121 @@ def test_bad_window_or_pixel_is_refused(window, px, words):
 def test_window_of_whole_pixels_gains_no_column():
     # 0.3 / 0.1 is 2.9999999999999996 in floating point.
     assert check_window((0.0, 0.3, 0.0, 0.7), 0.1) == (7, 3)
+
+
+# --- exact areas of unions of disks ---------------------------------------------------------
+
+
+def _chord_union_area(centres, radii, window):
+    """The disks' union in the window by slices: the exact length of the union of the chords on
+    each line a = const, integrated over a by adaptive quadrature between the kinks (disk ends
+    and circle crossings), independently of ``union_area``'s boundary integral."""
+    from scipy.integrate import quad
+
+    a0, a1, b0, b1 = window
+
+    def length(a):
+        half = np.sqrt(np.maximum(radii ** 2 - (a - centres[:, 0]) ** 2, 0.0))
+        hit = half > 0
+        lo = np.clip(centres[hit, 1] - half[hit], b0, b1)
+        hi = np.clip(centres[hit, 1] + half[hit], b0, b1)
+        order = np.argsort(lo)
+        total, reach = 0.0, -np.inf
+        for x, y in zip(lo[order], hi[order]):
+            total += max(0.0, y - max(x, reach))
+            reach = max(reach, y)
+        return total
+
+    from analysis.porosity import circle_crossings
+    kinks = np.concatenate([centres[:, 0] - radii, centres[:, 0] + radii,
+                            circle_crossings(centres, radii)[:, 0]])
+    cuts = np.unique(np.clip(np.concatenate([kinks, [a0, a1]]), a0, a1))
+    return sum(quad(length, x, y, epsabs=1e-15, epsrel=1e-13, limit=200)[0]
+               for x, y in zip(cuts[:-1], cuts[1:]))
+
+
+def _segment(r, h):
+    """Area of the part of a disk of radius r beyond a line at distance h from its centre."""
+    return r * r * math.acos(h / r) - h * math.sqrt(r * r - h * h)
+
+
+@pytest.mark.parametrize("centre, window, exact", [
+    ((0.0, 0.0), (-2.0, 2.0, -2.0, 2.0), math.pi),                     # whole disk
+    ((0.0, 0.0), (0.0, 2.0, 0.0, 2.0), math.pi / 4),                   # centre on a corner
+    ((0.0, 0.0), (-2.0, 0.0, -2.0, 2.0), math.pi / 2),                 # centre on an edge
+    ((0.0, 0.0), (-2.0, 0.3, -2.0, 2.0), math.pi - _segment(1.0, 0.3)),  # one edge cuts it
+    ((0.0, 0.0), (-0.6, 0.3, -2.0, 2.0),
+     math.pi - _segment(1.0, 0.3) - _segment(1.0, 0.6)),               # two parallel edges
+    ((5.0, 5.0), (0.0, 1.0, 0.0, 1.0), 0.0),                           # outside
+])
+def test_area_of_a_disk_in_a_window_is_its_closed_form(centre, window, exact):
+    area = union_area(np.array([centre]), np.array([1.0]), *window_half_planes(window))
+    assert area == pytest.approx(exact, rel=1e-14, abs=1e-15)
+
+
+def test_area_of_a_disk_cut_at_a_corner_is_the_quadrature_of_its_chords():
+    centres, radii = np.array([[0.1, -0.2]]), np.array([1.0])
+    for window in ((-0.5, 0.4, -3.0, 0.35), (-3.0, 0.4, -0.9, 3.0), (0.5, 3.0, 0.5, 3.0)):
+        assert union_area(centres, radii, *window_half_planes(window)) == pytest.approx(
+            _chord_union_area(centres, radii, window), rel=1e-12)
+
+
+@pytest.mark.parametrize("d", [0.05, 0.7, 1.3, 1.999])
+def test_two_overlapping_disks_lose_their_lens(d):
+    r = 1.0
+    lens = 2 * r * r * math.acos(d / (2 * r)) - 0.5 * d * math.sqrt(4 * r * r - d * d)
+    area = union_area(np.array([[0.0, 0.0], [d, 0.0]]), np.array([r, r]))
+    assert area == pytest.approx(2 * math.pi * r * r - lens, rel=1e-14)
+
+
+def test_nested_touching_and_repeated_disks():
+    one = np.array([[0.0, 0.0]])
+    # a disk inside another, a copy of a disk, two disks touching at a point
+    assert union_area(np.array([[0.0, 0.0], [0.2, 0.1]]), np.array([1.0, 0.5])) == \
+        pytest.approx(math.pi, rel=1e-15)
+    assert union_area(np.vstack([one, one]), np.array([1.0, 1.0])) == pytest.approx(math.pi,
+                                                                                     rel=1e-15)
+    assert union_area(np.array([[0.0, 0.0], [2.0, 0.0]]), np.array([1.0, 1.0])) == \
+        pytest.approx(2 * math.pi, rel=1e-15)
+
+
+def test_union_with_triple_overlaps_in_a_window_is_the_quadrature_of_its_chords():
+    # 40 disks overlapping heavily (many points lie in three or more), cut by a window: the
+    # boundary integral is exact whatever the overlaps, so it agrees with the chord quadrature
+    # to the quadrature's own accuracy (1e-13 relative asked).
+    rng = np.random.default_rng(3)
+    centres = rng.uniform(0.0, 1.0, (40, 2))
+    radii = rng.uniform(0.05, 0.25, 40)
+    window = (0.1, 0.9, 0.2, 0.85)
+    area = union_area(centres, radii, *window_half_planes(window))
+    assert area == pytest.approx(_chord_union_area(centres, radii, window), rel=1e-11)
+
+
+def test_union_outside_a_circle_loses_the_lens_inside_it():
+    # a disk overlapping a tube's wall: its part inside the tube is the lens of the two circles
+    R, r, d = 1.0, 0.2, 1.15
+    a1 = math.acos((d * d + R * R - r * r) / (2 * d * R))
+    a2 = math.acos((d * d + r * r - R * R) / (2 * d * r))
+    lens = (R * R * (a1 - 0.5 * math.sin(2 * a1)) + r * r * (a2 - 0.5 * math.sin(2 * a2)))
+    area = union_area(np.array([[0.0, d]]), np.array([r]), outside=((0.0, 0.0), R))
+    assert area == pytest.approx(math.pi * r * r - lens, rel=1e-13)
+
+
+@pytest.mark.parametrize("offset, exact", [(0.0, math.pi / 4), (0.5, 3 * math.pi / 16)])
+def test_slice_solid_fraction_of_a_lattice_is_exact(tmp_path, capsys, offset, exact):
+    # Simple cubic, r = a/2: a plane through the centres cuts disks of radius r (pi/4 of each
+    # cell), half a radius off them disks of radius r sqrt(3)/2 (3 pi/16). The default window is
+    # the packing's extent, whole cells.
+    from analysis.packing import write_csv
+    from fouling.cli import main
+
+    a = 1e-4
+    packing = lattice_packing("sc", a, (4, 4, 3), origin_m=(a / 2, a / 2, a / 2))
+    path = str(tmp_path / "packing.csv")
+    write_csv(path, packing)
+    z = 1.5 * a + offset * a / 2
+    assert main(["slice", path, "--plane", "z=%r" % z, "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["solid_fraction"] == pytest.approx(exact, rel=1e-12)
+    # the raster's own fraction errs by the pixel bound (it stays in the output)
+    assert abs(result["pixel_solid_fraction"] - exact) > 1e-4

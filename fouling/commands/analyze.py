@@ -1,6 +1,9 @@
 """``fouling analyze RUN_DIR``: porosity, stereology and fractal dimensions of one deposit."""
 
 import json
+import sys
+
+from fouling.commands.slice import add_px_argument, parse_px
 
 
 def register(sub):
@@ -12,8 +15,7 @@ def register(sub):
                     "stereology, box-counting dimensions of the pore contours and of the outer "
                     "profile, coordination number. Writes RUN_DIR/analysis.json and PNG figures.")
     p.add_argument("run_dir", metavar="RUN_DIR", help="directory with packing.csv and scene.json")
-    p.add_argument("--px", type=float, default=None, metavar="METRES",
-                   help="pixel size of the sections (default r_min/10, at most 4096 px a side)")
+    add_px_argument(p, "r_min/10, at most 4096 px a side")
     p.add_argument("--json", action="store_true", help="print analysis.json's content")
     p.set_defaults(func=run)
 
@@ -31,21 +33,24 @@ def _dimension(fit):
 def run(args):
     from analysis.analyze import analyze_run
 
-    if args.px is not None and not args.px > 0:
-        raise ValueError("--px %r: must be a number of metres > 0" % args.px)
-    result = analyze_run(args.run_dir, px_m=args.px)
+    result = analyze_run(args.run_dir, px_m=parse_px(args.px))
+    for warning in result["warnings"]:
+        print("fouling analyze: warning: %s" % warning, file=sys.stderr)
     if args.json:
         print(json.dumps(result, indent=1))
         return 0
-    print("%s: %d particles on a %s, %d planes x = %s mm, px %.3g um"
+    print("%s: %d particles on a %s%s, %d planes x = %s mm, px %.3g um"
           % (args.run_dir, result["particles"], result["target"],
+             " (%d not connected to it left out)" % result["particles_not_connected"]
+             if result["particles_not_connected"] else "",
              len(result["analysed"]["planes_x_m"]),
              ", ".join("%.4g" % (x * 1e3) for x in result["analysed"]["planes_x_m"]),
              result["analysed"]["px_m"] * 1e6))
     sd = result["porosity_sd"]
-    print("porosity %.4f (%s), bulk %.4f" % (
+    print("porosity %.4f (%s), bulk %.4f%s" % (
         result["porosity"], "one plane" if sd is None else "sd %.4f over planes" % sd,
-        result["bulk_porosity"]))
+        result["bulk_porosity"], "" if result["porosity_note"] is None else
+        " (%s: %s)" % (result["porosity_status"], result["porosity_note"])))
     for skip in result["analysed"]["planes_skipped"]:
         print("plane x = %.4g mm skipped: %s" % (skip["x_m"] * 1e3, skip["reason"]))
     print("D pore contours %s; D outer profile box %s, Higuchi %s" % (
