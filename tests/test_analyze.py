@@ -71,9 +71,91 @@ def test_analysis_json_is_what_analyze_run_returns(deposit_run):
     assert leftovers == []
 
 
+def _ray_areas(run, x_m, target, s_range):
+    """Solid and region areas of a section by quadrature along the wall, independently of
+    analysis.porosity: on each ray from the wall (a plate's normal line at s, a tube's radius
+    at angle theta) the union of the disks' chords outside the wall is measured exactly, and
+    its length (plate) or (rho_hi^2 - rho_lo^2) / 2 (tube) and the envelope's are integrated
+    by adaptive quadrature between the disks' ends and the circles' crossings."""
+    from scipy.integrate import quad
+
+    from analysis.porosity import circle_crossings
+    from analysis.sections import section_disks
+    from analysis.surface import check_target, wall_coordinates
+
+    packing = analyze.read_packing(os.path.join(run, "packing.csv"))
+    t = check_target(target)
+    disk_c, disk_r, _ = section_disks(packing.centres_m, packing.radii_m, "x", x_m)
+    s_c, d_c = wall_coordinates(t, "x", x_m, disk_c[:, 0], disk_c[:, 1])
+    tube = t["type"] == "tube"
+    R = t["radius"] if tube else 0.0
+    # disk centres as (along the ray's family, across): plate (s, d); tube (theta, rho)
+    u, p = (s_c / R, d_c + R) if tube else (s_c, d_c)
+    xy = (np.column_stack([p * np.cos(u), p * np.sin(u)]) if tube
+          else np.column_stack([u, p]))
+    span = np.arcsin(np.minimum(disk_r / p, 1.0)) if tube else disk_r
+    lo, hi = (s_range[0] / R, s_range[1] / R) if tube else s_range
+    cross = circle_crossings(xy, disk_r)
+    kinks = np.concatenate([u - span, u + span, np.arctan2(cross[:, 1], cross[:, 0]) if tube
+                            else cross[:, 0]])
+    if tube:
+        wall = circle_crossings(np.vstack([xy, [[0.0, 0.0]]]), np.append(disk_r, R))
+        kinks = np.concatenate([kinks, np.arctan2(wall[:, 1], wall[:, 0])])
+    else:
+        kinks = np.concatenate([kinks, u - np.sqrt(np.maximum(disk_r ** 2 - p ** 2, 0)),
+                                u + np.sqrt(np.maximum(disk_r ** 2 - p ** 2, 0))])
+    cuts = np.unique(np.clip(np.concatenate([kinks, [lo, hi]]), lo, hi))
+
+    def chords(v):
+        # the disks' intervals on the ray at v, clipped to the outside of the wall
+        off = v - u
+        if tube:
+            across, mid = p * np.sin(off), p * np.cos(off)
+            half = np.sqrt(np.maximum(disk_r ** 2 - across ** 2, 0.0))
+            hit = (half > 0) & (np.abs(off) < math.pi / 2)
+        else:
+            mid, half = p, np.sqrt(np.maximum(disk_r ** 2 - off ** 2, 0.0))
+            hit = half > 0
+        a = np.maximum(mid[hit] - half[hit], R)
+        b = np.maximum(mid[hit] + half[hit], R)
+        order = np.argsort(a)
+        return a[order], b[order]
+
+    def weight(a, b):
+        return 0.5 * (b * b - a * a) if tube else b - a
+
+    def solid(v):
+        a, b = chords(v)
+        total, reach = 0.0, -np.inf
+        for x, y in zip(a, b):
+            if y > max(x, reach):
+                total += weight(max(x, reach), y)
+            reach = max(reach, y)
+        return total
+
+    def region(v):
+        a, b = chords(v)
+        return weight(R, b.max()) if b.size else 0.0
+
+    return [sum(quad(f, x, y, epsabs=0.0, epsrel=1e-12, limit=100)[0]
+                for x, y in zip(cuts[:-1], cuts[1:])) for f in (solid, region)]
+
+
+def test_porosity_of_each_plane_is_the_ray_quadrature_of_its_section(deposit_run):
+    run, result = deposit_run
+    target = PLATE if result["target"] == "plate" else TUBE
+    s_range = result["analysed"]["wall_range_m"]
+    planes = list(zip(result["analysed"]["planes_x_m"], result["porosity_per_plane"]))
+    for x, phi in planes[1::2]:   # two of the five planes: the quadrature takes a few seconds
+        solid, region = _ray_areas(run, x, target, s_range)
+        # both exact up to the quadrature's own accuracy (1e-12 relative asked; the
+        # integrands' square-root ends are at the cuts)
+        assert phi == pytest.approx(1.0 - solid / region, rel=1e-9, abs=0)
+
+
 def test_analysis_reports_every_quantity(deposit_run):
     _, result = deposit_run
-    assert 0.0 < result["porosity"] < 1.0 and 0.0 < result["bulk_porosity"] < 1.0
+    assert 0.0 < result["bulk_porosity"] < 1.0
     assert len(result["porosity_per_plane"]) == len(result["analysed"]["planes_x_m"]) == 5
     for key in ("fd_pore_contour", "fd_surface_profile", "fd_surface_profile_higuchi"):
         _check_fit(result[key])
@@ -461,6 +543,9 @@ def test_analyze_command_writes_and_prints_the_analysis(tmp_path, capsys):
 
 
 def test_slice_command_json_and_png(tmp_path, capsys):
+    from fouling.commands.fd import read_binary_png
+    from analysis.sections import section_image
+
     packing, _, _ = sc_on_plate(2)
     run = make_run(tmp_path, packing, PLATE)
     out = str(tmp_path / "cut.png")
@@ -470,12 +555,13 @@ def test_slice_command_json_and_png(tmp_path, capsys):
                  "--window", window, "--px", repr(A / 100), "--out", out, "--json"]) == 0
     result = json.loads(capsys.readouterr().out)
     assert result["shape"] == [400, 400] and result["px"] == A / 100
+    assert result["solid_fraction"] == pytest.approx(math.pi / 4, rel=1e-12)
     assert result["solid_fraction"] + result["pore_fraction"] == pytest.approx(1.0, rel=1e-15)
-    # Pixel bound: 16 disks, band 4 pi r px / sqrt 2 each, over the window's area.
-    bound = 16 * 4 * math.pi * (A / 2) * (A / 100) / math.sqrt(2) / (4 * A) ** 2
-    assert abs(result["solid_fraction"] - math.pi / 4) <= bound
-    with open(out, "rb") as fh:
-        assert fh.read(8) == b"\x89PNG\r\n\x1a\n"
+    # The PNG is what fd reads: one 8-bit channel, solid nonzero, the image with b upwards.
+    image, _, _ = section_image(packing.centres_m, packing.radii_m, "z", A / 2,
+                                (A, 5 * A, -3 * A, 1 * A), A / 100)
+    np.testing.assert_array_equal(read_binary_png(out), np.flipud(image))
+    assert result["pixel_solid_fraction"] == image.mean()
     assert sorted(os.listdir(tmp_path)) == ["cut.png", "packing.csv", "scene.json"]
 
 
@@ -558,3 +644,114 @@ def test_reference_yade_deposit_reproduces_its_committed_analysis(tmp_path):
     for key in ("fd_pore_contour", "fd_surface_profile_higuchi"):
         assert result[key]["dimension"] == pytest.approx(ref[key]["dimension"], rel=1e-9)
         assert result[key]["fit_range"] == ref[key]["fit_range"]
+
+
+def _with_stray(tmp_path, z_m):
+    """The 400-sphere deposit on PLATE with one grain appended in flight at height z."""
+    packing = ballistic_deposit(400, (1e-5, 2e-5), PLATE, seed=3)
+    stray = Packing(np.append(packing.ids, 60), np.vstack([packing.centres_m,
+                                                          [2.5e-4, 0.0, z_m]]),
+                    np.append(packing.radii_m, 2e-5))
+    return make_run(tmp_path / "stray", packing, PLATE), make_run(tmp_path / ("z%g" % z_m),
+                                                                  stray, PLATE)
+
+
+@pytest.mark.parametrize("z_m", [0.1, 0.002, 1.0])
+def test_a_grain_not_connected_to_the_deposit_is_left_out_and_told(tmp_path, capsys, z_m):
+    clean, stray = _with_stray(tmp_path, z_m)
+    ref = analyze_run(clean, figures=False)
+    assert main(["analyze", stray]) == 0
+    captured = capsys.readouterr()
+    with open(os.path.join(stray, "analysis.json")) as fh:
+        result = json.load(fh)
+    assert result["particles_not_connected"] == 1 and result["not_connected_ids"] == [60]
+    assert result["particles"] == 400 and result["particles_in_file"] == 401
+    assert "warning: 1 particle(s) not connected to the deposit" in captured.err
+    assert "(ids 60)" in captured.err
+    # the analysis is the deposit's without the stray: same pixel, same numbers
+    for key in ("porosity", "porosity_sd", "bulk_porosity", "coordination_number"):
+        assert result[key] == ref[key]
+    assert result["analysed"]["px_m"] == ref["analysed"]["px_m"]
+
+
+def test_connection_is_by_contact_chains_from_the_target(tmp_path):
+    # Two touching spheres on the plate, a third touching the second, a fourth 10 % of a radius
+    # off the third, a fifth touching only the fourth: the last two are not connected.
+    from analysis.packing import connected_to
+    from analysis.surface import check_target, target_gaps
+
+    r = 1e-5
+    z = [r, 3 * r, 5 * r, 7.1 * r, 9.1 * r]
+    centres = np.array([[1e-4, 0.0, zk] for zk in z])
+    radii = np.full(5, r)
+    gaps = target_gaps(check_target(PLATE), centres, radii)
+    assert gaps == pytest.approx([0.0, 2 * r, 4 * r, 6.1 * r, 8.1 * r], rel=1e-12, abs=0)
+    keep = connected_to(centres, radii, gaps <= 0.05 * radii, 0.05)
+    assert keep.tolist() == [True, True, True, False, False]
+
+
+@pytest.mark.parametrize("target, centre, gap", [
+    # beyond the plate's edge (y_range ends at 4e-4) by 3 um sideways, on its plane
+    (PLATE, [3e-4, 4e-4 + 1.3e-5, 0.0], 3e-6),
+    # beyond the tube's end (x_range ends at 6e-4) by 4 um, a radius above the wall: the
+    # distance to the tube's rim
+    (TUBE, [6e-4 + 4e-6, 0.0, 5e-4 + 1e-5], math.hypot(4e-6, 1e-5) - 1e-5),
+    (TUBE, [3e-4, 0.0, -(5e-4 + 1.2e-5)], 2e-6),   # under the tube
+])
+def test_gap_to_the_target_is_to_its_finite_surface(target, centre, gap):
+    from analysis.surface import check_target, target_gaps
+
+    got = target_gaps(check_target(target), np.array([centre]), np.array([1e-5]))
+    assert got[0] == pytest.approx(gap, rel=1e-9, abs=0)
+
+
+def test_packing_that_does_not_touch_its_target_is_refused(tmp_path, capsys):
+    packing = ballistic_deposit(200, (1e-5, 2e-5), PLATE, seed=1)
+    lifted = Packing(packing.ids, packing.centres_m + [0.0, 0.0, 1e-3], packing.radii_m)
+    run = make_run(tmp_path, lifted, PLATE)
+    assert main(["analyze", run]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "no particle touches the plate" in err
+    assert sorted(os.listdir(run)) == ["packing.csv", "scene.json"]
+
+
+def test_coarse_pixel_and_sparse_cover_are_warned_on_stderr(tmp_path, capsys):
+    # 150 grains on the plate cover a tenth of it; --px 3 r_min coarser than the fit band
+    run = make_run(tmp_path, ballistic_deposit(150, (1e-5, 2e-5), PLATE, seed=2), PLATE)
+    assert main(["analyze", run, "--px", "4e-6"]) == 0
+    captured = capsys.readouterr()
+    warnings = [line for line in captured.err.splitlines() if "warning" in line]
+    assert len(warnings) == 2
+    assert "px = 4 um is coarser than r_min/10" in warnings[0] and "--px was given" in warnings[0]
+    assert "porosity: the deposit covers" in warnings[1]
+    porosity_line = captured.out.splitlines()[1]
+    assert "(sparse_cover: the deposit covers" in porosity_line
+    with open(os.path.join(run, "analysis.json")) as fh:
+        result = json.load(fh)
+    assert result["porosity_status"] == "sparse_cover" and result["warnings"] == [
+        w.split("warning: ", 1)[1] for w in warnings]
+
+
+def test_negative_px_is_refused_in_one_line(tmp_path, capsys):
+    run = make_run(tmp_path, ballistic_deposit(200, (1e-5, 2e-5), PLATE, seed=1), PLATE)
+    assert main(["analyze", run, "--px", "-1e-6"]) == 2
+    err = capsys.readouterr().err
+    assert err == ("fouling analyze: error: --px -1e-6: the pixel size must be a finite number "
+                   "of metres > 0, e.g. 1.5e-6\n")
+    assert sorted(os.listdir(run)) == ["packing.csv", "scene.json"]
+
+
+def test_a_long_figure_title_is_wrapped_inside_the_figure():
+    import matplotlib.pyplot as plt
+
+    from analysis import plots
+
+    title = ("Deposit outer profile, plane x = 0.3 mm; 5 planes pooled: box no D "
+             "(sparse_cover), Higuchi no D (sparse_cover)")
+    fig, ax = plt.subplots(figsize=(8.0, 3.6))
+    plots.fit_title(fig, ax, title)
+    fig.canvas.draw()
+    box, frame = ax.title.get_window_extent(), fig.bbox
+    plt.close(fig)
+    assert ax.title.get_text().replace("\n", " ") == title
+    assert frame.x0 <= box.x0 and box.x1 <= frame.x1 and box.y1 <= frame.y1

@@ -213,3 +213,54 @@ def test_bulk_porosity_of_a_lattice_standing_on_a_plate():
                            s_range_m=(-2 * A, 2 * A))
     assert abs(result["porosity"] - exact) <= sc_bulk_tolerance(2 * A / k, exact)
     assert result["sections"] == k
+
+
+def test_region_of_one_disk_on_a_tube_is_its_cone_less_the_wall():
+    # A disk resting on the wall: the rays from the axis that meet it span +-alpha,
+    # sin alpha = r / rho; the region between the wall and its far side is the kite of the
+    # axis, the tangent points and the centre (r L, L the tangent length), the disk's sector
+    # beyond the tangent points (angle pi + 2 alpha), less the tube's sector of angle 2 alpha.
+    R, r = 1.0, 0.3
+    for rho in (R + r, R + 2.5 * r):
+        alpha, tangent = math.asin(r / rho), math.sqrt(rho * rho - r * r)
+        solid, region = tube_region_areas(np.array([0.4]), np.array([rho]), np.array([r]), R,
+                                          (-math.pi, math.pi))
+        assert solid == pytest.approx(math.pi * r * r, rel=1e-14)
+        assert region == pytest.approx(r * tangent + 0.5 * r * r * (math.pi + 2 * alpha)
+                                       - R * R * alpha, rel=1e-13)
+
+
+def test_region_of_a_tube_wraps_round_its_bottom_and_cuts_at_its_range():
+    # The same disk at the bottom (theta = pi, where the angle wraps), and at the top cut by a
+    # range ending at its centre's angle: half of everything.
+    R, r, rho = 1.0, 0.3, 1.3
+    whole = tube_region_areas(np.array([0.0]), np.array([rho]), np.array([r]), R,
+                              (-math.pi, math.pi))
+    bottom = tube_region_areas(np.array([math.pi - 1e-3]), np.array([rho]), np.array([r]), R,
+                               (-math.pi, math.pi))
+    half = tube_region_areas(np.array([0.0]), np.array([rho]), np.array([r]), R, (-2.0, 0.0))
+    np.testing.assert_allclose(bottom, whole, rtol=1e-13)
+    np.testing.assert_allclose(half, np.array(whole) / 2, rtol=1e-13)
+
+
+def test_a_disk_sunk_into_the_tube_keeps_only_its_part_outside():
+    R, r, d = 1.0, 0.2, 1.15
+    a1 = math.acos((d * d + R * R - r * r) / (2 * d * R))
+    a2 = math.acos((d * d + r * r - R * R) / (2 * d * r))
+    lens = R * R * (a1 - 0.5 * math.sin(2 * a1)) + r * r * (a2 - 0.5 * math.sin(2 * a2))
+    solid, region = tube_region_areas(np.array([0.0]), np.array([d]), np.array([r]), R,
+                                      (-math.pi, math.pi))
+    assert solid == pytest.approx(math.pi * r * r - lens, rel=1e-13)
+    assert region >= solid
+
+
+def test_plate_region_is_the_area_under_the_top_disks():
+    # Two columns of two touching disks (r = 1) and a lone low disk sunk half into the plate:
+    # region = rectangles up to the top centres + half disks on top, and the lone disk's
+    # part above the plate (a half disk); solid = what lies above the plate.
+    s = np.array([0.0, 0.0, 3.0, 3.0, 7.0])
+    t = np.array([1.0, 3.0, 1.0, 3.0, 0.0])
+    r = np.ones(5)
+    solid, region = plate_region_areas(s, t, r, (-10.0, 10.0))
+    assert solid == pytest.approx(4 * math.pi + math.pi / 2, rel=1e-14)
+    assert region == pytest.approx(2 * (2 * 3.0 + math.pi / 2) + math.pi / 2, rel=1e-14)
