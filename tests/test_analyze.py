@@ -154,14 +154,55 @@ def test_porosity_of_each_plane_is_the_ray_quadrature_of_its_section(deposit_run
 
 
 def test_analysis_reports_every_quantity(deposit_run):
-    _, result = deposit_run
-    assert 0.0 < result["bulk_porosity"] < 1.0
+    from analysis.porosity import exact_section_areas
+    from analysis.sections import section_disks
+    from analysis.surface import check_target, wall_coordinates
+
+    run, result = deposit_run
+    target = check_target(PLATE if result["target"] == "plate" else TUBE)
+    packing = analyze.read_packing(os.path.join(run, "packing.csv"))
+    c, r = packing.centres_m, packing.radii_m
+    s_range = result["analysed"]["wall_range_m"]
     assert len(result["porosity_per_plane"]) == len(result["analysed"]["planes_x_m"]) == 5
+    assert result["porosity"] == pytest.approx(np.mean(result["porosity_per_plane"]), rel=1e-15)
+    # Bulk: the exact areas of the listed sections (each checked against the ray quadrature
+    # above), summed: Cavalieri's midpoint rule.
+    areas = np.array([exact_section_areas(c, r, target, "x", x, s_range)
+                      for x in result["analysed"]["bulk_sections_x_m"]])
+    assert result["bulk_porosity"] == pytest.approx(1 - areas[:, 0].sum() / areas[:, 1].sum(),
+                                                    rel=1e-14)
+    # S_V = (4/pi) L_A: ballistic spheres only touch, so every disk whose centre lies in the wall
+    # range shows its whole circle, 2 pi rho, over the plane's region area.
+    l_a = []
+    for x in result["analysed"]["planes_x_m"]:
+        disk_c, disk_r, _ = section_disks(c, r, "x", x)
+        s_c, _ = wall_coordinates(target, "x", x, disk_c[:, 0], disk_c[:, 1])
+        inside = (s_c >= s_range[0]) & (s_c <= s_range[1])
+        l_a.append(2 * math.pi * disk_r[inside].sum()
+                   / exact_section_areas(c, r, target, "x", x, s_range)[1])
+    # touching pairs rounded into overlaps of ~1e-16 r would hide arcs of ~1e-8 rad: 1e-7
+    # relative allowed (measured: equal here)
+    assert result["perimeter_per_area_per_m"] == pytest.approx(np.mean(l_a), rel=1e-7)
+    assert result["specific_surface_per_m"] == pytest.approx(4 / math.pi * np.mean(l_a),
+                                                             rel=1e-7)
+    # Contiguity: 0 for spheres that only touch; the shared chords of rounded overlaps are
+    # ~1e-8 of a radius each
+    assert result["contiguity"] == pytest.approx(0.0, abs=1e-6)
+    # Coordination number by brute force over all pairs, for the spheres of the reported range
+    x_lo, x_hi = result["coordination"]["x_range_m"]
+    s_c, _ = wall_coordinates(target, "x", c[:, 0], c[:, 1], c[:, 2])
+    counted = (c[:, 0] >= x_lo) & (c[:, 0] <= x_hi) & (s_c >= s_range[0]) & (s_c <= s_range[1])
+    dist = np.linalg.norm(c[:, None, :] - c[None, :, :], axis=2)
+    touch = dist <= (r[:, None] + r[None, :]) * (1 + analyze.CONTACT_REL_TOL)
+    np.fill_diagonal(touch, False)
+    assert result["coordination"]["particles_counted"] == np.count_nonzero(counted)
+    assert result["coordination_number"] == pytest.approx(touch[counted].sum(axis=1).mean(),
+                                                          rel=1e-15)
     for key in ("fd_pore_contour", "fd_surface_profile", "fd_surface_profile_higuchi"):
         _check_fit(result[key])
         assert len(result[key]["per_plane"]) == 5
-    for key in ("specific_surface_per_m", "specific_surface_intercept_per_m",
-                "mean_solid_chord_m", "mean_pore_chord_m"):
+    # Raster quantities (chords, intercepts) have no closed form on a random deposit.
+    for key in ("specific_surface_intercept_per_m", "mean_solid_chord_m", "mean_pore_chord_m"):
         assert result[key] > 0.0
     # Solid chords of spheres of radii 10-20 um: between 0 and the largest diameter.
     assert result["mean_solid_chord_m"] < 4e-5
@@ -170,9 +211,6 @@ def test_analysis_reports_every_quantity(deposit_run):
     # (measured: 1-2 % lower here), besides the +-1 line per disk of the row count.
     ratio = result["specific_surface_intercept_per_m"] / result["specific_surface_per_m"]
     assert 0.95 < ratio <= 1.01
-    assert result["contiguity"] == pytest.approx(0.0, abs=1e-3)   # spheres only touch
-    # Ballistic spheres stick at their first contact: about one contact each, both ends counted.
-    assert 1.0 < result["coordination_number"] < 3.0
     prof = result["porosity_vs_distance"]
     assert all(0.0 <= p <= 1.0 for p in prof["porosity"])
     assert prof["distance_m"] == sorted(prof["distance_m"])
@@ -623,7 +661,8 @@ def test_no_pores_is_reported_not_a_number(tmp_path):
     result = analyze_run(make_run(tmp_path, packing, PLATE), px_m=2e-6, figures=False)
     assert result["fd_pore_contour"]["dimension"] is None
     assert "no pores" in result["fd_pore_contour"]["note"]
-    assert result["porosity"] == 0.0
+    # the exact areas of solid and region are equal up to rounding (a few 1e-16 of their ratio)
+    assert result["porosity"] == pytest.approx(0.0, abs=1e-12)
     json.dumps(result, allow_nan=False)
 
 
