@@ -1,7 +1,9 @@
 """The analysis of one run: its packing and scene.json in, analysis.json and figures out.
 
 ``analyze_run(run_dir)`` reads ``packing.csv`` (or any packing ``analysis.packing`` reads) and
-``scene.json`` (its ``target`` says where the wall is), and measures:
+``scene.json`` (its ``target`` says where the wall is), keeps the deposit (the spheres joined to
+the target by chains of contacts, ``deposit_spheres``; the others are counted and left out), and
+measures:
 
 - on ``N_PLANES`` sections x = const, spread over the section length at least ``END_MARGIN_DMAX``
   largest diameters from its ends, over the wall range (a plate's width less that margin; the

@@ -9,6 +9,9 @@ Images are bool arrays of shape (rows, cols) = (n_b, n_a), solid True; pixel (i,
 square of side ``px`` whose centre is at ``a = a0 + (j + 0.5) px``, ``b = b0 + (i + 0.5) px``
 (row 0 at the low b edge: draw with ``origin="lower"``). A pixel is solid when its centre lies
 in a disk, so the set of wrongly classified points lies within px/sqrt(2) of a disk's edge.
+
+Areas are not taken from the images: ``union_area`` gives the exact area of the disks' union
+inside a window (or any region bounded by lines and one circle), whatever their overlaps.
 """
 
 import math

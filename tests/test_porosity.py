@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from analysis.packing import lattice_packing
-from analysis.porosity import (box_porosity, bulk_porosity, deposit_region, exact_section_areas,
-                               lens_volumes, plate_region_areas, pool_profiles, porosity_profile,
+from analysis.porosity import (box_porosity, bulk_porosity, deposit_region, lens_volumes,
+                               plate_region_areas, pool_profiles, porosity_profile,
                                section_region, section_wall_coordinates, tube_region_areas)
 from analysis.surface import check_target
 
