@@ -71,15 +71,138 @@ def test_analysis_json_is_what_analyze_run_returns(deposit_run):
     assert leftovers == []
 
 
+def _ray_areas(run, x_m, target, s_range):
+    """Solid and region areas of a section by quadrature along the wall, independently of
+    analysis.porosity: on each ray from the wall (a plate's normal line at s, a tube's radius
+    at angle theta) the union of the disks' chords outside the wall is measured exactly, and
+    its length (plate) or (rho_hi^2 - rho_lo^2) / 2 (tube) and the envelope's are integrated
+    by adaptive quadrature between the disks' ends and the circles' crossings."""
+    from scipy.integrate import quad
+
+    from analysis.porosity import circle_crossings
+    from analysis.sections import section_disks
+    from analysis.surface import check_target, wall_coordinates
+
+    packing = analyze.read_packing(os.path.join(run, "packing.csv"))
+    t = check_target(target)
+    disk_c, disk_r, _ = section_disks(packing.centres_m, packing.radii_m, "x", x_m)
+    s_c, d_c = wall_coordinates(t, "x", x_m, disk_c[:, 0], disk_c[:, 1])
+    tube = t["type"] == "tube"
+    R = t["radius"] if tube else 0.0
+    # disk centres as (along the ray's family, across): plate (s, d); tube (theta, rho)
+    u, p = (s_c / R, d_c + R) if tube else (s_c, d_c)
+    xy = (np.column_stack([p * np.cos(u), p * np.sin(u)]) if tube
+          else np.column_stack([u, p]))
+    span = np.arcsin(np.minimum(disk_r / p, 1.0)) if tube else disk_r
+    lo, hi = (s_range[0] / R, s_range[1] / R) if tube else s_range
+    cross = circle_crossings(xy, disk_r)
+    kinks = np.concatenate([u - span, u + span, np.arctan2(cross[:, 1], cross[:, 0]) if tube
+                            else cross[:, 0]])
+    if tube:
+        wall = circle_crossings(np.vstack([xy, [[0.0, 0.0]]]), np.append(disk_r, R))
+        kinks = np.concatenate([kinks, np.arctan2(wall[:, 1], wall[:, 0])])
+    else:
+        kinks = np.concatenate([kinks, u - np.sqrt(np.maximum(disk_r ** 2 - p ** 2, 0)),
+                                u + np.sqrt(np.maximum(disk_r ** 2 - p ** 2, 0))])
+    cuts = np.unique(np.clip(np.concatenate([kinks, [lo, hi]]), lo, hi))
+
+    def chords(v):
+        # the disks' intervals on the ray at v, clipped to the outside of the wall
+        off = v - u
+        if tube:
+            across, mid = p * np.sin(off), p * np.cos(off)
+            half = np.sqrt(np.maximum(disk_r ** 2 - across ** 2, 0.0))
+            hit = (half > 0) & (np.abs(off) < math.pi / 2)
+        else:
+            mid, half = p, np.sqrt(np.maximum(disk_r ** 2 - off ** 2, 0.0))
+            hit = half > 0
+        a = np.maximum(mid[hit] - half[hit], R)
+        b = np.maximum(mid[hit] + half[hit], R)
+        order = np.argsort(a)
+        return a[order], b[order]
+
+    def weight(a, b):
+        return 0.5 * (b * b - a * a) if tube else b - a
+
+    def solid(v):
+        a, b = chords(v)
+        total, reach = 0.0, -np.inf
+        for x, y in zip(a, b):
+            if y > max(x, reach):
+                total += weight(max(x, reach), y)
+            reach = max(reach, y)
+        return total
+
+    def region(v):
+        a, b = chords(v)
+        return weight(R, b.max()) if b.size else 0.0
+
+    return [sum(quad(f, x, y, epsabs=0.0, epsrel=1e-12, limit=100)[0]
+                for x, y in zip(cuts[:-1], cuts[1:])) for f in (solid, region)]
+
+
+def test_porosity_of_each_plane_is_the_ray_quadrature_of_its_section(deposit_run):
+    run, result = deposit_run
+    target = PLATE if result["target"] == "plate" else TUBE
+    s_range = result["analysed"]["wall_range_m"]
+    planes = list(zip(result["analysed"]["planes_x_m"], result["porosity_per_plane"]))
+    for x, phi in planes[1::2]:   # two of the five planes: the quadrature takes a few seconds
+        solid, region = _ray_areas(run, x, target, s_range)
+        # both exact up to the quadrature's own accuracy (1e-12 relative asked; the
+        # integrands' square-root ends are at the cuts)
+        assert phi == pytest.approx(1.0 - solid / region, rel=1e-9, abs=0)
+
+
 def test_analysis_reports_every_quantity(deposit_run):
-    _, result = deposit_run
-    assert 0.0 < result["porosity"] < 1.0 and 0.0 < result["bulk_porosity"] < 1.0
+    from analysis.porosity import exact_section_areas
+    from analysis.sections import section_disks
+    from analysis.surface import check_target, wall_coordinates
+
+    run, result = deposit_run
+    target = check_target(PLATE if result["target"] == "plate" else TUBE)
+    packing = analyze.read_packing(os.path.join(run, "packing.csv"))
+    c, r = packing.centres_m, packing.radii_m
+    s_range = result["analysed"]["wall_range_m"]
     assert len(result["porosity_per_plane"]) == len(result["analysed"]["planes_x_m"]) == 5
+    assert result["porosity"] == pytest.approx(np.mean(result["porosity_per_plane"]), rel=1e-15)
+    # Bulk: the exact areas of the listed sections (each checked against the ray quadrature
+    # above), summed: Cavalieri's midpoint rule.
+    areas = np.array([exact_section_areas(c, r, target, "x", x, s_range)
+                      for x in result["analysed"]["bulk_sections_x_m"]])
+    assert result["bulk_porosity"] == pytest.approx(1 - areas[:, 0].sum() / areas[:, 1].sum(),
+                                                    rel=1e-14)
+    # S_V = (4/pi) L_A: ballistic spheres only touch, so every disk whose centre lies in the wall
+    # range shows its whole circle, 2 pi rho, over the plane's region area.
+    l_a = []
+    for x in result["analysed"]["planes_x_m"]:
+        disk_c, disk_r, _ = section_disks(c, r, "x", x)
+        s_c, _ = wall_coordinates(target, "x", x, disk_c[:, 0], disk_c[:, 1])
+        inside = (s_c >= s_range[0]) & (s_c <= s_range[1])
+        l_a.append(2 * math.pi * disk_r[inside].sum()
+                   / exact_section_areas(c, r, target, "x", x, s_range)[1])
+    # touching pairs rounded into overlaps of ~1e-16 r would hide arcs of ~1e-8 rad: 1e-7
+    # relative allowed (measured: equal here)
+    assert result["perimeter_per_area_per_m"] == pytest.approx(np.mean(l_a), rel=1e-7)
+    assert result["specific_surface_per_m"] == pytest.approx(4 / math.pi * np.mean(l_a),
+                                                             rel=1e-7)
+    # Contiguity: 0 for spheres that only touch; the shared chords of rounded overlaps are
+    # ~1e-8 of a radius each
+    assert result["contiguity"] == pytest.approx(0.0, abs=1e-6)
+    # Coordination number by brute force over all pairs, for the spheres of the reported range
+    x_lo, x_hi = result["coordination"]["x_range_m"]
+    s_c, _ = wall_coordinates(target, "x", c[:, 0], c[:, 1], c[:, 2])
+    counted = (c[:, 0] >= x_lo) & (c[:, 0] <= x_hi) & (s_c >= s_range[0]) & (s_c <= s_range[1])
+    dist = np.linalg.norm(c[:, None, :] - c[None, :, :], axis=2)
+    touch = dist <= (r[:, None] + r[None, :]) * (1 + analyze.CONTACT_REL_TOL)
+    np.fill_diagonal(touch, False)
+    assert result["coordination"]["particles_counted"] == np.count_nonzero(counted)
+    assert result["coordination_number"] == pytest.approx(touch[counted].sum(axis=1).mean(),
+                                                          rel=1e-15)
     for key in ("fd_pore_contour", "fd_surface_profile", "fd_surface_profile_higuchi"):
         _check_fit(result[key])
         assert len(result[key]["per_plane"]) == 5
-    for key in ("specific_surface_per_m", "specific_surface_intercept_per_m",
-                "mean_solid_chord_m", "mean_pore_chord_m"):
+    # Raster quantities (chords, intercepts) have no closed form on a random deposit.
+    for key in ("specific_surface_intercept_per_m", "mean_solid_chord_m", "mean_pore_chord_m"):
         assert result[key] > 0.0
     # Solid chords of spheres of radii 10-20 um: between 0 and the largest diameter.
     assert result["mean_solid_chord_m"] < 4e-5
@@ -88,9 +211,6 @@ def test_analysis_reports_every_quantity(deposit_run):
     # (measured: 1-2 % lower here), besides the +-1 line per disk of the row count.
     ratio = result["specific_surface_intercept_per_m"] / result["specific_surface_per_m"]
     assert 0.95 < ratio <= 1.01
-    assert result["contiguity"] == pytest.approx(0.0, abs=1e-3)   # spheres only touch
-    # Ballistic spheres stick at their first contact: about one contact each, both ends counted.
-    assert 1.0 < result["coordination_number"] < 3.0
     prof = result["porosity_vs_distance"]
     assert all(0.0 <= p <= 1.0 for p in prof["porosity"])
     assert prof["distance_m"] == sorted(prof["distance_m"])
@@ -342,8 +462,18 @@ def test_lattice_on_a_plate_bulk_porosity_and_coordination(tmp_path):
     result = analyze_run(make_run(tmp_path, packing, target), px_m=px, figures=False)
     bulk = result["analysed"]
     slab = (bulk["bulk_sections_x_m"][1] - bulk["bulk_sections_x_m"][0])
-    assert abs(result["bulk_porosity"] - exact) <= sc_bulk_tolerance(layers, bulk["bulk_px_m"],
-                                                                     slab, exact)
+    assert abs(result["bulk_porosity"] - exact) <= sc_bulk_tolerance(slab, exact)
+    # Each plane, at distance delta from the nearest column centres, cuts disks of radius
+    # rho = sqrt(r^2 - delta^2); the wall range (-2.5 a, 2.5 a) holds four columns and two
+    # halves, each column's region a rectangle 2 rho wide up to the top centres (z_top = 5 r)
+    # and a half disk: every plane's porosity is one column's, exact to rounding.
+    r = A / 2
+    assert result["analysed"]["wall_range_m"] == pytest.approx([-2.5 * A, 2.5 * A], rel=1e-12)
+    for x, phi in zip(bulk["planes_x_m"], result["porosity_per_plane"]):
+        delta = abs((x - 0.1 * A) % A - r)
+        rho2 = r * r - delta * delta
+        region = 2 * math.sqrt(rho2) * 5 * r + math.pi * rho2 / 2
+        assert phi == pytest.approx(1 - layers * math.pi * rho2 / region, rel=1e-12)
     # Counted columns are a cell inside the lattice: 4 side neighbours, 1 (bottom, top) or
     # 2 (middle) vertical ones: (5 + 6 + 5) / 3 contacts on average.
     assert result["coordination_number"] == pytest.approx(16 / 3, rel=1e-15)
@@ -451,6 +581,9 @@ def test_analyze_command_writes_and_prints_the_analysis(tmp_path, capsys):
 
 
 def test_slice_command_json_and_png(tmp_path, capsys):
+    from fouling.commands.fd import read_binary_png
+    from analysis.sections import section_image
+
     packing, _, _ = sc_on_plate(2)
     run = make_run(tmp_path, packing, PLATE)
     out = str(tmp_path / "cut.png")
@@ -460,12 +593,13 @@ def test_slice_command_json_and_png(tmp_path, capsys):
                  "--window", window, "--px", repr(A / 100), "--out", out, "--json"]) == 0
     result = json.loads(capsys.readouterr().out)
     assert result["shape"] == [400, 400] and result["px"] == A / 100
+    assert result["solid_fraction"] == pytest.approx(math.pi / 4, rel=1e-12)
     assert result["solid_fraction"] + result["pore_fraction"] == pytest.approx(1.0, rel=1e-15)
-    # Pixel bound: 16 disks, band 4 pi r px / sqrt 2 each, over the window's area.
-    bound = 16 * 4 * math.pi * (A / 2) * (A / 100) / math.sqrt(2) / (4 * A) ** 2
-    assert abs(result["solid_fraction"] - math.pi / 4) <= bound
-    with open(out, "rb") as fh:
-        assert fh.read(8) == b"\x89PNG\r\n\x1a\n"
+    # The PNG is what fd reads: one 8-bit channel, solid nonzero, the image with b upwards.
+    image, _, _ = section_image(packing.centres_m, packing.radii_m, "z", A / 2,
+                                (A, 5 * A, -3 * A, 1 * A), A / 100)
+    np.testing.assert_array_equal(read_binary_png(out), np.flipud(image))
+    assert result["pixel_solid_fraction"] == image.mean()
     assert sorted(os.listdir(tmp_path)) == ["cut.png", "packing.csv", "scene.json"]
 
 
@@ -473,7 +607,11 @@ def test_slice_command_json_and_png(tmp_path, capsys):
     (["--plane", "z=1"], "misses the packing"),
     (["--plane", "q=1"], "AXIS=VALUE"),
     (["--plane", "z=5e-5", "--window", "1,2,3"], "four numbers"),
-    (["--plane", "z=5e-5", "--px", "0"], "must be a finite number > 0"),
+    (["--plane", "z=5e-5", "--px", "0"], "--px 0: the pixel size must be a finite number of "
+                                          "metres > 0"),
+    (["--plane", "z=5e-5", "--px", "-1e-6"], "--px -1e-6: the pixel size must be a finite "
+                                             "number of metres > 0"),
+    (["--plane", "z=5e-5", "--px", "nan"], "finite number of metres > 0"),
     (["--plane", "z=5e-5", "--out", "x.jpg"], "ending in .png"),
 ])
 def test_slice_command_refuses_bad_arguments(tmp_path, capsys, args, words):
@@ -523,7 +661,8 @@ def test_no_pores_is_reported_not_a_number(tmp_path):
     result = analyze_run(make_run(tmp_path, packing, PLATE), px_m=2e-6, figures=False)
     assert result["fd_pore_contour"]["dimension"] is None
     assert "no pores" in result["fd_pore_contour"]["note"]
-    assert result["porosity"] == 0.0
+    # the exact areas of solid and region are equal up to rounding (a few 1e-16 of their ratio)
+    assert result["porosity"] == pytest.approx(0.0, abs=1e-12)
     json.dumps(result, allow_nan=False)
 
 
@@ -544,3 +683,114 @@ def test_reference_yade_deposit_reproduces_its_committed_analysis(tmp_path):
     for key in ("fd_pore_contour", "fd_surface_profile_higuchi"):
         assert result[key]["dimension"] == pytest.approx(ref[key]["dimension"], rel=1e-9)
         assert result[key]["fit_range"] == ref[key]["fit_range"]
+
+
+def _with_stray(tmp_path, z_m):
+    """The 400-sphere deposit on PLATE with one grain appended in flight at height z."""
+    packing = ballistic_deposit(400, (1e-5, 2e-5), PLATE, seed=3)
+    stray = Packing(np.append(packing.ids, 60), np.vstack([packing.centres_m,
+                                                          [2.5e-4, 0.0, z_m]]),
+                    np.append(packing.radii_m, 2e-5))
+    return make_run(tmp_path / "stray", packing, PLATE), make_run(tmp_path / ("z%g" % z_m),
+                                                                  stray, PLATE)
+
+
+@pytest.mark.parametrize("z_m", [0.1, 0.002, 1.0])
+def test_a_grain_not_connected_to_the_deposit_is_left_out_and_told(tmp_path, capsys, z_m):
+    clean, stray = _with_stray(tmp_path, z_m)
+    ref = analyze_run(clean, figures=False)
+    assert main(["analyze", stray]) == 0
+    captured = capsys.readouterr()
+    with open(os.path.join(stray, "analysis.json")) as fh:
+        result = json.load(fh)
+    assert result["particles_not_connected"] == 1 and result["not_connected_ids"] == [60]
+    assert result["particles"] == 400 and result["particles_in_file"] == 401
+    assert "warning: 1 particle(s) not connected to the deposit" in captured.err
+    assert "(ids 60)" in captured.err
+    # the analysis is the deposit's without the stray: same pixel, same numbers
+    for key in ("porosity", "porosity_sd", "bulk_porosity", "coordination_number"):
+        assert result[key] == ref[key]
+    assert result["analysed"]["px_m"] == ref["analysed"]["px_m"]
+
+
+def test_connection_is_by_contact_chains_from_the_target(tmp_path):
+    # Two touching spheres on the plate, a third touching the second, a fourth 10 % of a radius
+    # off the third, a fifth touching only the fourth: the last two are not connected.
+    from analysis.packing import connected_to
+    from analysis.surface import check_target, target_gaps
+
+    r = 1e-5
+    z = [r, 3 * r, 5 * r, 7.1 * r, 9.1 * r]
+    centres = np.array([[1e-4, 0.0, zk] for zk in z])
+    radii = np.full(5, r)
+    gaps = target_gaps(check_target(PLATE), centres, radii)
+    assert gaps == pytest.approx([0.0, 2 * r, 4 * r, 6.1 * r, 8.1 * r], rel=1e-12, abs=0)
+    keep = connected_to(centres, radii, gaps <= 0.05 * radii, 0.05)
+    assert keep.tolist() == [True, True, True, False, False]
+
+
+@pytest.mark.parametrize("target, centre, gap", [
+    # beyond the plate's edge (y_range ends at 4e-4) by 3 um sideways, on its plane
+    (PLATE, [3e-4, 4e-4 + 1.3e-5, 0.0], 3e-6),
+    # beyond the tube's end (x_range ends at 6e-4) by 4 um, a radius above the wall: the
+    # distance to the tube's rim
+    (TUBE, [6e-4 + 4e-6, 0.0, 5e-4 + 1e-5], math.hypot(4e-6, 1e-5) - 1e-5),
+    (TUBE, [3e-4, 0.0, -(5e-4 + 1.2e-5)], 2e-6),   # under the tube
+])
+def test_gap_to_the_target_is_to_its_finite_surface(target, centre, gap):
+    from analysis.surface import check_target, target_gaps
+
+    got = target_gaps(check_target(target), np.array([centre]), np.array([1e-5]))
+    assert got[0] == pytest.approx(gap, rel=1e-9, abs=0)
+
+
+def test_packing_that_does_not_touch_its_target_is_refused(tmp_path, capsys):
+    packing = ballistic_deposit(200, (1e-5, 2e-5), PLATE, seed=1)
+    lifted = Packing(packing.ids, packing.centres_m + [0.0, 0.0, 1e-3], packing.radii_m)
+    run = make_run(tmp_path, lifted, PLATE)
+    assert main(["analyze", run]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "no particle touches the plate" in err
+    assert sorted(os.listdir(run)) == ["packing.csv", "scene.json"]
+
+
+def test_coarse_pixel_and_sparse_cover_are_warned_on_stderr(tmp_path, capsys):
+    # 150 grains on the plate cover a tenth of it; --px 3 r_min coarser than the fit band
+    run = make_run(tmp_path, ballistic_deposit(150, (1e-5, 2e-5), PLATE, seed=2), PLATE)
+    assert main(["analyze", run, "--px", "4e-6"]) == 0
+    captured = capsys.readouterr()
+    warnings = [line for line in captured.err.splitlines() if "warning" in line]
+    assert len(warnings) == 2
+    assert "px = 4 um is coarser than r_min/10" in warnings[0] and "--px was given" in warnings[0]
+    assert "porosity: the deposit covers" in warnings[1]
+    porosity_line = captured.out.splitlines()[1]
+    assert "(sparse_cover: the deposit covers" in porosity_line
+    with open(os.path.join(run, "analysis.json")) as fh:
+        result = json.load(fh)
+    assert result["porosity_status"] == "sparse_cover" and result["warnings"] == [
+        w.split("warning: ", 1)[1] for w in warnings]
+
+
+def test_negative_px_is_refused_in_one_line(tmp_path, capsys):
+    run = make_run(tmp_path, ballistic_deposit(200, (1e-5, 2e-5), PLATE, seed=1), PLATE)
+    assert main(["analyze", run, "--px", "-1e-6"]) == 2
+    err = capsys.readouterr().err
+    assert err == ("fouling analyze: error: --px -1e-6: the pixel size must be a finite number "
+                   "of metres > 0, e.g. 1.5e-6\n")
+    assert sorted(os.listdir(run)) == ["packing.csv", "scene.json"]
+
+
+def test_a_long_figure_title_is_wrapped_inside_the_figure():
+    import matplotlib.pyplot as plt
+
+    from analysis import plots
+
+    title = ("Deposit outer profile, plane x = 0.3 mm; 5 planes pooled: box no D "
+             "(sparse_cover), Higuchi no D (sparse_cover)")
+    fig, ax = plt.subplots(figsize=(8.0, 3.6))
+    plots.fit_title(fig, ax, title)
+    fig.canvas.draw()
+    box, frame = ax.title.get_window_extent(), fig.bbox
+    plt.close(fig)
+    assert ax.title.get_text().replace("\n", " ") == title
+    assert frame.x0 <= box.x0 and box.x1 <= frame.x1 and box.y1 <= frame.y1
