@@ -83,12 +83,15 @@ out["impact"] = {"contact_time_s": steps_in * O.dt, "max_overlap_m": peak, "dt_s
 # the run's stability check on a grain inside the tube, on its windward and its back side
 out["inside"] = {}
 for surface in ("cylinder", "facets"):
-    d = deposit.Deposit(schema.resolve(dict(TUBE, tube_surface=surface)))
-    radius, r = d.target["radius"], d.r_min
     for side, sign in (("windward", 1.0), ("back", -1.0)):
+        d = deposit.Deposit(schema.resolve(dict(TUBE, tube_surface=surface)))
+        radius, r = d.target["radius"], d.r_min
+        # moved in from just outside the wall, across it, since the last check
+        before = np.array([[0.5 * d.p["section_length"], 0.0, sign * (radius + 2 * r)]])
+        d.add_sphere(before[0], (0.0, 0.0, 0.0), r)
         pos = np.array([[0.5 * d.p["section_length"], 0.0, sign * 0.5 * radius]])
         try:
-            d.check_stable(pos, np.array([r]), np.zeros((1, 3)))
+            d.check_stable(pos, np.array([r]), np.zeros((1, 3)), before)
             out["inside"][surface + " " + side] = None
         except deposit.Unstable as exc:
             out["inside"][surface + " " + side] = str(exc)

@@ -98,7 +98,68 @@ def smallest_gaps(centres, radii, others, other_radii):
 
 
 class Unstable(Exception):
-    """The integration left the physical regime (NaN, huge overlap, through the wall)."""
+    """The integration left the physical regime (NaN, huge overlap, through the wall).
+
+    ``body_ids``: the particles that show it (none when no particle does), which the failed
+    run's scene.json describes."""
+
+    def __init__(self, message, body_ids=()):
+        super().__init__(message)
+        self.body_ids = [int(i) for i in body_ids]
+
+
+def crossed_plate(before, after, point, normal, in_plane, half_extents):
+    """Bool array (n,): whether each centre's move from ``before`` to ``after`` ((n, 3), m)
+    crossed the plate's plane inside its rectangle (``point``, ``normal``, ``in_plane`` (2, 3)
+    and ``half_extents`` (2,) m, as ``Deposit.plate``): the sphere went through the plate.
+
+    The plate has no thickness, so a centre past its plane got there either through the
+    rectangle or round its rim, and only where the centre crossed the plane tells which: a
+    centre below the plate and within its footprint may have gone round the rim and under it.
+    The move is taken as straight: between two checks a centre moves at most ~1.5 r_min
+    (check_steps, speed_limit), so one rolling round the rim turns less than half a turn
+    about it, and the chord of such an arc crosses the plane on the arc's side of the rim.
+    """
+    s0, s1 = (before - point) @ normal, (after - point) @ normal
+    crossed = (s0 > 0.0) != (s1 > 0.0)
+    fraction = np.where(crossed, s0 / np.where(crossed, s0 - s1, 1.0), 0.0)
+    at = before + fraction[:, None] * (after - before)
+    return crossed & np.all(np.abs((at - point) @ in_plane.T) <= half_extents, axis=1)
+
+
+def crossed_tube_wall(before, after, radius_m, x_range, sector_rad):
+    """Bool array (n,): whether each centre's move from ``before`` to ``after`` ((n, 3), m)
+    crossed the cylinder of radius ``radius_m`` about the x axis where a wall is built: x in
+    ``x_range`` (m) and the angle (facetCylinder's, from -z towards +y) in ``sector_rad``
+    (lo, hi), so not through an open tube end or the open back of a sector.
+
+    The move is taken as straight, as in crossed_plate; the chord of an arc round the rim of an
+    end or a sector edge crosses the cylinder on the arc's side of it.
+    """
+    q0, q1 = before[:, 1:], after[:, 1:]
+    step = q1 - q0
+    c0 = np.einsum("ij,ij->i", q0, q0) - radius_m ** 2
+    c1 = np.einsum("ij,ij->i", q1, q1) - radius_m ** 2
+    crossed = (c0 < 0.0) != (c1 < 0.0)
+    a = np.where(crossed, np.einsum("ij,ij->i", step, step), 1.0)
+    b = np.einsum("ij,ij->i", q0, step)
+    root = np.sqrt(np.maximum(b * b - a * c0, 0.0))
+    # |q0 + f step| = radius has one root in [0, 1]: the first one coming in, the second going out
+    fraction = np.where(crossed, (-b + np.where(c0 < 0.0, root, -root)) / a, 0.0)
+    at = before + fraction[:, None] * (after - before)
+    lo, hi = sector_rad
+    angle = np.arctan2(at[:, 1], -at[:, 2])
+    in_sector = np.mod(angle - lo, 2.0 * math.pi) <= hi - lo
+    return crossed & in_sector & (at[:, 0] >= x_range[0]) & (at[:, 0] <= x_range[1])
+
+
+def inside_capsule(points, depth_m, radius_m, x_range):
+    """Bool array (n,): whether each point (n, 3) m lies deeper than ``depth_m`` (n,) inside
+    the capsule of radius ``radius_m`` round the x axis between ``x_range`` (the smooth
+    cylinder with its round ends)."""
+    axial = np.clip(points[:, 0], x_range[0], x_range[1])
+    distance = np.hypot(np.hypot(points[:, 1], points[:, 2]), points[:, 0] - axial)
+    return distance < radius_m - depth_m
 
 
 def rows(vectors):
@@ -157,6 +218,7 @@ class Deposit:
         self.mass = {}  # body id -> mass (kg), kept for the kinetic-energy tests
         self.states = {}  # body id -> its State (live: YADE moves it), for positions
         self.radius = {}  # body id -> true radius (m), for positions
+        self.last_centre = {}  # body id -> centre (3,) m at the last check or its entry
         self.rest_by = None  # which rest test ended the run
         self.ids = []  # sphere body ids in the domain, in insertion order
         self.frozen = set()  # body ids made non-dynamic by freeze_buried
@@ -323,6 +385,7 @@ class Deposit:
         self.mass[self.ids[-1]] = body.state.mass
         self.states[self.ids[-1]] = body.state
         self.radius[self.ids[-1]] = radius
+        self.last_centre[self.ids[-1]] = np.array(pos, dtype=float)
 
     def feed(self, centres, radii, quiet):
         """Insert the particles due now, as long as fewer than n_particles are present.
@@ -554,34 +617,42 @@ class Deposit:
         return EJECT_FACTOR * self.p["inlet_speed"] + math.sqrt(
             2.0 * self.p["gravity"] * self.inlet.far_distance)
 
-    def check_stable(self, pos, rad, vel):
-        if not np.all(np.isfinite(pos)):
-            raise Unstable("a particle position became NaN/inf at t=%.4g s" % O.time)
+    def check_stable(self, pos, rad, vel, before):
+        """Raise Unstable if the state at this check is unphysical: a position not finite, a
+        particle faster than speed_limit, or one whose centre went through the target's wall
+        since the last check. ``pos``, ``vel``, ``rad``: (n, 3) m, (n, 3) m/s, (n,) m in
+        ``self.ids`` order; ``before``: (n, 3) m, each centre at the last check (or where it
+        entered)."""
+        bad = ~np.all(np.isfinite(pos), axis=1)
+        if np.any(bad):
+            raise Unstable("a particle position became NaN/inf at t=%.4g s" % O.time,
+                           np.asarray(self.ids)[bad])
         # Without gas nothing accelerates a particle beyond its inlet speed but gravity (and the
         # adhesive well, whose depth F_ad delta is ~1 % of the inlet energy): a particle far
         # faster than that means the integration created energy.
-        fastest = float(np.sqrt(np.max(np.einsum("ij,ij->i", vel, vel)))) if len(vel) else 0.0
+        speed2 = np.einsum("ij,ij->i", vel, vel)
+        fastest = float(np.sqrt(np.max(speed2))) if len(vel) else 0.0
         limit = self.speed_limit()
         if fastest > limit:
             raise Unstable("a particle reached %.3g m/s at t=%.4g s, beyond the %.3g m/s the "
                            "inlet speed and gravity allow: the integration created energy"
-                           % (fastest, O.time, limit))
+                           % (fastest, O.time, limit), [self.ids[int(np.argmax(speed2))]])
         t = self.target
-        if t["type"] == "tube":
-            # inside the wall's circle, along the built section, and (a lean facet tube) on the
-            # side of the axis plane where the sector is built: a grain that fell past the open
-            # back of the sector or beyond a tube end is not through the wall
-            inside = np.hypot(pos[:, 1], pos[:, 2]) < t["radius"] - rad
-            inside &= (pos[:, 0] > t["x_range"][0]) & (pos[:, 0] < t["x_range"][1])
-            if self.p["lean"] and t["surface"] == "facets":
-                inside &= self.inlet.upstream(pos) > 0.0
+        if t["type"] == "plate":
+            through = crossed_plate(before, pos, *self.plate)
+        elif t["surface"] == "cylinder":
+            # a closed solid: a sphere wholly inside it came through its surface
+            through = inside_capsule(pos, rad, t["radius"], t["x_range"])
         else:
-            plate_point, normal, in_plane, half_extents = self.plate
-            inside = (pos - plate_point) @ normal < -rad
-            inside &= np.all(np.abs((pos - plate_point) @ in_plane.T) < half_extents, axis=1)
-        if np.any(inside):
+            # the facets' own circle (their planes' distance from the axis) and where they are
+            # built: a centre that came in through an open end or the open back of a lean
+            # sector crossed that circle elsewhere, or not at all
+            half_angle = (t["sector_rad"][1] - t["sector_rad"][0]) / t["facets"]
+            through = crossed_tube_wall(before, pos, t["radius"] * math.cos(half_angle),
+                                        t["x_range"], t["sector_rad"])
+        if np.any(through):
             raise Unstable("%d particle(s) passed through the target wall at t=%.4g s"
-                           % (int(inside.sum()), O.time))
+                           % (int(through.sum()), O.time), np.asarray(self.ids)[through])
 
     # --- freezing ----------------------------------------------------------------------------
     def unbury_travel(self):
@@ -677,7 +748,7 @@ class Deposit:
             k = int(np.argmin(inside))
             raise Unstable("buried particle %d overlaps a moving one by %.3g of its radius at "
                            "t=%.4g s: a particle reached it unseen"
-                           % (ids[k], -inside[k] / rad[at[k]], O.time))
+                           % (ids[k], -inside[k] / rad[at[k]], O.time), [ids[k]])
         for k in near:
             O.bodies[ids[k]].shape.radius = self.radius[ids[k]]
             self.buried.discard(ids[k])
@@ -722,22 +793,25 @@ class Deposit:
     # --- contacts ----------------------------------------------------------------------------
     def contact_statistics(self):
         """Mean coordination number (sphere-sphere contacts only), wall contacts, and the largest
-        overlap as a fraction of the smaller sphere radius."""
+        overlap as a fraction of the smaller sphere radius; and the body ids of the spheres in
+        that deepest contact (empty without contacts)."""
         sphere_ids = set(self.ids)
-        pair_contacts, wall_contacts, worst = 0, 0, 0.0
+        pair_contacts, wall_contacts, worst, deepest = 0, 0, 0.0, []
         for i in O.interactions:
             if not i.isReal:
                 continue
             a, b = i.id1 in sphere_ids, i.id2 in sphere_ids
             r = min(O.bodies[j].shape.radius for j in (i.id1, i.id2) if j in sphere_ids)
-            worst = max(worst, i.geom.penetrationDepth / r)
+            if i.geom.penetrationDepth / r > worst:
+                worst = i.geom.penetrationDepth / r
+                deepest = [j for j in (i.id1, i.id2) if j in sphere_ids]
             if a and b:
                 pair_contacts += 1
             else:
                 wall_contacts += 1
         n = max(1, len(self.ids))
         return {"coordination_number": 2.0 * pair_contacts / n, "sphere_contacts": pair_contacts,
-                "wall_contacts": wall_contacts, "max_overlap_over_radius": worst}
+                "wall_contacts": wall_contacts, "max_overlap_over_radius": worst}, deepest
 
     def translational_energy(self, vel):
         """Kinetic energy of the particles' centres (J). The rest criterion uses it: the rolling
@@ -761,8 +835,12 @@ class Deposit:
             fresh = [i for i in self.ids if O.iter - self.born[i] < physics.FRESH_CHECKS * self.chunk_steps]
             physics.run_check(p, self.chunk_steps, fresh)
             pos, vel, rad = self.positions()
-            self.check_stable(pos, rad, vel)
+            before = np.array([self.last_centre[i] for i in self.ids]).reshape(-1, 3)
+            self.check_stable(pos, rad, vel, before)
             pos, vel, rad = self.update_domain(pos, vel, rad)
+            # where the next check's moves start: a jump along a parabola (update_domain) is
+            # cast against the target, not checked as a move
+            self.last_centre = dict(zip(self.ids, pos))
             if p["lean"] and p["freeze"]:
                 self.freeze_buried(pos, vel, rad)
             chunk += 1
@@ -788,9 +866,10 @@ class Deposit:
                 self.progress(now - start, kinetic)
         if self.frozen:
             self.thaw_all()
-        stats = self.contact_statistics()
+        stats, deepest = self.contact_statistics()
         if stats["max_overlap_over_radius"] > UNSTABLE_OVERLAP:
-            raise Unstable("largest overlap %.3g of a radius" % stats["max_overlap_over_radius"])
+            raise Unstable("largest overlap %.3g of a radius" % stats["max_overlap_over_radius"],
+                           deepest)
         return stop, time.time() - start, stats
 
     def progress(self, wall, kinetic):
