@@ -92,15 +92,22 @@ def load_run(run_dir):
                          "scene.json" % run_dir)
     scene_path = os.path.join(run_dir, "scene.json")
     packing_path = os.path.join(run_dir, "packing.csv")
-    for path in (packing_path, scene_path):
-        if not os.path.isfile(path):
-            raise ValueError("%s: missing; a run directory holds packing.csv and scene.json"
-                             % path)
+    missing = [path for path in (packing_path, scene_path) if not os.path.isfile(path)]
+    told = "%s: missing; a run directory holds packing.csv and scene.json"
+    # a folder with scene.json and no packing may be a failed run, told as such below
+    if missing and missing != [packing_path]:
+        raise ValueError(told % missing[0])
     try:
         with open(scene_path) as fh:
             scene = json.load(fh)
     except json.JSONDecodeError as exc:
         raise ValueError("%s line %d: not valid JSON (%s)" % (scene_path, exc.lineno, exc.msg))
+    # a run stopped as unstable keeps its last state there, and no packing
+    if isinstance(scene, dict) and scene.get("stop_reason") == "unstable":
+        raise ValueError("%s is a failed run (unstable: %s), not a deposit; see %s"
+                         % (run_dir, scene.get("unstable", {}).get("message"), scene_path))
+    if missing:
+        raise ValueError(told % packing_path)
     if not isinstance(scene, dict) or "target" not in scene:
         raise ValueError("%s: no 'target' key; scene.json must describe the target (type plate "
                          "or tube, with its geometry)" % scene_path)

@@ -48,11 +48,14 @@ def run_deposit(params, out_dir, threads=1, force=False, progress=None):
         Parameter values (checked and completed with ``fouling.schema.resolve``).
     out_dir : str
         Directory to create; on success it holds packing.csv, scene.json, deposit.vtk,
-        target.vtk and yade.log. Nothing is left there on failure.
+        target.vtk and yade.log. A run stopped as numerically unstable leaves scene.json
+        (complete false, stop_reason "unstable", the offending particles under "unstable"),
+        last_state.csv and yade.log there, and no packing.csv; other failures leave nothing.
     threads : int
         OpenMP threads of the YADE process (1 gives byte-reproducible packings).
     force : bool
-        Replace an existing non-empty ``out_dir`` (only once the new run has succeeded).
+        Replace an existing non-empty ``out_dir`` (only once the new run has written its own:
+        a deposit, or the folder of a run stopped as unstable).
     progress : callable(str), optional
         Receives YADE's progress lines.
 
@@ -78,8 +81,9 @@ def run_deposit(params, out_dir, threads=1, force=False, progress=None):
         log_path = os.path.join(work, "yade.log")
         code, tail, cpu_s = _run_yade(yade_command(params, run_dir, threads), log_path,
                                       progress)
-        if code not in (0, EXIT_INCOMPLETE) or not os.path.isfile(os.path.join(run_dir,
-                                                                              "scene.json")):
+        # an unstable run's folder (scene.json, last_state.csv) is kept to show why
+        if code not in (0, EXIT_INCOMPLETE, EXIT_UNSTABLE) or \
+                not os.path.isfile(os.path.join(run_dir, "scene.json")):
             for line in tail:
                 print("  yade| " + line, file=sys.stderr)
             reason = next((ln.split("error:", 1)[1].strip() for ln in reversed(tail)
@@ -99,6 +103,10 @@ def run_deposit(params, out_dir, threads=1, force=False, progress=None):
         shutil.rmtree(work, ignore_errors=True)
     with open(os.path.join(out_dir, "scene.json")) as f:
         scene = json.load(f)
+    if code == EXIT_UNSTABLE:
+        raise UserError("numerically unstable: %s; the failed run's last state and offending "
+                        "particles are in %s (not a deposit: no packing.csv)"
+                        % (scene["unstable"]["message"], out_dir), exit_code=1)
     if code == EXIT_INCOMPLETE:
         counts = scene["counts"]
         raise UserError("stopped at %s with %d of %d particles deposited (%d fed); files in %s "

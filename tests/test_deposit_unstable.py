@@ -2,14 +2,23 @@
 
 The check must call a grain through the wall only if its centre crossed the wall where one is
 built: not one that went round the plate's rim and under it, nor one that came into the facet
-tube through its open end (each was once called unstable).
+tube through its open end (each was once called unstable). A run stopped as unstable leaves a
+folder that shows why (scene.json, last_state.csv, yade.log), marked as no deposit, which
+``fouling analyze`` refuses.
 """
 
+import csv
+import json
 import math
+import os
+import subprocess
+import sys
 
 import pytest
 
-from tests.yade_script import run_deposit_script
+from fouling.errors import UserError
+from fouling.rundeposit import run_deposit
+from tests.yade_script import REPO, run_deposit_script
 
 SPEED = 2.5  # m/s: below the check's speed limit (1.5 inlet speeds of 2 m/s and more)
 # Each grain flies free (its clearance from the rim or the wall's edges is more than its
@@ -137,3 +146,82 @@ def test_a_grain_deep_in_the_cylinders_round_end_stops_the_run(flights):
     assert case["pos"][0] > t["x_range"][1]
     assert_caught_at_the_next_check(case, t["radius"] - case["r"] - math.dist(case["pos"], end))
 
+
+# Adhesion far above what an inlet speed of 1 cm/s allows for (no gravity): the first grain to
+# touch the plate snaps onto it at ~0.1 m/s, past the check's speed limit of 1.5 inlet speeds,
+# within the first microseconds.
+FAILING = ["--scene", "plate", "--set", "n_particles=5", "--set", "gravity=0", "--set",
+           "inlet_speed=0.01", "--set", "surface_energy=10", "--set", "plate_width=2e-4",
+           "--set", "section_length=2e-4"]
+
+
+def fouling(*args):
+    return subprocess.run([sys.executable, "-m", "fouling.cli", *args], capture_output=True,
+                          text=True, timeout=600, cwd=REPO)
+
+
+@pytest.fixture(scope="module")
+def failed(tmp_path_factory):
+    out = tmp_path_factory.mktemp("failed") / "run"
+    return out, fouling("deposit", "--out", str(out), *FAILING)
+
+
+def read_state(path):
+    with open(path) as f:
+        return {int(row["id"]): row for row in csv.DictReader(f)}
+
+
+def test_a_run_stopped_as_unstable_says_why_and_where_with_exit_1(failed):
+    out, proc = failed
+    assert proc.returncode == 1, proc.stderr
+    # the progress lines, then one error line
+    errors = [ln for ln in proc.stderr.splitlines() if not ln.startswith("[deposit]")]
+    assert len(errors) == 1 and errors[0].startswith("fouling deposit: error: ")
+    assert "numerically unstable: a particle reached" in errors[0] and str(out) in errors[0]
+
+
+def test_a_run_stopped_as_unstable_keeps_its_last_state_marked_as_not_a_deposit(failed):
+    out, _ = failed
+    assert sorted(os.listdir(out)) == ["last_state.csv", "scene.json", "yade.log"]
+    # nothing half made beside it: the temporary folders are gone
+    assert os.listdir(out.parent) == ["run"]
+    with open(out / "scene.json") as f:
+        scene = json.load(f)
+    assert scene["complete"] is False and scene["stop_reason"] == "unstable"
+    unstable = scene["unstable"]
+    assert "reached" in unstable["message"] and unstable["time_s"] == scene["sim_time_s"]
+    state = read_state(out / "last_state.csv")
+    with open(out / "last_state.csv") as f:
+        assert f.readline().strip() == "id,x,y,z,r,vx,vy,vz"
+    # every particle in the domain at the failing check, the offending one among them, with
+    # the same numbers as scene.json gives it (%.17g and JSON both round-trip a double)
+    assert len(state) == scene["counts"]["deposited"] >= 1
+    assert len(unstable["particles"]) == 1
+    grain = unstable["particles"][0]
+    row = state[grain["id"]]
+    assert [float(row[k]) for k in "xyz"] == grain["position_m"]
+    assert [float(row[k]) for k in ("vx", "vy", "vz")] == grain["velocity_m_s"]
+    assert float(row["r"]) == grain["radius_m"]
+    speed = math.hypot(*grain["velocity_m_s"])
+    assert speed > 1.5 * scene["params"]["inlet_speed"]
+    assert "deposit.py: error: numerically unstable" in (out / "yade.log").read_text()
+
+
+def test_analyze_refuses_a_failed_run_in_one_line(failed):
+    out, _ = failed
+    proc = fouling("analyze", str(out))
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1
+    assert "%s is a failed run (unstable: a particle reached" % out in lines[0]
+    assert not os.path.exists(out / "analysis.json")
+
+
+def test_run_deposit_raises_exit_1_and_leaves_the_folder(tmp_path):
+    out = tmp_path / "run"
+    params = dict(scene="plate", n_particles=5, gravity=0.0, inlet_speed=0.01,
+                  surface_energy=10.0, plate_width=2e-4, section_length=2e-4)
+    with pytest.raises(UserError) as caught:
+        run_deposit(params, str(out))
+    assert caught.value.exit_code == 1 and str(out) in str(caught.value)
+    assert (out / "scene.json").is_file() and not (out / "packing.csv").exists()

@@ -12,7 +12,9 @@ The same script runs three ways:
 It writes DIR/packing.csv (id,x,y,z,r; SI; %.17g), DIR/scene.json and DIR/deposit.vtk,
 DIR/target.vtk, into a temporary directory renamed to DIR when complete.
 Exit codes: 0 deposit complete and at rest; 2 bad parameters; 3 stopped at a time or feed limit
-(files written, scene.json says complete=false and why); 4 numerically unstable (nothing written).
+(files written, scene.json says complete=false and why); 4 numerically unstable (DIR then holds
+what shows why, no packing: scene.json with complete=false, stop_reason=unstable and the
+offending particles under "unstable", and last_state.csv, every particle at the failing check).
 """
 
 import os
@@ -823,7 +825,7 @@ class Deposit:
     # --- the run -----------------------------------------------------------------------------
     def run(self):
         p = self.p
-        start = last_print = time.time()
+        self.started = start = last_print = time.time()
         pos, vel, rad = self.positions()
         stop, chunk, snapshot = None, 0, None
         kinetic = self.translational_energy(vel)
@@ -886,23 +888,45 @@ class Deposit:
 
     # --- output ------------------------------------------------------------------------------
     def write(self, out, stop, wall, stats):
-        p = self.p
+        """Write the deposit (packing.csv, the VTK views, scene.json) to ``out``."""
         spheres = []
         for i in self.ids:
             b = O.bodies[i]
             x, y, z = b.state.pos
             spheres.append((x, y, z, b.shape.radius))
-        partial = out.rstrip("/") + ".partial"
-        if os.path.exists(partial):
-            shutil.rmtree(partial)
-        os.makedirs(partial)
-        export.write_packing_csv(os.path.join(partial, "packing.csv"), spheres)
-        if p["vtk"]:
-            export.write_spheres_vtk(os.path.join(partial, "deposit.vtk"), spheres)
-            triangles = targets.surface_triangles(self.target, self.target_ids)
-            export.write_facets_vtk(os.path.join(partial, "target.vtk"), triangles)
-        counts = dict(self.counts, deposited=len(spheres))
-        scene = {
+
+        def files(folder):
+            export.write_packing_csv(os.path.join(folder, "packing.csv"), spheres)
+            if self.p["vtk"]:
+                export.write_spheres_vtk(os.path.join(folder, "deposit.vtk"), spheres)
+                triangles = targets.surface_triangles(self.target, self.target_ids)
+                export.write_facets_vtk(os.path.join(folder, "target.vtk"), triangles)
+        publish(out, self.scene_record(stop, wall, stats, len(spheres)), files)
+
+    def write_failed(self, out, exc, wall):
+        """Write what shows why the run stopped as unstable (``exc``, an Unstable) to ``out``:
+        last_state.csv (every particle now, see export.write_state_csv) and scene.json with
+        ``complete`` false, ``stop_reason`` "unstable" and ``unstable`` (the message, the time
+        and the offending particles' body ids, centres, velocities and radii). No packing.csv:
+        the folder is not a deposit."""
+        pos, vel, rad = self.positions()
+        scene = self.scene_record("unstable", wall, self.contact_statistics()[0], len(self.ids))
+        index = {i: k for k, i in enumerate(self.ids)}
+        scene["unstable"] = {
+            "message": str(exc), "time_s": O.time,
+            "particles": [{"id": i, "position_m": pos[index[i]].tolist(),
+                           "velocity_m_s": vel[index[i]].tolist(),
+                           "radius_m": float(rad[index[i]])}
+                          for i in exc.body_ids if i in index]}
+        publish(out, scene, lambda folder: export.write_state_csv(
+            os.path.join(folder, "last_state.csv"), self.ids, pos, vel, rad))
+
+    def scene_record(self, stop, wall, stats, deposited):
+        """scene.json's content: the run's parameters, target, counts and state (``stop``: why
+        it stopped; ``wall``: s; ``stats``: contact_statistics; ``deposited``: spheres kept)."""
+        p = self.p
+        counts = dict(self.counts, deposited=deposited)
+        return {
             "complete": stop == "rest",
             "stop_reason": stop,
             "rest_by": self.rest_by,
@@ -910,7 +934,7 @@ class Deposit:
             "seed": p["seed"],
             "target": self.target,
             "counts": counts,
-            "capture_efficiency": len(spheres) / counts["fed"] if counts["fed"] else 0.0,
+            "capture_efficiency": deposited / counts["fed"] if counts["fed"] else 0.0,
             "dt": O.dt,
             "steps": O.iter,
             "sim_time_s": O.time,
@@ -931,10 +955,19 @@ class Deposit:
             "translational_kinetic_energy_J": self.translational_energy(self.positions()[1]),
             "coordinates": "x tube axis, z up, gravity -z; SI units",
         }
-        write_json(os.path.join(partial, "scene.json"), scene)
-        if os.path.isdir(out) and not os.listdir(out):
-            os.rmdir(out)
-        os.replace(partial, out)
+
+def publish(out, scene, write_files):
+    """Make the run's folder ``out``: ``write_files(folder)`` and ``scene`` (as scene.json) go
+    into ``out``.partial, renamed to ``out`` once complete, so a reader sees all of it or none."""
+    partial = out.rstrip("/") + ".partial"
+    if os.path.exists(partial):
+        shutil.rmtree(partial)
+    os.makedirs(partial)
+    write_files(partial)
+    write_json(os.path.join(partial, "scene.json"), scene)
+    if os.path.isdir(out) and not os.listdir(out):
+        os.rmdir(out)
+    os.replace(partial, out)
 
 
 def main():
@@ -951,7 +984,9 @@ def main():
     try:
         stop, wall, stats = deposit.run()
     except Unstable as exc:
-        fail("numerically unstable: %s; no packing written" % exc, EXIT_UNSTABLE)
+        deposit.write_failed(out, exc, time.time() - deposit.started)
+        fail("numerically unstable: %s; the last state is in %s (no packing: not a deposit)"
+             % (exc, out), EXIT_UNSTABLE)
     deposit.write(out, stop, wall, stats)
     deposit.progress(wall, deposit.translational_energy(deposit.positions()[1]))
     print("[deposit] stop: %s; %d deposited of %d fed; wrote %s"

@@ -1,5 +1,6 @@
-"""Files a deposit leaves: packing.csv (full precision) and VTK for ParaView (scene.json goes
-through fouling.jsonfile, which fouling.rundeposit also writes it with).
+"""Files a deposit leaves: packing.csv (full precision), last_state.csv (a failed run's particles
+with their velocities) and VTK for ParaView (scene.json goes through fouling.jsonfile, which
+fouling.rundeposit also writes it with).
 
 Standard library only, so the exporters are the contract itself: ``id,x,y,z,r`` in SI with
 ``%.17g`` (YADE's own exporters write 6 digits).
@@ -19,6 +20,25 @@ def write_packing_csv(path, spheres):
         f.write("id,x,y,z,r\n")
         for i, (x, y, z, r) in enumerate(spheres):
             f.write("%d,%.17g,%.17g,%.17g,%.17g\n" % (i, x, y, z, r))
+
+
+def write_state_csv(path, ids, centres, velocities, radii):
+    """Write the particles' state as CSV with header ``id,x,y,z,r,vx,vy,vz`` (SI, ``%.17g``).
+
+    Parameters
+    ----------
+    path : str
+    ids : sequence of int
+        Body ids (n,), as a failed run's scene.json names its offending particles.
+    centres, velocities : (n, 3) sequences
+        Metres, metres per second.
+    radii : (n,) sequence
+        Metres.
+    """
+    with open(path, "w") as f:
+        f.write("id,x,y,z,r,vx,vy,vz\n")
+        for i, (x, y, z), r, (vx, vy, vz) in zip(ids, centres, radii, velocities):
+            f.write("%d,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n" % (i, x, y, z, r, vx, vy, vz))
 
 
 def write_spheres_vtk(path, spheres):
