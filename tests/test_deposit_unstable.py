@@ -16,8 +16,6 @@ import sys
 
 import pytest
 
-from fouling.errors import UserError
-from fouling.rundeposit import run_deposit
 from tests.yade_script import REPO, run_deposit_script
 
 SPEED = 2.5  # m/s: below the check's speed limit (1.5 inlet speeds of 2 m/s and more)
@@ -150,9 +148,10 @@ def test_a_grain_deep_in_the_cylinders_round_end_stops_the_run(flights):
 # Adhesion far above what an inlet speed of 1 cm/s allows for (no gravity): the first grain to
 # touch the plate snaps onto it at ~0.1 m/s, past the check's speed limit of 1.5 inlet speeds,
 # within the first microseconds.
-FAILING = ["--scene", "plate", "--set", "n_particles=5", "--set", "gravity=0", "--set",
-           "inlet_speed=0.01", "--set", "surface_energy=10", "--set", "plate_width=2e-4",
-           "--set", "section_length=2e-4"]
+SNAPPING = dict(n_particles=5, gravity=0.0, inlet_speed=0.01, surface_energy=10.0,
+                plate_width=2e-4, section_length=2e-4)
+FAILING = ["--scene", "plate"] + [arg for name, value in SNAPPING.items()
+                                  for arg in ("--set", "%s=%s" % (name, value))]
 
 
 def fouling(*args):
@@ -217,11 +216,13 @@ def test_analyze_refuses_a_failed_run_in_one_line(failed):
     assert not os.path.exists(out / "analysis.json")
 
 
-def test_run_deposit_raises_exit_1_and_leaves_the_folder(tmp_path):
-    out = tmp_path / "run"
-    params = dict(scene="plate", n_particles=5, gravity=0.0, inlet_speed=0.01,
-                  surface_energy=10.0, plate_width=2e-4, section_length=2e-4)
-    with pytest.raises(UserError) as caught:
-        run_deposit(params, str(out))
-    assert caught.value.exit_code == 1 and str(out) in str(caught.value)
-    assert (out / "scene.json").is_file() and not (out / "packing.csv").exists()
+def test_a_study_row_stopped_as_unstable_keeps_its_folder_under_failed(tmp_path):
+    from studies.runner import RowTask, execute_row
+    (tmp_path / "failed").mkdir()  # as the study makes it before its rows
+    row = execute_row(RowTask(out_dir=str(tmp_path), description="snaps", line=2,
+                              params=dict(SNAPPING, scene="plate"), threads=1))
+    assert row["status"] == "failed" and "numerically unstable" in row["message"]
+    failed = tmp_path / "failed" / "snaps"
+    assert str(failed) in row["message"]
+    assert sorted(os.listdir(failed)) == ["last_state.csv", "scene.json", "status.json",
+                                          "yade.log"]
