@@ -9,9 +9,9 @@ YADE's steps show up in the tottime of ``physics.run_check``, which calls them).
     .venv/bin/python benchmarks/deposit_profile.py --set scene=plate --set n_particles=100 \\
         --max-wall 150 --out docs/performance/profile-plate-100.json
 
-``--repo DIR`` profiles another checkout's deposit.py (its yade_scripts/ and fouling/) with the
-same parameters, for side-by-side runs; ``--keep DIR`` leaves the script YADE ran and its raw
-record there. YADE's engine timers and cProfile both measure
+``--repo DIR`` profiles another checkout's deposit.py (its yade_scripts/, core/ and fouling/)
+with the same parameters, for side-by-side runs; ``--keep DIR`` leaves the script YADE ran and
+its raw record there. YADE's engine timers and cProfile both measure
 wall-clock time: on a shared machine a process that waits for a core is charged for the wait,
 so the split is clean only on an otherwise idle core; the robust figure is the steps per CPU
 second of the process (``steps_per_cpu_s``). The profiler slows the Python part a little
@@ -54,7 +54,7 @@ steps_times = {"interactions": 0, "contacts": 0}
 checks = []  # per check: (steps, n_particles present when it began, particles fed by then)
 run_check = physics.run_check
 def counted_check(p, steps, fresh_ids=()):
-    checks.append((steps, len(d.ids) >= p["n_particles"], d.counts["fed"]))
+    checks.append((steps, len(d.grains.ids) >= p["n_particles"], d.counts["fed"]))
     run_check(p, steps, fresh_ids)
     steps_times["interactions"] += steps * len(O.interactions)
     steps_times["contacts"] += steps * O.interactions.countReal()
@@ -80,7 +80,7 @@ rows = sorted(pstats.Stats(profile).stats.items(), key=lambda kv: -kv[1][2])
 functions = [{"function": "%%s:%%d(%%s)" %% (k[0].split("/")[-1], k[1], k[2]), "calls": v[1],
               "tottime_s": v[2], "cumtime_s": v[3]} for k, v in rows[:%(top)d]]
 json.dump({"stop_reason": stop, "steps": O.iter, "sim_time_s": O.time, "cpu_s": cpu,
-           "particles": len(d.ids), "interactions": len(O.interactions),
+           "particles": len(d.grains.ids), "interactions": len(O.interactions),
            "final_contacts": O.interactions.countReal(), "phase_steps": phase_steps,
            "interaction_steps": steps_times["interactions"],
            "contact_steps": steps_times["contacts"],

@@ -4,7 +4,7 @@ A cubic block of n^3 touching spheres at rest (the deposits' mean size, material
 yade_scripts/physics.py, default parameters) is stepped by the deposits' own check
 (physics.run_check: the engines, then the moment caps of every contact) three ways: all
 particles dynamic; the lowest layers frozen (non-dynamic, as deposit.py freezes); the same
-layers buried (radius shrunk by deposit.py's BURIED_RADIUS_FRACTION, so out of the contact
+layers buried (radius shrunk by core.burial's BURIED_RADIUS_FRACTION, so out of the contact
 search). Writes CPU seconds per step for each fraction of layers. Run by benchmarks/freezing.py:
 
     yade -n -x benchmarks/freezing_steps.py OUT.json N_SIDE CHECKS FRACTION [FRACTION ...]
@@ -12,7 +12,6 @@ search). Writes CPU seconds per step for each fraction of layers. Run by benchma
 
 import json
 import os
-import re
 import sys
 import time
 
@@ -24,14 +23,9 @@ from yade import (O, Bo1_Sphere_Aabb, ForceResetter, InsertionSortCollider,  # n
                   InteractionLoop, NewtonIntegrator, utils)
 
 import physics  # noqa: E402
+from core.burial import BURIED_RADIUS_FRACTION  # noqa: E402
 from fouling import schema  # noqa: E402
 
-
-
-def buried_fraction_constant():
-    """deposit.py's BURIED_RADIUS_FRACTION (deposit.py runs on import, so it is read)."""
-    with open(os.path.join(REPO, "yade_scripts", "deposit.py")) as f:
-        return float(re.search(r"^BURIED_RADIUS_FRACTION = (.+)$", f.read(), re.M).group(1))
 
 
 def build(p, n_side):
@@ -71,7 +65,7 @@ def main():
     fractions = [float(f) for f in sys.argv[4:]]
     p = schema.resolve({})
     steps = physics.check_steps(p, 0.5 * p["d_min"])
-    shrink = buried_fraction_constant()
+    shrink = BURIED_RADIUS_FRACTION
     rows = []
     cases = [(0.0, "dynamic")] + [(f, m) for f in fractions for m in ("frozen", "buried")]
     for fraction, mode in cases:

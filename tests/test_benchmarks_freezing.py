@@ -3,25 +3,25 @@
 Two touching spheres on YADE 2023.02a, with the deposit's contact law: a non-dynamic sphere stays
 put under a contact force, but YADE still computes the contact between two non-dynamic spheres,
 and a contact erased between overlapping spheres is made again the next step; so a buried
-particle is taken out of the contact search by shrinking its radius (BURIED_RADIUS_FRACTION).
+particle is taken out of the contact search by shrinking its radius (core.burial's
+BURIED_RADIUS_FRACTION).
 Once the collider has sorted with it shrunk, a radius given back stays out of the contact
 search, even with the spheres overlapping, until the collider sorts again, which nothing
-triggers while no body moves (setting its doSort alone does not either); so deposit.py's
-Deposit.resort sets doSort and calls the collider at once. One YADE subprocess of a few seconds.
+triggers while no body moves (setting its doSort alone does not either); so Scene.resort
+(yade_scripts/scene.py) sets doSort and calls the collider at once. One YADE subprocess of a
+few seconds.
 """
 
 import json
-import re
 import shutil
-from pathlib import Path
 
 import pytest
 
+from core import burial
 from fouling import yadelaunch
 
 pytestmark = pytest.mark.skipif(shutil.which("yade") is None, reason="yade not installed")
 
-DEPOSIT = Path(__file__).resolve().parent.parent / "yade_scripts" / "deposit.py"
 
 SCRIPT = r"""
 import json, sys
@@ -70,7 +70,7 @@ out["restored_100_steps"] = force()
 collider.doSort = True
 O.step()
 out["restored_do_sort_flag"] = force()
-collider.doSort = True  # deposit.py's Deposit.resort
+collider.doSort = True  # Scene.resort
 collider()
 O.step()
 out["restored_resorted"] = force()
@@ -78,16 +78,11 @@ json.dump(out, open(sys.argv[1], "w"))
 """
 
 
-def deposit_constant(name):
-    """A constant as deposit.py defines it (it cannot be imported: it runs on load)."""
-    return re.search(r"^%s = (.+)$" % name, DEPOSIT.read_text(), re.M).group(1)
-
-
 @pytest.fixture(scope="module")
 def outcome(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("freezing")
     script, out = tmp / "contacts.py", tmp / "out.json"
-    script.write_text(SCRIPT % {"fraction": deposit_constant("BURIED_RADIUS_FRACTION")})
+    script.write_text(SCRIPT % {"fraction": repr(burial.BURIED_RADIUS_FRACTION)})
     done = yadelaunch.run(script, [out], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
     return json.loads(out.read_text())

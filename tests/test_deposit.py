@@ -166,8 +166,8 @@ def test_the_cli_reports_an_incomplete_run_with_exit_code_3(tmp_path):
     assert scene["complete"] is False and scene["stop_reason"] == "feed_limit"
 
 
-# Run inside YADE: a small lean deposit whose every check compares Deposit's cached
-# bookkeeping (positions() from the States kept at insertion, contacts from one
+# Run inside YADE: a small lean deposit whose every check compares the cached
+# bookkeeping (Grains.positions() from the States kept at insertion, contacts from one
 # utils.numIntrsOfEachBody call) with YADE's bodies read one by one, as the code did before.
 BOOKKEEPING_SCRIPT = r"""
 import json, sys
@@ -178,26 +178,26 @@ import deposit
 from fouling import schema
 
 seen = {"checks": 0, "position_mismatches": 0, "contact_mismatches": 0}
-update_domain = deposit.Deposit.update_domain
+d = deposit.Deposit(schema.resolve(json.loads(sys.argv[2])))
+update = d.upkeep.update
 
 
-def compared(self, pos, vel, rad):
-    cached = self.positions()
-    bodies = [O.bodies[i] for i in self.ids]
-    assert not self.buried  # freeze is off here, so YADE holds every true radius
+def compared(pos, vel, rad):
+    cached = d.grains.positions()
+    bodies = [O.bodies[i] for i in d.grains.ids]
+    assert not d.freezer.buried  # freeze is off here, so YADE holds every true radius
     direct = (np.array([tuple(b.state.pos) for b in bodies]).reshape(-1, 3),
               np.array([tuple(b.state.vel) for b in bodies]).reshape(-1, 3),
               np.array([b.shape.radius for b in bodies]))
     seen["position_mismatches"] += sum(not np.array_equal(a, b) for a, b in zip(cached, direct))
     counts = utils.numIntrsOfEachBody()
     seen["contact_mismatches"] += sum(bool(counts[i]) != any(c.isReal for c in O.bodies[i].intrs())
-                                      for i in self.ids)
+                                      for i in d.grains.ids)
     seen["checks"] += 1
-    return update_domain(self, pos, vel, rad)
+    return update(pos, vel, rad)
 
 
-deposit.Deposit.update_domain = compared
-d = deposit.Deposit(schema.resolve(json.loads(sys.argv[2])))
+d.upkeep.update = compared
 seen["stop"] = d.run()[0]
 seen["counts"] = d.counts
 json.dump(seen, open(sys.argv[1], "w"))

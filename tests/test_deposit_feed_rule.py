@@ -30,19 +30,19 @@ for rule in (False, True):
         "scene": "plate", "n_particles": 25, "seed": 4, "vtk": False, "stiffness_scale": 0.01,
         "feed_rate": 5e7, "feed_after_landing": rule, "max_wall_time": 120.0}))
     touched, untouched_at_insertion, updating, flight = set(), [], [False], {}
-    add_sphere, update_domain = d.add_sphere, d.update_domain
+    add_sphere, update_domain = d.grains.add, d.upkeep.update
 
     def watch(pos, vel, rad):
         # a particle has touched something when it is in contact now or its velocity is off
         # its free parabola's (a rebound may fall between two checks); a particle
         # fast-forwarded here (erased, added again under a new id) had touched nothing
         contacts = utils.numIntrsOfEachBody()
-        for k, i in enumerate(d.ids):
+        for k, i in enumerate(d.grains.ids):
             if i in touched:
                 continue
             t0, v0 = flight[i]
-            free = v0 + d.inlet.gravity * (O.time - t0)
-            if contacts[i] or np.linalg.norm(vel[k] - free) > 1e-6 * d.inlet.speed:
+            free = v0 + d.scene.inlet.gravity * (O.time - t0)
+            if contacts[i] or np.linalg.norm(vel[k] - free) > 1e-6 * d.scene.inlet.speed:
                 touched.add(i)
         updating[0] = True
         try:
@@ -52,11 +52,11 @@ for rule in (False, True):
 
     def insert(pos, vel, radius, ang_vel=(0.0, 0.0, 0.0)):
         if not updating[0]:  # fed, not fast-forwarded
-            untouched_at_insertion.append(sum(1 for i in d.ids if i not in touched))
+            untouched_at_insertion.append(sum(1 for i in d.grains.ids if i not in touched))
         add_sphere(pos, vel, radius, ang_vel)
-        flight[d.ids[-1]] = (O.time, np.asarray(vel, dtype=float))
+        flight[d.grains.ids[-1]] = (O.time, np.asarray(vel, dtype=float))
 
-    d.update_domain, d.add_sphere = watch, insert
+    d.upkeep.update, d.grains.add = watch, insert
     stop, _, _ = d.run()
     out[str(rule)] = {"stop": stop, "untouched_at_insertion": untouched_at_insertion,
                       "feed_waits": d.counts["feed_waits"], "inserted": d.counts["inserted"]}

@@ -5,7 +5,7 @@ invisible to the lean scene's flight casts, and its radius came back only after 
 which a particle reached it, and then not into the collider until its next sort; a particle
 fast-forwarded 1.4 radii into one was thrown off at 1500 m/s. One YADE subprocess (a few
 seconds) builds the deposit scene (tube, 1 mm, default real stiffness) with one particle B
-resting on the tube's windward point, frozen and buried by Deposit.freeze_buried, and one
+resting on the tube's windward point, frozen and buried by Freezer.freeze_buried, and one
 particle A on the flow line upstream of it, and records what the deposit's own methods do.
 """
 
@@ -23,6 +23,7 @@ sys.path[:0] = [%(scripts)r, %(repo)r]
 import numpy as np
 from yade import O
 import deposit, physics
+from scene import SAG_FRACTION
 from fouling import schema
 
 PARAMS = schema.resolve({"scene": "tube", "tube_diameter": 1e-3, "n_particles": 10,
@@ -33,45 +34,45 @@ def scene(bury=True):
     # B rests on the windward point: its centre a little inside the smooth tube's radius plus
     # its own, so it touches the tube
     d = deposit.Deposit(PARAMS)
-    t, flow = d.target, d.inlet.flow
-    r_b = d.r_max
+    t, flow = d.scene.target, d.scene.inlet.flow
+    r_b = d.scene.r_max
     at_b = np.array([0.5 * PARAMS["section_length"], 0.0, 0.0]) - flow * (t["radius"] + 0.999 * r_b)
-    d.add_sphere(at_b, (0.0, 0.0, 0.0), r_b)
+    d.grains.add(at_b, (0.0, 0.0, 0.0), r_b)
     O.step()  # B's contacts with the tube
-    d.set_frozen(d.ids[0], True)
+    d.freezer.set_frozen(d.grains.ids[0], True)
     if bury:
-        d.freeze_buried(*d.positions())
+        d.freezer.freeze_buried(*d.grains.positions())
     return d, at_b, r_b
 
 
 def add_a(d, at_b, r_b, gap, speed):
     # A on the flow line upstream of B, ``gap`` (m) between the surfaces, flying at B
-    r_a, flow = d.r_min, d.inlet.flow
-    d.add_sphere(at_b - flow * (r_a + r_b + gap), speed * flow, r_a)
+    r_a, flow = d.scene.r_min, d.scene.inlet.flow
+    d.grains.add(at_b - flow * (r_a + r_b + gap), speed * flow, r_a)
     return r_a
 
 
 def surface_gap(d):
-    pos, _, rad = d.positions()
+    pos, _, rad = d.grains.positions()
     return float(np.linalg.norm(pos[1] - pos[0]) - rad[0] - rad[1])
 
 
 out = {}
 d, at_b, r_b = scene()
-out["buried_alone"] = d.ids[0] in d.buried
-out["shrunk_radius_m"] = O.bodies[d.ids[0]].shape.radius
-out["positions_radius_m"] = float(d.positions()[2][0])
+out["buried_alone"] = d.grains.ids[0] in d.freezer.buried
+out["shrunk_radius_m"] = O.bodies[d.grains.ids[0]].shape.radius
+out["positions_radius_m"] = float(d.grains.positions()[2][0])
 out["true_radius_m"] = r_b
-out["sag_m"] = deposit.SAG_FRACTION * d.r_min
-out["travel_m"] = d.unbury_travel()
+out["sag_m"] = SAG_FRACTION * d.scene.r_min
+out["travel_m"] = d.freezer.unbury_travel
 out["check_flight_m"] = PARAMS["inlet_speed"] * d.chunk_steps * O.dt
 
 # the lean feed's cast of a particle aimed at B from 5 radii upstream
-flow, r_a = d.inlet.flow, d.r_min
+flow, r_a = d.scene.inlet.flow, d.scene.r_min
 start = at_b - flow * 5.0 * r_b
-centres, _, radii = d.positions()
-t = d.safe_flight_time(start, PARAMS["inlet_speed"] * flow, r_a, centres, radii)
-p_t = start + PARAMS["inlet_speed"] * flow * t + 0.5 * d.inlet.gravity * t * t
+centres, _, radii = d.grains.positions()
+t = d.scene.safe_flight_time(start, PARAMS["inlet_speed"] * flow, r_a, centres, radii)
+p_t = start + PARAMS["inlet_speed"] * flow * t + 0.5 * d.scene.inlet.gravity * t * t
 out["cast_gap_to_b_m"] = float(np.linalg.norm(p_t - at_b) - r_a - r_b)
 
 # A set flying at the buried B from a gap within / beyond a check's travel, then one check.
@@ -81,32 +82,32 @@ for name, gap_m in (("within", 0.05 * out["check_flight_m"]), ("beyond", 1.5 * o
     d, at_b, r_b = scene()
     add_a(d, at_b, r_b, gap_m, 0.0)
     O.step()
-    O.bodies[d.ids[1]].state.vel = tuple(PARAMS["inlet_speed"] * d.inlet.flow)
-    d.unbury_reachable(*d.positions()[::2])
-    unburied = d.ids[0] not in d.buried
-    physics.run_check(PARAMS, d.chunk_steps, [d.ids[1]])
-    v_a = np.array(O.bodies[d.ids[1]].state.vel)
+    O.bodies[d.grains.ids[1]].state.vel = tuple(PARAMS["inlet_speed"] * d.scene.inlet.flow)
+    d.freezer.unbury_reachable(*d.grains.positions()[::2])
+    unburied = d.grains.ids[0] not in d.freezer.buried
+    physics.run_check(PARAMS, d.chunk_steps, [d.grains.ids[1]])
+    v_a = np.array(O.bodies[d.grains.ids[1]].state.vel)
     out[name] = {"unburied": unburied, "gap_after_m": surface_gap(d),
-                 "approach_speed_after": float(v_a @ d.inlet.flow),
+                 "approach_speed_after": float(v_a @ d.scene.inlet.flow),
                  "speed_after": float(np.linalg.norm(v_a))}
 
 # a frozen B is buried only when no dynamic particle is within a check's travel
 for name, fraction in (("bury_near", 0.5), ("bury_far", 2.0)):
     d, at_b, r_b = scene(bury=False)
-    add_a(d, at_b, r_b, fraction * d.unbury_travel(), 0.0)
-    d.freeze_buried(*d.positions())
-    out[name] = d.ids[0] in d.buried
+    add_a(d, at_b, r_b, fraction * d.freezer.unbury_travel, 0.0)
+    d.freezer.freeze_buried(*d.grains.positions())
+    out[name] = d.grains.ids[0] in d.freezer.buried
 
 # a particle found inside a buried one: the run stops, unless it is a neighbour thawed after
 # the last check (resting where both were frozen)
 for name, thawed in (("inside_moving", False), ("inside_thawed", True)):
     d, at_b, r_b = scene()
-    add_a(d, at_b, r_b, -0.01 * d.r_min, 0.0 if thawed else PARAMS["inlet_speed"])
+    add_a(d, at_b, r_b, -0.01 * d.scene.r_min, 0.0 if thawed else PARAMS["inlet_speed"])
     if thawed:
-        d.just_thawed = {d.ids[1]}
+        d.freezer.just_thawed = {d.grains.ids[1]}
     try:
-        d.unbury_reachable(*d.positions()[::2])
-        out[name] = {"stopped": False, "unburied": d.ids[0] not in d.buried}
+        d.freezer.unbury_reachable(*d.grains.positions()[::2])
+        out[name] = {"stopped": False, "unburied": d.grains.ids[0] not in d.freezer.buried}
     except deposit.Unstable as exc:
         out[name] = {"stopped": True, "message": str(exc)}
 json.dump(out, open(sys.argv[1], "w"))

@@ -1,5 +1,5 @@
-"""The lean scene's one-go reach test (Deposit.within_reach) against the flight cast it stands in
-for: a free particle it flags must be one whose safe flight time is 0, else update_domain would
+"""The lean scene's one-go reach test (Scene.within_reach) against the flight cast it stands in
+for: a free particle it flags must be one whose safe flight time is 0, else the upkeep would
 skip a flight the cast would have fast-forwarded or removed.
 
 One YADE subprocess (a few seconds) builds a plate scene and a tube scene at the defaults, puts a
@@ -21,16 +21,17 @@ import json, sys
 sys.path[:0] = [%(scripts)r, %(repo)r]
 import numpy as np
 import deposit
+from scene import SAG_FRACTION
 from fouling import schema
 
 rng = np.random.default_rng(3)
 out = {}
 for scene in ("plate", "tube"):
     d = deposit.Deposit(schema.resolve({"scene": scene, "n_particles": 10, "vtk": False}))
-    flow, r = d.inlet.flow, d.r_min
-    x, cross = np.array([1.0, 0.0, 0.0]), d.inlet.cross
-    front = 0.5 * d.p["section_length"] * x - flow * d.target_front
-    sag = deposit.SAG_FRACTION * r
+    flow, r = d.scene.inlet.flow, d.scene.r_min
+    x, cross = np.array([1.0, 0.0, 0.0]), d.scene.inlet.cross
+    front = 0.5 * d.p["section_length"] * x - flow * d.scene.target_front
+    sag = SAG_FRACTION * r
     # free particles on an 8 x 8 grid 2.5 r apart (clear of each other) at random heights of
     # r to 4 r above the target's front, resting spheres between four of them; then one
     # chattering on the target, one on a resting sphere, one far from everything
@@ -45,12 +46,12 @@ for scene in ("plate", "tube"):
     rad = np.full(len(pos), r)
     vel = rng.normal(0.0, 0.5, size=pos.shape)
     idx = np.arange(len(resting), len(pos))
-    near = d.within_reach(idx, pos, rad)
+    near = d.scene.within_reach(idx, pos, rad)
     cast = []
     for k in idx:
         others = np.ones(len(pos), dtype=bool)
         others[k] = False
-        cast.append(d.safe_flight_time(pos[k], vel[k], rad[k], pos[others], rad[others]))
+        cast.append(d.scene.safe_flight_time(pos[k], vel[k], rad[k], pos[others], rad[others]))
     out[scene] = {"near": near.tolist(), "cast_s": cast}
 json.dump(out, open(sys.argv[1], "w"))
 """

@@ -38,25 +38,25 @@ def fly(name, params, start, direction, sim_time, through):
     d = deposit.Deposit(schema.resolve(dict(params, n_particles=1, vtk=False,
                                             max_sim_time=sim_time)))
     if through:
-        for i in d.target_ids:
+        for i in d.scene.target_ids:
             O.bodies[i].mask = 0
-    r = d.r_min
-    start = np.array(start(r, d.target), dtype=float)
+    r = d.scene.r_min
+    start = np.array(start(r, d.scene.target), dtype=float)
     unit = np.asarray(direction, dtype=float) / np.linalg.norm(direction)
-    d.add_sphere(start, SPEED * unit, r)
+    d.grains.add(start, SPEED * unit, r)
     try:
         d.run()
         found = None
     except deposit.Unstable as exc:
         found = {"message": str(exc), "body_ids": exc.body_ids}
     # the grain's body now (a flight cast of the lean scene replaces it by a new one)
-    body = d.ids[0] if d.ids else None
+    body = d.grains.ids[0] if d.grains.ids else None
     pos = None if body is None else O.bodies[body].state.pos
     vel = None if body is None else O.bodies[body].state.vel
     out[name] = {"unstable": found, "r": r, "start": start.tolist(), "unit": unit.tolist(),
                  "pos": None if pos is None else [pos[0], pos[1], pos[2]], "body": body,
                  "speed": None if vel is None else vel.norm(),
-                 "check_s": d.chunk_steps * O.dt, "target": d.target}
+                 "check_s": d.chunk_steps * O.dt, "target": d.scene.target}
 
 
 plate = {"scene": "plate", "lean": False}

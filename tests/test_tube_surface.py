@@ -38,7 +38,7 @@ out = {}
 rng = np.random.default_rng(7)
 for surface in ("cylinder", "facets"):
     d = deposit.Deposit(schema.resolve(dict(TUBE, tube_surface=surface)))
-    radius, r, length = d.target["radius"], d.r_min, d.p["section_length"]
+    radius, r, length = d.scene.target["radius"], d.scene.r_min, d.p["section_length"]
     depth = 0.05 * r  # beyond the polygon's largest sag (0.02 r), so a facet is met everywhere
     # 12 angles 12 deg apart on the windward (upper) half, 4 places along the axis: 0.1 mm
     # apart, far more than a diameter; each moved by a random part of a facet's width
@@ -47,11 +47,11 @@ for surface in ("cylinder", "facets"):
             angle = math.radians(-66.0 + 12.0 * i + rng.uniform(0.0, 4.0))
             x = length * (j + 0.5) / 4.0 + rng.uniform(-10e-6, 10e-6)
             reach = radius + r - depth
-            d.add_sphere((x, reach * math.sin(angle), reach * math.cos(angle)), (0, 0, 0), r)
+            d.grains.add((x, reach * math.sin(angle), reach * math.cos(angle)), (0, 0, 0), r)
     O.step()
-    targets = set(d.target_ids)
+    targets = set(d.scene.target_ids)
     counts, depths, kno = [], [], []
-    for k in d.ids:
+    for k in d.grains.ids:
         mine = [c for c in O.bodies[k].intrs()
                 if c.isReal and (c.id1 in targets or c.id2 in targets)]
         counts.append(len(mine))
@@ -62,14 +62,14 @@ for surface in ("cylinder", "facets"):
 
 # elastic normal impact on the smooth tube's top
 d = deposit.Deposit(schema.resolve(%(impact)r))
-radius, r, speed = d.target["radius"], %(r_impact)r, %(speed)r
+radius, r, speed = d.scene.target["radius"], %(r_impact)r, %(speed)r
 O.dt = O.dt / 10.0  # resolve the contact finely: ~1000 steps
 centre = (0.5 * d.p["section_length"], 0.0, radius + r + 3.5 * speed * O.dt)
-d.add_sphere(centre, (0.0, 0.0, -speed), r)
+d.grains.add(centre, (0.0, 0.0, -speed), r)
 steps_in, peak = 0, 0.0
 for step in range(200000):
     O.step()
-    pos = O.bodies[d.ids[0]].state.pos
+    pos = O.bodies[d.grains.ids[0]].state.pos
     overlap = radius + r - math.hypot(pos[1], pos[2])
     if overlap > 0:
         steps_in += 1
@@ -77,21 +77,22 @@ for step in range(200000):
     elif steps_in:
         break
 out["impact"] = {"contact_time_s": steps_in * O.dt, "max_overlap_m": peak, "dt_s": O.dt,
-                 "mass_kg": O.bodies[d.ids[0]].state.mass,
-                 "rebound_speed": O.bodies[d.ids[0]].state.vel[2]}
+                 "mass_kg": O.bodies[d.grains.ids[0]].state.mass,
+                 "rebound_speed": O.bodies[d.grains.ids[0]].state.vel[2]}
 
 # the run's stability check on a grain inside the tube, on its windward and its back side
 out["inside"] = {}
 for surface in ("cylinder", "facets"):
     for side, sign in (("windward", 1.0), ("back", -1.0)):
         d = deposit.Deposit(schema.resolve(dict(TUBE, tube_surface=surface)))
-        radius, r = d.target["radius"], d.r_min
+        radius, r = d.scene.target["radius"], d.scene.r_min
         # moved in from just outside the wall, across it, since the last check
         before = np.array([[0.5 * d.p["section_length"], 0.0, sign * (radius + 2 * r)]])
-        d.add_sphere(before[0], (0.0, 0.0, 0.0), r)
+        d.grains.add(before[0], (0.0, 0.0, 0.0), r)
         pos = np.array([[0.5 * d.p["section_length"], 0.0, sign * 0.5 * radius]])
         try:
-            d.check_stable(pos, np.array([r]), np.zeros((1, 3)), before)
+            deposit.check_stable(d.scene, d.grains.ids, pos, np.array([r]), np.zeros((1, 3)),
+                                 before, d.speed_limit)
             out["inside"][surface + " " + side] = None
         except deposit.Unstable as exc:
             out["inside"][surface + " " + side] = str(exc)

@@ -1,0 +1,106 @@
+"""A deposit's files: the deposit (packing.csv, the VTK views, scene.json), or the folder of a
+run stopped as unstable (last_state.csv, scene.json), each made whole or not at all."""
+
+import os
+import shutil
+
+from yade import O, utils
+from yade.config import version
+
+import export
+import physics
+import targets
+from core import burial, rest
+from fouling.jsonfile import write_json
+from scene import stream_solid_fraction
+from stops import contact_statistics
+
+
+def write(deposit, out, stop, wall, stats):
+    """Write ``deposit`` (a deposit.Deposit: packing.csv, the VTK views, scene.json) to ``out``
+    (``stop``, ``wall``, ``stats``: as scene_record)."""
+    spheres = []
+    for i in deposit.grains.ids:
+        b = O.bodies[i]
+        x, y, z = b.state.pos
+        spheres.append((x, y, z, b.shape.radius))
+
+    def files(folder):
+        export.write_packing_csv(os.path.join(folder, "packing.csv"), spheres)
+        if deposit.p["vtk"]:
+            export.write_spheres_vtk(os.path.join(folder, "deposit.vtk"), spheres)
+            triangles = targets.surface_triangles(deposit.scene.target, deposit.scene.target_ids)
+            export.write_facets_vtk(os.path.join(folder, "target.vtk"), triangles)
+    publish(out, scene_record(deposit, stop, wall, stats, len(spheres)), files)
+
+
+def write_failed(deposit, out, exc, wall):
+    """Write what shows why ``deposit`` stopped as unstable (``exc``, a stops.Unstable) to
+    ``out``: last_state.csv (every particle now, see export.write_state_csv) and scene.json
+    with ``complete`` false, ``stop_reason`` "unstable" and ``unstable`` (the message, the time
+    and the offending particles' body ids, centres, velocities and radii). No packing.csv: the
+    folder is not a deposit."""
+    ids = deposit.grains.ids
+    pos, vel, rad = deposit.grains.positions()
+    scene = scene_record(deposit, "unstable", wall, contact_statistics(ids)[0], len(ids))
+    index = {i: k for k, i in enumerate(ids)}
+    scene["unstable"] = {
+        "message": str(exc), "time_s": O.time,
+        "particles": [{"id": i, "position_m": pos[index[i]].tolist(),
+                       "velocity_m_s": vel[index[i]].tolist(),
+                       "radius_m": float(rad[index[i]])}
+                      for i in exc.body_ids if i in index]}
+    publish(out, scene, lambda folder: export.write_state_csv(
+        os.path.join(folder, "last_state.csv"), ids, pos, vel, rad))
+
+
+def scene_record(deposit, stop, wall, stats, deposited):
+    """scene.json's content: the run's parameters, target, counts and state (``stop``: why
+    it stopped; ``wall``: s; ``stats``: stops.contact_statistics; ``deposited``: spheres
+    kept)."""
+    p, inlet, fed = deposit.p, deposit.scene.inlet, deposit.feed
+    counts = dict(deposit.counts, deposited=deposited)
+    return {
+        "complete": stop == "rest",
+        "stop_reason": stop,
+        "rest_by": deposit.stops.rest_by,
+        "params": p,
+        "seed": p["seed"],
+        "target": deposit.scene.target,
+        "counts": counts,
+        "capture_efficiency": deposited / counts["fed"] if counts["fed"] else 0.0,
+        "dt": O.dt,
+        "steps": O.iter,
+        "sim_time_s": O.time,
+        "wall_time_s": wall,
+        "yade_version": version,
+        "model_beta": physics.model_beta(p),
+        "yade_betan": physics.yade_betan(p),
+        "inlet": {"far_distance_m": inlet.far_distance, "width_m": inlet.width,
+                  "flow_dir": list(inlet.flow), "speed_m_s": p["inlet_speed"],
+                  "solid_fraction": stream_solid_fraction(p, inlet),
+                  "inserted_per_s": (deposit.counts["inserted"] / fed.last_insert_time
+                                     if fed.last_insert_time > 0.0 else None)},
+        "contacts": stats,
+        "freezing": dict(deposit.freezer.counts, depth_m=burial.FREEZE_DEPTH_DMAX * p["d_max"],
+                         rest_checks=burial.FREEZE_REST_CHECKS),
+        "ke_in_J": deposit.ke_in,
+        "kinetic_energy_J": utils.kineticEnergy(),
+        "translational_kinetic_energy_J": rest.translational_energy(
+            deposit.grains.masses(), deposit.grains.positions()[1]),
+        "coordinates": "x tube axis, z up, gravity -z; SI units",
+    }
+
+
+def publish(out, scene, write_files):
+    """Make the run's folder ``out``: ``write_files(folder)`` and ``scene`` (as scene.json) go
+    into ``out``.partial, renamed to ``out`` once complete, so a reader sees all of it or none."""
+    partial = out.rstrip("/") + ".partial"
+    if os.path.exists(partial):
+        shutil.rmtree(partial)
+    os.makedirs(partial)
+    write_files(partial)
+    write_json(os.path.join(partial, "scene.json"), scene)
+    if os.path.isdir(out) and not os.listdir(out):
+        os.rmdir(out)
+    os.replace(partial, out)
