@@ -31,10 +31,9 @@ import time  # noqa: E402
 import numpy as np  # noqa: E402
 from yade import O, ForceResetter, InteractionLoop, NewtonIntegrator, utils  # noqa: E402
 
-import feed  # noqa: E402
 import output  # noqa: E402
 import physics  # noqa: E402
-from core import burial, rest  # noqa: E402
+from core import burial, feed, rest  # noqa: E402
 from feeding import LeanFeed, StraightFeed  # noqa: E402
 from fouling import schema, stability  # noqa: E402
 from freezer import Freezer  # noqa: E402

@@ -14,7 +14,7 @@ import random
 import numpy as np
 from yade import O
 
-import feed
+from core import feed
 from stops import Unstable
 
 

@@ -7,10 +7,9 @@ import shutil
 from yade import O, utils
 from yade.config import version
 
-import export
 import physics
 import targets
-from core import burial, rest
+from core import burial, export, rest
 from fouling.jsonfile import write_json
 from scene import stream_solid_fraction
 from stops import contact_statistics

@@ -8,10 +8,9 @@ import numpy as np
 from yade import (O, Bo1_Facet_Aabb, Bo1_GridConnection_Aabb, Bo1_Sphere_Aabb,
                   InsertionSortCollider)
 
-import feed
 import physics
 import targets
-from core import domain, walls
+from core import domain, feed, walls
 
 # Chord sag of the parabola casts, of r_min: a particle enters ~0.4 sags before its contact
 # (feed.parabola_first_hit, with its one refinement).

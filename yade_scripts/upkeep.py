@@ -12,8 +12,7 @@ import math
 import numpy as np
 from yade import O, utils
 
-import feed
-from core import rest
+from core import feed, rest
 
 # A free flier's velocity is off its parabola's by more than this fraction of the inlet speed
 # only if something touched it (rounding over 1e6 steps: ~1e-10)

@@ -141,7 +141,7 @@ def derived(p):
     young = p["young"] * p["stiffness_scale"]
     dt = p["dt_fraction"] * r_min / math.sqrt(young / p["density"])
     ke_in = 0.5 * mean_mass * p["inlet_speed"] ** 2
-    # the inlet of yade_scripts/feed.py: a little wider than the tube, or the plate
+    # the inlet of core/feed.py: a little wider than the tube, or the plate
     width = p["tube_diameter"] + 2.0 * p["d_max"] if tube else p["plate_width"]
     # YADE removes a free particle past the plane through the tube's axis, or d_max below the
     # plate's face; across the flow and along x beyond the inlet widened by d_max
