@@ -1,7 +1,8 @@
 """The YADE-free ground floor: standard library and numpy only, imported both by the scripts
 that run in YADE's Python (Debian's numpy) and by the project's own environment.
 
-Modules: ``domain`` (gaps, the deposit's domain, flight times), ``walls`` (moves through the
-target's wall), ``rest`` (speeds, kinetic energy, the rest tests), ``burial`` (whom freezing
-freezes and buries).
+Modules: ``feed`` (the seeded feed and its flight casts), ``domain`` (gaps, the deposit's domain,
+flight times), ``walls`` (moves through the target's wall), ``rest`` (speeds, kinetic energy,
+the rest tests), ``burial`` (whom freezing freezes and buries), ``export`` (the packing and VTK
+writers).
 """

@@ -18,13 +18,19 @@ Exit codes: 0 deposit complete and at rest; 2 bad parameters; 3 stopped at a tim
 (files written, scene.json says complete=false and why); 4 numerically unstable (DIR then holds
 what shows why, no packing: scene.json with complete=false, stop_reason=unstable and the
 offending particles under "unstable", and last_state.csv, every particle at the failing check).
+
+A deposit alternates checks of a few contact times (``Deposit.run``): the feed (feeding.py),
+buried particles woken before anything can reach them (freezer.py), the engines, the stability
+test (stops.py), the domain's upkeep (upkeep.py), freezing, and the stop tests (stops.py). The
+scene is scene.py, the particles' bookkeeping grains.py, the files output.py; their arithmetic on
+arrays is in core/, which needs no YADE.
 """
 
 import os
 import sys
 
 HERE = os.path.dirname(os.path.abspath(sys.argv[0]))
-sys.path[:0] = [HERE, os.path.dirname(HERE)]
+sys.path[:0] = [HERE, os.path.dirname(HERE)]  # its parts, and core/ and fouling/ (yade -x)
 
 import time  # noqa: E402
 
@@ -91,7 +97,7 @@ class Deposit:
     ``feed`` (feeding.LeanFeed or StraightFeed), ``upkeep`` (upkeep.Upkeep), ``freezer``
     (freezer.Freezer), ``stops`` (stops.StopTests, made when the run starts), ``counts``
     (scene.json's counts), ``chunk_steps`` (steps per check), ``ke_in`` (one inlet particle's
-    kinetic energy, J).
+    kinetic energy, J), ``speed_limit`` (the fastest a particle may move, m/s: rest.speed_limit).
     """
 
     def __init__(self, p):
