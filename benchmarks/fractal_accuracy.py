@@ -158,6 +158,68 @@ def exact_sets(n):
     return rows
 
 
+# The rendering grid: every exact set of validation/fractals.py at 1, 2, 4 and 8 px per finest
+# element and one level finer than a pixel (1/scale px per element), rotated and moved off the
+# pixel grid. Which renderings were held out of the tuning of the fit range was decided before
+# any rule was tried: the sets of HELD_OUT_SETS in every variant, and every set in the variants
+# of HELD_OUT_VARIANTS; the fit range's rule was chosen on the rest ("tuned").
+PX_PER_ELEMENT = ("sub", 1, 2, 4, 8)
+VARIANTS = {"A": (17.0, (3.3, -7.1)), "B": (-23.0, (5.5, 2.25)),
+            "C": (31.7, (-4.45, 6.3)), "D": (-8.9, (1.85, -2.6))}
+HELD_OUT_VARIANTS = ("C", "D")
+HELD_OUT_SETS = ("carpet of base 4", "Cantor dust", "Koch curve of 75 degrees",
+                 "Minkowski island, outline", "Minkowski island, filled", "square")
+
+
+def rendering_cases():
+    """(set name, px per element or "sub", variant, held out?) of the rendering grid; smooth
+    sets once per variant."""
+    cases = []
+    for name, (_, kind, _, _) in F.EXACT_SETS.items():
+        for variant in VARIANTS:
+            held_out = name in HELD_OUT_SETS or variant in HELD_OUT_VARIANTS
+            for p in (("-",) if kind == "smooth" else PX_PER_ELEMENT):
+                cases.append((name, p, variant, held_out))
+    return cases
+
+
+def render_case(name, p, variant, n):
+    """The image of one rendering-grid case in an n x n canvas, the kind of measurement
+    ("set" or "contour") and the level drawn."""
+    _, kind, _, scale = F.EXACT_SETS[name]
+    angle, shift = VARIANTS[variant]
+    px = 1.0 if p == "-" else (1.0 / scale if p == "sub" else float(p))
+    image, level, _ = F.draw_exact_set(name, px, n, angle, shift)
+    return image, ("contour" if kind == "region" else "set"), level
+
+
+def measure_case(name, p, variant, held_out, n):
+    """One rendering-grid row: our D (and fit range) and the naive count's."""
+    exact = F.EXACT_SETS[name][0]
+    image, kind, level = render_case(name, p, variant, n)
+    row = {"set": name, "px_per_element": p, "variant": variant, "held_out": held_out,
+           "level": level, "exact": exact, "of": kind}
+    try:
+        fit = set_dimension(kind, image)
+    except ValueError as exc:
+        row["refused"] = str(exc)
+        return row
+    counted = (image if kind == "set" else
+               draw_contours(image.shape, find_contours(image), inside=image))
+    row.update(D=fit.dimension, error=fit.dimension - exact,
+               fit_range=fit.to_dict()["fit_range"], naive_2k_D=naive_dimension(counted))
+    return row
+
+
+def error_summary(rows, key="error"):
+    """Max and median |error| of the fitted rows, and how many were refused."""
+    errors = [abs(r[key] if key == "error" else r[key] - r["exact"]) for r in rows if "D" in r]
+    return {"cases": len(rows), "fitted": len(errors),
+            "max_abs_error": float(np.max(errors)) if errors else float("nan"),
+            "median_abs_error": float(np.median(errors)) if errors else float("nan"),
+            "within_0.02": int(sum(e <= 0.02 for e in errors))}
+
+
 def naive_dimension(image):
     """One grid at the origin, sizes 2**k from 2 px to extent/8, OLS (the common recipe)."""
     rows = np.flatnonzero(image.any(axis=1))

@@ -321,3 +321,84 @@ def fbm(n_samples, dimension, rng):
     z = rng.standard_normal(m) + 1j * rng.standard_normal(m)
     noise = np.fft.fft(np.sqrt(eig / m) * z).real[:n]
     return np.concatenate([[0.0], np.cumsum(noise)])[:n]
+
+
+# The exact sets by name, for drawing at a chosen number of pixels per finest element:
+# name -> (exact D, kind, make). Kinds: "digit" (make(level, canvas_px, size_px, shift_px,
+# angle_deg), sampled at pixel centres; its finest element is a cell of side base**-level),
+# "curve" (open polyline of make(level)), "outline" (closed polygon make(level) drawn as a
+# line), "region" (the same polygon filled: its boundary is the fractal), "smooth" (make() a
+# polygon of no finest element: circle, disk, square; the level is ignored).
+EXACT_SETS = {  # name: (D, kind, make, scale of one level)
+    "Sierpinski carpet": (DIM_CARPET, "digit", sierpinski_carpet, 3),
+    "Sierpinski triangle": (DIM_TRIANGLE, "digit", sierpinski_triangle, 2),
+    "Vicsek": (DIM_VICSEK, "digit", vicsek, 3),
+    "Cantor dust": (DIM_CANTOR_DUST, "digit", cantor_dust, 3),
+    "carpet of base 4": (DIM_CARPET_4, "digit", carpet_4, 4),
+    "Koch curve": (DIM_KOCH, "curve", koch_vertices, 3),
+    "quadratic Koch curve": (DIM_QUADRATIC_KOCH, "curve", quadratic_koch_vertices, 4),
+    "quadratic Koch curve type 1": (DIM_QUADRATIC_KOCH_1, "curve", quadratic_koch1_vertices, 3),
+    "Koch curve of 75 degrees": (koch_angle_dimension(75.0), "curve",
+                                 lambda level: koch_angle_vertices(level, 75.0),
+                                 2.0 + 2.0 * math.cos(math.radians(75.0))),
+    "Koch snowflake, outline": (DIM_KOCH, "outline", snowflake_vertices, 3),
+    "Koch snowflake, filled": (DIM_KOCH, "region", snowflake_vertices, 3),
+    "Minkowski island, outline": (DIM_QUADRATIC_KOCH, "outline", minkowski_island_vertices, 4),
+    "Minkowski island, filled": (DIM_QUADRATIC_KOCH, "region", minkowski_island_vertices, 4),
+    "circle": (1.0, "smooth", lambda level: circle_vertices(8192), None),
+    "disk": (2.0, "smooth", lambda level: circle_vertices(8192), None),
+    "square": (2.0, "smooth", lambda level: square_vertices(), None),
+}
+
+
+def finest_element(name, level):
+    """Side of the finest element of ``EXACT_SETS[name]`` at ``level``, in units of the unit
+    square the set is drawn in: a digit set's cell, a polyline's shortest segment."""
+    _, kind, make, scale = EXACT_SETS[name]
+    if kind == "digit":
+        return float(scale) ** -level
+    if kind == "smooth":
+        return 1.0
+    return float(np.abs(np.diff(make(level))).min())
+
+
+def draw_exact_set(name, px_per_element, canvas_px, angle_deg=0.0, shift_px=(0.0, 0.0)):
+    """``EXACT_SETS[name]`` drawn at the finest level whose elements are ``px_per_element`` px
+    and that still fits the canvas rotated by ``angle_deg`` and moved by ``shift_px``.
+
+    The set's unit square becomes ``px_per_element / finest_element(level)`` px: exactly that
+    many pixels per finest element (below 1: a level finer than the pixels). Smooth sets are
+    drawn at 90 % of what fits.
+
+    Returns
+    -------
+    image : ndarray of bool, shape (canvas_px, canvas_px)
+        The set ("region" kind: the filled polygon).
+    level : int
+        The level drawn (0 for smooth sets).
+    size_px : float
+        Side of the set's unit square, px.
+    """
+    _, kind, make, _ = EXACT_SETS[name]
+    a = math.radians(angle_deg)
+    room = (canvas_px - 2.0 * max(abs(shift_px[0]), abs(shift_px[1])) - 4.0) / (
+        abs(math.cos(a)) + abs(math.sin(a)))  # the rotated unit square's side that fits
+    if kind == "smooth":
+        level, size = 0, 0.9 * room
+    else:
+        level = 1
+        while px_per_element / finest_element(name, level + 1) <= room:
+            level += 1
+        size = px_per_element / finest_element(name, level)
+        if size > room:
+            raise ValueError("%s at %g px per element does not fit a %d px canvas"
+                             % (name, px_per_element, canvas_px))
+    shape = (canvas_px, canvas_px)
+    if kind == "digit":
+        return make(level, canvas_px, size, shift_px, angle_deg), level, size
+    xy = to_pixels(make(level), canvas_px, size, shift_px, angle_deg)
+    if kind == "curve" or (kind == "smooth" and name == "circle"):
+        return draw_polyline(shape, xy), level, size
+    if kind == "outline":
+        return draw_polyline(shape, np.vstack([xy, xy[:1]])), level, size
+    return fill_polygon(shape, xy), level, size
