@@ -20,8 +20,10 @@ The fit (``fit_dilation_law``) is least squares of the dilation area N s**2 agai
 C (s + delta)**(2 - D): the mean count is an area over s**2, and how the pixels were made
 (drawn through, sampled at pixel centres, traced) shifts that area's box size by a constant
 delta of at most a pixel, which a plain power law would read as a slope bias (2 - D) delta / s.
-The fit range is chosen by rule, not by image: from ``s_min`` (above the 1-2 px of drawn lines)
-to ``extent / fit_stop`` (where terms of the set's finite extent are still about 1 % of N).
+The fit range is chosen from the image (``choose_fit_range``): the widest range of sizes, from
+2 px to extent / 16, over which the local slopes of that law stay within 0.03 of the fitted D.
+Below it the set looks like its finest elements (straight segments, filled cells: slopes near
+1 or 2) or its pixels; above it the finite extent bends the count.
 """
 
 import math
@@ -41,11 +43,24 @@ PYRAMID_MIN_BOX = 8
 # A digital set's s-px dilation is the drawn set's dilation by s + delta, |delta| <= 1 px: how
 # the pixels were made (drawn through, sampled at centres, traced) moves it by at most a pixel.
 PIXEL_OFFSET_MAX = 1.0
-# The fit stops at extent / FIT_STOP. A bounded set's count carries terms of its finite extent
-# (the ends of a curve, the corners of a region: about (s / extent)**D of N, 1.3 % at extent/32
-# for D = 1.26, 3 % at extent/16); they bend ln N at the large sizes, where the pixel offset
-# (which bends it at the small ones) would otherwise absorb them.
-FIT_STOP = 32
+# The fit range is chosen from the image (``choose_fit_range``) between S_MIN_PX and
+# extent / FIT_STOP. 1-px boxes count the pixels themselves. A bounded set's count carries terms
+# of its finite extent (the ends of a curve, the corners of a region: about (s / extent)**D of
+# N, 3 % at extent/16 for D = 1.26, 6 % at extent/8): beyond extent/16 they bend ln N more
+# than a steady range allows.
+S_MIN_PX = 2
+FIT_STOP = 16
+# A range is steady when every local slope in it (over an octave, s to 2 s: the ladder's
+# uneven steps and most of a lacunary set's ripple average out) is within SLOPE_TOLERANCE of
+# the D fitted over it, and it holds at least MIN_FIT_SIZES sizes (an octave and a half).
+SLOPE_TOLERANCE = 0.03
+MIN_FIT_SIZES = 5
+# Boxes lying wholly in the set mark scales where the set is filled (its finest cells, or a
+# region's interior). Their count falls steeply as the box outgrows the cells, and their share
+# of the count moves ln N; the fit starts where that share is below FILLED_SHARE (it then
+# moves ln N by less than 0.01), unless it never falls so low up to extent / FIT_STOP (a
+# region: there the filled interior is the set).
+FILLED_SHARE = 0.01
 
 
 @dataclass(frozen=True)
@@ -74,6 +89,13 @@ class FractalFit:
     pixel_offset : float
         delta, px, of the fitted dilation law N s**2 = C (s + delta)**(2 - D) (see
         ``fit_dilation_law``); 0 for profiles and plain power-law fits.
+    range_rule : str
+        How the fitted sizes were chosen ("" when given by the caller).
+    range_spread : float
+        Largest deviation of a local slope from D within the fitted range (see
+        ``choose_fit_range``); nan when not measured.
+    outline_px : float
+        b, px, of the outline term when the fit has one (``fit_outline_law``), else 0.
     """
 
     dimension: float
@@ -85,10 +107,13 @@ class FractalFit:
     offset_sd: float
     method: str
     pixel_offset: float = 0.0
+    range_rule: str = ""
+    range_spread: float = float("nan")
+    outline_px: float = 0.0
 
     def to_dict(self):
         """JSON-safe dict: dimension, ci95, r2, sizes, counts, fit_range, offset_sd, method,
-        pixel_offset."""
+        pixel_offset, range_rule, range_spread (null when not measured), outline_px."""
         fitted = self.sizes[self.fit_mask]
         return {"dimension": float(self.dimension),
                 "ci95": [float(self.ci95[0]), float(self.ci95[1])],
@@ -98,7 +123,11 @@ class FractalFit:
                 "fit_range": [float(fitted.min()), float(fitted.max())],
                 "offset_sd": float(self.offset_sd),
                 "method": self.method,
-                "pixel_offset": float(self.pixel_offset)}
+                "pixel_offset": float(self.pixel_offset),
+                "range_rule": self.range_rule,
+                "range_spread": (float(self.range_spread) if math.isfinite(self.range_spread)
+                                 else None),
+                "outline_px": float(self.outline_px)}
 
 
 def fit_power_law(sizes, counts, fit_mask):
@@ -207,6 +236,64 @@ def fit_dilation_law(sizes, counts, fit_mask, max_offset_px=PIXEL_OFFSET_MAX):
     if not math.isfinite(dim):
         raise ValueError("the box counts do not define a slope")
     return dim, (dim - half, dim + half), r2, delta
+
+
+def fit_outline_law(sizes, counts, fit_mask, max_offset_px=PIXEL_OFFSET_MAX):
+    """Fit of the dilation area as C t**(2 - D) + b t, t = s + delta: the dilation law and an
+    outline term.
+
+    A set made of filled cells (a carpet) has straight edges where its copies meet and along
+    its outer side; boxes straddling them add about (edge length) / s to N, an area b t that
+    a power law reads as a slope falling with s. Least squares of ln(N s**2), C > 0, b >= 0,
+    |delta| <= ``max_offset_px``, started from the dilation law's fit and a few outline shares.
+
+    Returns
+    -------
+    dimension, (lo, hi), r2, offset_px, outline_px : float, tuple, float, float, float
+        D, its 95 % t-interval (linearised least squares, n - 4 degrees of freedom, fewer
+        parameters when delta or b sit on a bound), R^2 of ln N, delta and b (px).
+    """
+    from scipy import optimize
+
+    s = np.asarray(sizes, dtype=float)[fit_mask]
+    y = np.log(np.asarray(counts, dtype=float)[fit_mask]) + 2.0 * np.log(s)
+    if len(s) < 5:
+        raise ValueError("too few box sizes for the outline law (%d, need at least 5)" % len(s))
+    s_ref = math.exp(float(np.mean(np.log(s))))  # scales: t / s_ref and areas near 1
+    y_ref = float(np.mean(y))
+    lo = -min(max_offset_px, 0.5 * s.min())
+
+    def residual(p):
+        dim, delta, log_c, b = p
+        u = (s + delta) / s_ref
+        return y - y_ref - np.log(math.exp(log_c) * u ** (2.0 - dim) + b * u)
+
+    d0, _, _, delta0 = fit_dilation_law(s, np.exp(y) / s ** 2, np.ones(len(s), bool),
+                                        max_offset_px)
+    best = None
+    for delta in sorted({delta0, lo, 0.0, max_offset_px}):
+        for share in (0.0, 0.01, 0.1, 0.3):
+            p0 = [d0, min(max(delta, 0.99 * lo), 0.99 * max_offset_px),
+                  math.log(1.0 - share), share]
+            fit = optimize.least_squares(residual, p0, bounds=([0.0, lo, -50.0, 0.0],
+                                                              [2.5, max_offset_px, 50.0, np.inf]),
+                                         xtol=1e-14, ftol=1e-14, gtol=1e-14)
+            if best is None or fit.cost < best.cost:
+                best = fit
+    dim, delta, _, b = (float(v) for v in best.x)
+    resid = best.fun
+    sse = float(resid @ resid)
+    # parameters on a bound are not free in the interval
+    free = [0, 2] + ([1] if lo + 1e-9 < delta < max_offset_px - 1e-9 else []) + (
+        [3] if b > 1e-12 else [])
+    jac = best.jac[:, sorted(free)]
+    dof = len(s) - len(free)
+    cov = np.linalg.pinv(jac.T @ jac) * (sse / dof)
+    half = float(stats.t.ppf(0.975, dof)) * math.sqrt(max(cov[0, 0], 0.0))
+    log_n = y - 2.0 * np.log(s)
+    sst = float(np.sum((log_n - log_n.mean()) ** 2))
+    r2 = 1.0 - sse / sst if sst > 0 else 1.0
+    return dim, (dim - half, dim + half), r2, delta, b * math.exp(y_ref) / s_ref
 
 
 def _check_mask(mask):
@@ -456,10 +543,107 @@ def default_sizes(extent_px, s_max_factor=2):
     return np.array([s for s in _LADDER if s <= extent_px / s_max_factor], dtype=np.int64)
 
 
-def fit_range_mask(sizes, extent_px, s_min=4, fit_stop=FIT_STOP):
-    """Sizes that enter the fit: s_min <= s <= extent_px / fit_stop (bool ndarray)."""
+def fit_range_mask(sizes, extent_px, s_min=4, fit_stop=32):
+    """Sizes of a fixed fit range: s_min <= s <= extent_px / fit_stop (bool ndarray)."""
     sizes = np.asarray(sizes, dtype=float)
     return (sizes >= s_min) & (sizes <= extent_px / fit_stop)
+
+
+def octave_slopes(sizes, counts, offset_px=0.0):
+    """Local slopes of the dilation law over an octave: 2 - d ln(N s**2) / d ln(s + delta)
+    from each size s to the first size of at least 2 s, ndarray (m,) (sizes without such a
+    partner have none). For a power law N ~ s**-D every one is D; the pixel offset
+    ``offset_px`` = delta is taken out."""
+    s = np.asarray(sizes, dtype=float)
+    log_area = np.log(np.asarray(counts, dtype=float)) + 2.0 * np.log(s)
+    x = np.log(s + offset_px)
+    partner = np.searchsorted(s, 2.0 * s * (1.0 - 1e-9))
+    have = np.flatnonzero(partner < len(s))
+    return 2.0 - (log_area[partner[have]] - log_area[have]) / (x[partner[have]] - x[have])
+
+
+def finest_detail(sizes, touching, full, s_max):
+    """The smallest size (px) from which on, up to ``s_max``, boxes lying wholly in the set are
+    fewer than FILLED_SHARE of the boxes touching it: below it the set looks filled (its finest
+    cells hold whole boxes). 0 when there is none (no filled cells, or a region whose interior
+    holds whole boxes at every size up to ``s_max``)."""
+    s = np.asarray(sizes, dtype=float)
+    inside = s <= s_max
+    filled = np.asarray(full, dtype=float) >= FILLED_SHARE * np.asarray(touching, dtype=float)
+    filled &= inside
+    if not filled.any() or filled[inside].all():
+        return 0.0
+    last = np.flatnonzero(filled).max()
+    return float(s[last + 1]) if last + 1 < len(s) else 0.0
+
+
+def choose_fit_range(sizes, counts, extent_px, max_offset_px=PIXEL_OFFSET_MAX,
+                     tolerance=SLOPE_TOLERANCE, s_min=S_MIN_PX, fit_stop=FIT_STOP,
+                     min_sizes=MIN_FIT_SIZES, unit="px"):
+    """The fit range where the set is self-similar, chosen from its own counts.
+
+    Among the runs of consecutive sizes from ``s_min`` to ``extent_px / fit_stop`` holding at
+    least ``min_sizes`` sizes over at least an octave, the widest (in ln s) whose octave slopes (``octave_slopes``,
+    with the run's fitted pixel offset) all lie within ``tolerance`` of the D fitted over it
+    (``fit_dilation_law``); of equally wide ones the steadier. Below such a run the set looks
+    like its finest elements or its pixels (straight segments and filled cells turn the slopes
+    to 1 or 2, or above 2 where the count of filled cells vanishes), above it the finite extent
+    bends the count. Runs whose D exceeds 2 (+ tolerance) are not a planar set's and are never
+    taken. When no run is steady the steadiest is taken and the rule says so.
+
+    Parameters
+    ----------
+    sizes, counts : ndarray, shape (k,)
+        Ladder sizes (px, ascending) and their mean counts.
+    extent_px : float
+        The set's extent, px.
+    unit : str
+        The sizes' unit, for ``rule``.
+
+    Returns
+    -------
+    fit_mask : ndarray of bool, shape (k,)
+    spread : float
+        The largest |octave slope - D| within the chosen run.
+    rule : str
+        One line saying how the run was chosen.
+
+    Raises
+    ------
+    ValueError
+        When fewer than ``min_sizes`` sizes lie between ``s_min`` and ``extent_px / fit_stop``.
+    """
+    s = np.asarray(sizes, dtype=float)
+    n = np.asarray(counts, dtype=float)
+    allowed = np.flatnonzero((s >= s_min) & (s <= extent_px / fit_stop) & (n > 0))
+    if allowed.size < min_sizes:
+        raise ValueError("the set is too small for box counting: its extent is %d px, and the "
+                         "fit needs at least %d box sizes from %g px to extent/%g"
+                         % (extent_px, min_sizes, s_min, fit_stop))
+    best = None
+    for i in allowed:
+        for j in allowed[(allowed >= i + min_sizes - 1) & (s[allowed] >= 2.0 * s[i])]:
+            mask = np.zeros(len(s), dtype=bool)
+            mask[i:j + 1] = True
+            dim, _, _, delta = fit_dilation_law(s, n, mask, max_offset_px)
+            if dim > 2.0 + tolerance:
+                continue  # no planar set is steeper: the count of finest elements vanishing
+            spread = float(np.max(np.abs(octave_slopes(s[mask], n[mask], delta) - dim)))
+            key = (spread <= tolerance, math.log(s[j] / s[i]) if spread <= tolerance else 0.0,
+                   -spread)
+            if best is None or key > best[0]:
+                best = (key, mask, spread)
+    if best is None:
+        raise ValueError("no range of box sizes from %g px to extent/%g gives a dimension of "
+                         "at most 2" % (s_min, fit_stop))
+    (steady, _, _), mask, spread = best
+    fitted = s[mask]
+    rule = ("chosen from the counts: the widest range of sizes from %g %s to extent/%g whose "
+            "octave slopes stay within %g of D" % (s_min, unit, fit_stop, tolerance) if steady
+            else "chosen from the counts: no range of sizes from %g %s to extent/%g has octave "
+            "slopes within %g of D; the steadiest (within %.3f)"
+            % (s_min, unit, fit_stop, tolerance, spread))
+    return mask, spread, "%s (%g to %g %s)" % (rule, fitted.min(), fitted.max(), unit)
 
 
 def _placement_fractions(n_per_axis):
@@ -468,7 +652,7 @@ def _placement_fractions(n_per_axis):
     return [(a, b) for a in f for b in f]
 
 
-def box_count_dimension(mask, sizes=None, s_min=4, fit_stop=FIT_STOP, placement="mean",
+def box_count_dimension(mask, sizes=None, s_min=None, fit_stop=FIT_STOP, placement="mean",
                         n_offsets=4, window="object", max_offset_px=PIXEL_OFFSET_MAX):
     """Box-counting dimension of the True pixels of a 2-D image.
 
@@ -478,13 +662,13 @@ def box_count_dimension(mask, sizes=None, s_min=4, fit_stop=FIT_STOP, placement=
         The set (bool, or numeric: nonzero is the set). Must hold set and background pixels.
     sizes : sequence of int, optional
         Box sizes, px. Default: 1, 2, 3, 4, 6, 8, 12, ... up to a quarter of the set's extent,
-        fitted from ``s_min`` to extent / ``fit_stop``. Given sizes are all fitted.
-    s_min : float
-        Smallest fitted size, px (default 4: twice the 1-2 px of drawn lines and pixel steps,
-        where a digital curve's counts depend on its rasterisation rather than its shape).
+        fitted over the range ``choose_fit_range`` finds in the counts (between ``S_MIN_PX``
+        and extent / ``fit_stop``). Given sizes are all fitted.
+    s_min : float, optional
+        A fixed fit range instead: the default sizes from ``s_min`` px to extent / fit_stop.
     fit_stop : float
-        Largest fitted size is extent / fit_stop, extent = the larger side of the set's bounding
-        box (default ``FIT_STOP`` = 32, see there).
+        The largest fitted size is at most extent / fit_stop, extent = the larger side of the
+        set's bounding box (default ``FIT_STOP`` = 16, see there).
     placement : {"mean", "grid"}
         "mean" (default): N(s) averaged over all s**2 grid placements, with boxes that lie
         wholly inside the set counting as well as touching it and boxes only partly in it
@@ -519,19 +703,29 @@ def box_count_dimension(mask, sizes=None, s_min=4, fit_stop=FIT_STOP, placement=
     else:
         r0, r1, c0, c1 = 0, mask.shape[0], 0, mask.shape[1]
         extent = min(mask.shape)  # a window's boxes must fit in it both ways
+    n_needed = 4 if max_offset_px > 0 else 3
+    rule, range_spread = "", float("nan")
+    adaptive = sizes is None and s_min is None
     if sizes is None:
         sizes = default_sizes(extent, 4)
-        fit_mask = fit_range_mask(sizes, extent, s_min, fit_stop)
+        if adaptive:
+            # checked here, before counting; the range itself is chosen from the counts
+            fit_mask = fit_range_mask(sizes, extent, S_MIN_PX, fit_stop)
+            n_needed = max(n_needed, MIN_FIT_SIZES)
+        else:
+            fit_mask = fit_range_mask(sizes, extent, s_min, fit_stop)
+            rule = "fixed: %g px to extent/%g" % (s_min, fit_stop)
     else:
         sizes = np.unique(np.asarray(sizes, dtype=np.int64))
         if sizes.size == 0 or sizes.min() < 1:
             raise ValueError("box sizes must be integers >= 1 px")
         fit_mask = np.ones(len(sizes), dtype=bool)
-    n_needed = 4 if max_offset_px > 0 else 3
     if fit_mask.sum() < n_needed:
         raise ValueError("the set is too small for box counting: its extent is %d px, and the "
                          "fit needs at least %d box sizes from %g px to extent/%g"
-                         % (extent, n_needed, s_min, fit_stop))
+                         % (extent, n_needed, S_MIN_PX if s_min is None else s_min, fit_stop))
+    # the per-placement counts are made at every size that may be fitted
+    offset_sizes = set(sizes[fit_mask].tolist())
     if placement == "grid":
         touching, _, touching_at, _ = dilation_counts(mask, sizes, [(0.0, 0.0)],
                                                       window=window)
@@ -541,16 +735,39 @@ def box_count_dimension(mask, sizes=None, s_min=4, fit_stop=FIT_STOP, placement=
         offsets = _placement_fractions(n_offsets) if n_offsets else []
         # the mean over all placements does not depend on where the set sits: count its box
         touching, full, touching_at, full_at = dilation_counts(
-            mask[r0:r1, c0:c1], sizes, offsets, offset_sizes=set(sizes[fit_mask].tolist()),
-            window=window)
+            mask[r0:r1, c0:c1], sizes, offsets, offset_sizes=offset_sizes, window=window)
         counts = (touching + full) / 2.0
-        per_placement = (touching_at + full_at)[:, fit_mask] / 2.0 if n_offsets > 1 else None
+        per_placement = (touching_at + full_at) / 2.0 if n_offsets > 1 else None
         method = ("box counting, mean over grid placements, partly covered boxes half, "
                   "%s window" % window)
+    if adaptive:
+        # the fit starts above the set's finest filled cells (none for "grid": not counted)
+        start = (S_MIN_PX if placement == "grid" else
+                 max(S_MIN_PX, finest_detail(sizes, touching, full, extent / fit_stop)))
+        try:
+            fit_mask, range_spread, rule = choose_fit_range(sizes, counts, extent, max_offset_px,
+                                                            s_min=start, fit_stop=fit_stop)
+        except ValueError as exc:
+            if start == S_MIN_PX:
+                raise
+            raise ValueError("%s (below %g px boxes fit wholly in the set's finest cells: "
+                             "too few levels of the set at this size)" % (exc, start)) from None
+    if per_placement is not None:
+        per_placement = per_placement[:, fit_mask]
     dim, ci, r2, delta = fit_dilation_law(sizes, counts, fit_mask, max_offset_px)
-    if max_offset_px > 0:
+    outline = 0.0
+    if adaptive and max_offset_px > 0 and delta >= max_offset_px - 1e-9:
+        # the offset pinned at +1 px: no way of making pixels bends ln N so (sets sampled at
+        # pixel centres give delta near -1). A straight outline does; with its term the
+        # offset must come out as pixels make it (<= 0), else the plain law stands
+        law = fit_outline_law(sizes, counts, fit_mask, max_offset_px)
+        if law[3] <= 0.0 and law[4] > 0.0:
+            dim, ci, r2, delta, outline = law
+    if outline > 0:
+        method += ", fitted as N s^2 = C (s + delta)^(2 - D) + b (s + delta) (outline term)"
+    elif max_offset_px > 0:
         method += ", fitted as N s^2 = C (s + delta)^(2 - D)"
-    spread = 0.0
+    placement_sd = 0.0
     if per_placement is not None and np.all(per_placement > 0):
         # the same law, one placement at a time (delta held at the mean's), all at once
         s_fit = sizes[fit_mask].astype(float)
@@ -558,6 +775,8 @@ def box_count_dimension(mask, sizes=None, s_min=4, fit_stop=FIT_STOP, placement=
         y = np.log(per_placement) + 2.0 * np.log(s_fit)
         xc = x - x.mean()
         dims = 2.0 - (y - y.mean(axis=1, keepdims=True)) @ xc / (xc @ xc)
-        spread = float(np.std(dims, ddof=1))
+        placement_sd = float(np.std(dims, ddof=1))
     return FractalFit(dimension=dim, ci95=ci, r2=r2, sizes=np.asarray(sizes), counts=counts,
-                      fit_mask=fit_mask, offset_sd=spread, method=method, pixel_offset=delta)
+                      fit_mask=fit_mask, offset_sd=placement_sd, method=method,
+                      pixel_offset=delta, range_rule=rule, range_spread=range_spread,
+                      outline_px=outline)

@@ -37,11 +37,23 @@ def test_dilation_law_fit_recovers_dimension_and_pixel_offset(dim, delta):
     assert ci[0] <= d <= ci[1] and r2 == pytest.approx(1.0, abs=1e-9)
 
 
+@pytest.mark.parametrize("dim, delta, outline", [(1.89, -0.6, 0.3), (1.79, -1.0, 2.0),
+                                                 (1.6, 0.4, 0.05)])
+def test_outline_law_fit_recovers_dimension_offset_and_outline(dim, delta, outline):
+    sizes = np.array([4, 6, 8, 12, 16, 24, 32, 48, 64])
+    t = sizes + delta
+    counts = (5.0 * t ** (2 - dim) + outline * t) / sizes ** 2.0
+    d, ci, r2, offset, b = boxcount.fit_outline_law(sizes, counts, np.ones(len(sizes), bool))
+    # exact data: the least-squares tolerances (1e-14) are all that is left
+    assert d == pytest.approx(dim, abs=1e-6) and offset == pytest.approx(delta, abs=1e-5)
+    assert b == pytest.approx(outline, rel=1e-5) and r2 == pytest.approx(1.0, abs=1e-9)
+
+
 # Off-grid exact sets at 1024 px. The tolerance is the bias measured at this size plus a
-# margin (measured: circle +0.0000, disk -0.0004, square -0.0012, Koch -0.0120, triangle
-# -0.0033, carpet -0.057): four octaves between the 4-px start and extent/32, and the
-# carpet's straight outline adds boxes ~ L/s across the whole fit (docs/fractal-dimension.md;
-# the 4096-px figures are the benchmark's). Curves are drawn with segments below a pixel.
+# margin (measured with the range chosen from the counts: circle +0.0005, disk -0.0008, square
+# -0.0022, Koch -0.0186, triangle -0.0085, carpet -0.0063 with its outline term): at 1024 px
+# the Koch curve's counts follow s^-1.245 over every steady range (its ends and extent bend
+# them; 0.007 at 4096 px, the benchmark's). Curves are drawn with segments below a pixel.
 OFF_GRID_1024 = {  # name: (make, exact D, tolerance)
     "circle edge": (lambda: fractals.draw_polyline((1024, 1024), fractals.to_pixels(
         fractals.circle_vertices(8192), 1024, 900, (0.3, 0.2))), 1.0, 0.005),
@@ -50,14 +62,45 @@ OFF_GRID_1024 = {  # name: (make, exact D, tolerance)
     "rotated square": (lambda: fractals.fill_polygon((1024, 1024), fractals.to_pixels(
         fractals.square_vertices(), 1024, 600, (0.3, 0.2), 27)), 2.0, 0.005),
     "koch curve, rotated": (lambda: fractals.draw_polyline((1024, 1024), fractals.to_pixels(
-        fractals.koch_vertices(7), 1024, 820, (7.3, 3.1), 13)), fractals.DIM_KOCH, 0.02),
+        fractals.koch_vertices(7), 1024, 820, (7.3, 3.1), 13)), fractals.DIM_KOCH, 0.025),
     "triangle, rotated": (lambda: fractals.sierpinski_triangle(
         9, canvas_px=1024, size_px=820, shift_px=(5.5, 2.25), angle_deg=-23),
         fractals.DIM_TRIANGLE, 0.01),
     "carpet, rotated": (lambda: fractals.sierpinski_carpet(
         6, canvas_px=1024, size_px=850, shift_px=(3.3, -7.1), angle_deg=17),
-        fractals.DIM_CARPET, 0.065),
+        fractals.DIM_CARPET, 0.01),
 }
+
+
+# Renderings of the benchmark's held-out rotations and offsets (benchmarks/fractal_accuracy.py
+# VARIANTS "C" and "D", kept out of the choice of the fit rule), each within the benchmark's bar
+# of 0.02 (measured: carpets of 4-px squares +0.0019 and -0.0004, where the fixed range 4 px
+# to extent/32 read +0.098 and +0.127 from the filled squares; snowflake of 1-px segments
+# +0.0089, refused by the fixed range as too small; Vicsek -0.0131 against -0.117; triangle
+# -0.0135 against -0.0046).
+HELD_OUT = {  # name: (set, px per finest element, canvas px, variant)
+    "carpet of 4-px squares, C": ("Sierpinski carpet", 4, 2048, (31.7, (-4.45, 6.3))),
+    "carpet of 4-px squares, D": ("Sierpinski carpet", 4, 2048, (-8.9, (1.85, -2.6))),
+    "filled snowflake of 1-px segments, C": ("Koch snowflake, filled", 1, 1024,
+                                             (31.7, (-4.45, 6.3))),
+    "Vicsek of 2-px cells, D": ("Vicsek", 2, 1024, (-8.9, (1.85, -2.6))),
+    "triangle of 2-px cells, C": ("Sierpinski triangle", 2, 1024, (31.7, (-4.45, 6.3))),
+}
+
+
+@pytest.mark.parametrize("name", sorted(HELD_OUT))
+def test_held_out_renderings_within_the_benchmark_bar(name):
+    from analysis.contours import contour_dimension
+
+    which, px, canvas, (angle, shift) = HELD_OUT[name]
+    image, _, _ = fractals.draw_exact_set(which, px, canvas, angle, shift)
+    exact, kind = fractals.EXACT_SETS[which][:2]
+    fit = contour_dimension(image) if kind == "region" else box_count_dimension(image)
+    assert abs(fit.dimension - exact) <= 0.02, name
+    if which == "Sierpinski carpet":
+        # the fit starts above the squares (below them the carpet looks filled) and carries
+        # the outline term of their straight edges
+        assert fit.sizes[fit.fit_mask].min() >= 2 * px and fit.outline_px > 0
 
 
 def _thicken(image):
@@ -72,14 +115,70 @@ def _thicken(image):
 def test_one_pixel_thickening_moves_the_pixel_offset_not_the_dimension(name):
     make, exact, _ = OFF_GRID_1024[name]
     image = make()
-    fit, thick = box_count_dimension(image), box_count_dimension(_thicken(image))
-    plain = box_count_dimension(_thicken(image), max_offset_px=0).dimension
+    # one fixed range for all three fits: the law is tested here, not the choice of range
+    fixed = {"s_min": 4, "fit_stop": 32}
+    fit, thick = box_count_dimension(image, **fixed), box_count_dimension(_thicken(image), **fixed)
+    plain = box_count_dimension(_thicken(image), max_offset_px=0, **fixed).dimension
     # the s-px dilation of the thickened set is the (s+1)-px dilation of the set: the law
     # absorbs it; a plain power law reads it as a slope (measured at 1024 px: +0.10 on the
     # circle, +0.03 on the triangle; the fitted law moves by 0.002 and 0.009)
     assert abs(thick.dimension - fit.dimension) <= 0.015 < abs(plain - fit.dimension), name
     assert abs(thick.dimension - exact) <= 0.01
     assert thick.pixel_offset > fit.pixel_offset + 0.9
+
+
+def _ladder_counts(dimension, s_filled, s_bent, extent=8192.0):
+    """Exact counts on the default ladder to extent/4: N ~ s**-2 below ``s_filled`` (filled
+    cells), s**-dimension up to ``s_bent``, s**-1 beyond (the finite extent), continuous."""
+    sizes = boxcount.default_sizes(extent, 4).astype(float)
+    log_n = np.where(sizes < s_filled, -2.0 * np.log(sizes / s_filled)
+                     - dimension * np.log(s_filled), -dimension * np.log(sizes))
+    bent = sizes > s_bent
+    log_n[bent] = -dimension * np.log(s_bent) - np.log(sizes[bent] / s_bent)
+    return sizes, np.exp(log_n + 20.0)
+
+
+def test_fit_range_is_the_run_of_sizes_that_follows_one_power_law():
+    sizes, counts = _ladder_counts(1.5, 8, 256)
+    mask, spread, rule = boxcount.choose_fit_range(sizes, counts, 8192.0)
+    # every octave slope from 8 to 256 px is 1.5 exactly; one reaching below 8 px or above
+    # 256 px is at least 0.2 off (e.g. 6 to 12 px: 1.71)
+    assert sizes[mask].tolist() == [8, 12, 16, 24, 32, 48, 64, 96, 128, 192, 256]
+    assert spread < 1e-9 and "8 to 256 px" in rule
+    dim = boxcount.fit_dilation_law(sizes, counts, mask)[0]
+    assert dim == pytest.approx(1.5, abs=1e-9)
+
+
+def test_fit_range_never_takes_a_run_steeper_than_a_plane():
+    # filled cells whose count vanishes as the box outgrows them: slopes of 2.4, steady, below
+    # a shorter run of the set's own 1.6
+    sizes, counts = _ladder_counts(1.6, 48, 192)
+    small = sizes < 48
+    counts[small] = counts[~small][0] * (sizes[small] / 48.0) ** -2.4
+    mask, _, _ = boxcount.choose_fit_range(sizes, counts, 8192.0)
+    assert sizes[mask].min() >= 48 and sizes[mask].max() <= 192
+
+
+@pytest.mark.parametrize("cell_px", [4, 8])
+def test_finest_detail_is_where_no_box_fits_in_the_finest_cells(cell_px):
+    carpet = fractals.sierpinski_carpet(4, canvas_px=1100, size_px=81 * cell_px,
+                                        shift_px=(2.3, -1.7), angle_deg=21.0)
+    sizes = boxcount.default_sizes(boxcount.object_extent(carpet), 4)
+    touching, full, _, _ = dilation_counts(carpet, sizes)
+    detail = boxcount.finest_detail(sizes, touching, full, sizes.max())
+    # a box fits in a run of two or three solid cells (the carpet's widest solid blocks), not
+    # in more: the finest detail lies between one and four cells
+    assert cell_px <= detail <= 4 * cell_px
+    # a drawn curve holds whole boxes only of 2 px (where its 4-connected steps fold); a disk
+    # holds boxes at every size (a region: its interior is the set)
+    curve = fractals.draw_polyline((600, 600), fractals.to_pixels(
+        fractals.koch_vertices(5), 600, 500, angle_deg=11))
+    disk = fractals.fill_polygon((600, 600), fractals.to_pixels(
+        fractals.circle_vertices(2048), 600, 500))
+    for image, most in ((curve, 3.0), (disk, 0.0)):
+        sizes = boxcount.default_sizes(boxcount.object_extent(image), 4)
+        touching, full, _, _ = dilation_counts(image, sizes)
+        assert boxcount.finest_detail(sizes, touching, full, sizes.max() / 4) <= most
 
 
 def _brute_force(mask, s, origins):
@@ -135,6 +234,8 @@ def test_off_grid_sets_within_their_measured_tolerance(name):
     make, exact, tol = OFF_GRID_1024[name]
     fit = box_count_dimension(make())
     assert abs(fit.dimension - exact) <= tol, name
+    # the outline term only where straight cell edges are: the carpet
+    assert (fit.outline_px > 0) == (name == "carpet, rotated")
     assert fit.ci95[0] < fit.dimension < fit.ci95[1]
     assert 0.99 < fit.r2 <= 1.0
     assert 0.0 < fit.offset_sd < 0.05
@@ -163,7 +264,8 @@ def test_fit_result_is_json_safe_and_plottable():
     fit = box_count_dimension(fractals.sierpinski_carpet(6))
     d = json.loads(json.dumps(fit.to_dict()))
     assert set(d) >= {"dimension", "ci95", "r2", "sizes", "counts", "fit_range", "offset_sd",
-                      "method", "pixel_offset"}
+                      "method", "pixel_offset", "range_rule", "range_spread"}
+    assert d["range_rule"].startswith("chosen from the counts")
     assert len(d["sizes"]) == len(d["counts"]) == len(fit.fit_mask)
     assert d["fit_range"] == [fit.sizes[fit.fit_mask].min(), fit.sizes[fit.fit_mask].max()]
     assert np.all(np.diff(fit.counts) < 0)
