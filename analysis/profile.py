@@ -22,10 +22,18 @@ Two estimators, both returning :class:`analysis.boxcount.FractalFit`:
 import numpy as np
 from scipy.ndimage import maximum_filter1d, minimum_filter1d
 
-from analysis.boxcount import FractalFit, fit_power_law
+from analysis.boxcount import FractalFit, choose_fit_range, fit_power_law
 
-# the box count's default lags, 4 to n/32, need n/32 > 4
+# the box count's lags are chosen (``choose_fit_range``) from 1 sample to n/32, so that the
+# windows read (2k samples) stay within n/16 of the profile; a range needs 5 lags over an
+# octave or more, 1 to 5 samples: n/32 >= 5
 MIN_SAMPLES = 160
+BOXCOUNT_LAG_STOP = 32
+# A random profile's octave slopes scatter more than an exact set's (about 0.02-0.04 between
+# neighbouring octaves of one 16384-sample fBm or Weierstrass-Mandelbrot profile): the band
+# for a steady range is wider than the images' (with 0.03 the ranges shrink to the smallest
+# lags, and the bias at D 1.7 grows from -0.009 to -0.017 on 16384 samples)
+SLOPE_TOLERANCE = 0.05
 
 
 def _check_profile(x, h):
@@ -108,11 +116,13 @@ def profile_dimension(x, h, method="boxcount", k_min=None, k_max=None):
         Heights (any unit: neither estimator depends on it).
     method : {"boxcount", "higuchi"}
     k_min, k_max : int, optional
-        Fitted lags in samples. Defaults: boxcount 4 to n/32 (from 4: below it the loss of the
-        extremes between samples is still growing to its constant size; to n/32: the windows
-        read, 2k samples, stay within n/16 of the profile, where a single profile still holds
-        many independent windows); higuchi 1 to 10 (Higuchi's kmax = 10, where L(k) follows
-        k^-D closely).
+        Fitted lags in samples. Defaults: boxcount chooses them from the profile's own counts
+        (``analysis.boxcount.choose_fit_range`` with no pixel offset: the widest range of lags
+        from 1 sample to n/32 whose local slopes over an octave stay within 0.05 of the fitted
+        D; n/32 so that the windows read, 2k samples, stay within n/16 of the profile, where a
+        single profile still holds many independent windows); with either given, the lags
+        from k_min (default 4) to k_max (default n/32) are all fitted. higuchi 1 to 10
+        (Higuchi's kmax = 10, where L(k) follows k^-D closely).
 
     Returns
     -------
@@ -122,9 +132,10 @@ def profile_dimension(x, h, method="boxcount", k_min=None, k_max=None):
     """
     x, h, step = _check_profile(x, h)
     n = len(x)
+    adaptive = method == "boxcount" and k_min is None and k_max is None
     if method == "boxcount":
-        k_min = 4 if k_min is None else int(k_min)
-        k_max = n // 32 if k_max is None else int(k_max)
+        k_min = (1 if adaptive else 4) if k_min is None else int(k_min)
+        k_max = n // BOXCOUNT_LAG_STOP if k_max is None else int(k_max)
     elif method == "higuchi":
         k_min = 1 if k_min is None else int(k_min)
         k_max = 10 if k_max is None else int(k_max)
@@ -144,6 +155,14 @@ def profile_dimension(x, h, method="boxcount", k_min=None, k_max=None):
         values = _higuchi_lengths(h, lags)
         label = "Higuchi curve length"
     fit_mask = np.ones(len(lags), dtype=bool)
+    rule, spread = "", float("nan")
+    if adaptive:
+        # in samples: the lags are the sizes, the profile's samples its extent
+        fit_mask, spread, rule = choose_fit_range(lags.astype(float), values, float(n), 0.0,
+                                                  tolerance=SLOPE_TOLERANCE, s_min=1.0,
+                                                  fit_stop=BOXCOUNT_LAG_STOP,
+                                                  unit="samples")
     dim, ci, r2 = fit_power_law(lags * step, values, fit_mask)
     return FractalFit(dimension=dim, ci95=ci, r2=r2, sizes=lags * step, counts=values,
-                      fit_mask=fit_mask, offset_sd=0.0, method=label)
+                      fit_mask=fit_mask, offset_sd=0.0, method=label, range_rule=rule,
+                      range_spread=spread)

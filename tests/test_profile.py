@@ -46,6 +46,23 @@ def test_estimators_recover_known_dimension(family, dim, method, tol):
     assert abs(_mean_dimension(family, dim, method) - dim) <= tol
 
 
+def test_boxcount_lags_start_above_the_profile_finest_detail():
+    # Weierstrass-Mandelbrot of D = 1.5 without frequencies above 512 cycles: smooth (a graph
+    # of D 1) over fewer than 32 samples. Lags fixed from 4 samples read the smooth part
+    # (measured mean -0.074 over these 5 profiles); the lags chosen from the counts start
+    # above it (measured -0.017). Tolerance: one profile's sd is about 0.02-0.04 (measured
+    # 0.044), the mean of 5 about 0.02, twice that 0.04.
+    n = 16384
+    dims = []
+    for seed in range(5):
+        h = fractals.weierstrass_mandelbrot(n, 1.5, np.random.default_rng(seed),
+                                            max_frequency=n / 32)
+        fit = profile_dimension(np.arange(float(n)), h)
+        assert fit.sizes[fit.fit_mask].min() > 4  # not the fixed range's start
+        dims.append(fit.dimension)
+    assert abs(np.mean(dims) - 1.5) <= 0.04
+
+
 def test_boxcount_orders_profiles_by_roughness():
     x = np.arange(4096.0)
     d = [profile_dimension(x, fractals.fbm(4096, dim, np.random.default_rng(0))).dimension

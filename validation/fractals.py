@@ -281,17 +281,21 @@ def fill_polygon(shape, xy):
     return np.cumsum(diff[:, :w], axis=1) > 0
 
 
-def weierstrass_mandelbrot(n_samples, dimension, rng, gamma=1.5):
+def weierstrass_mandelbrot(n_samples, dimension, rng, gamma=1.5, max_frequency=None):
     """Weierstrass-Mandelbrot function on [0, 1) with random phases, float (n_samples,).
 
     W(t) = sum_n gamma**(-(2 - D) n) [cos(phi_n) - cos(2 pi gamma**n t + phi_n)], summed over
-    frequencies gamma**n from below 1/(extent) to 8 times the sampling rate, so the sampled graph
-    carries the function's roughness at every sampled scale (the omitted tail above that is
-    smaller than the terms kept by gamma**(-(2-D)) per term).
+    frequencies gamma**n from below 1/(extent) to 8 times the sampling rate (default), so the
+    sampled graph carries the function's roughness at every sampled scale (the omitted tail
+    above that is smaller than the terms kept by gamma**(-(2-D)) per term). With
+    ``max_frequency`` (cycles over the profile) the sum stops there: the profile is smooth over
+    fewer than n_samples / max_frequency samples, its finest detail.
     """
     t = np.arange(n_samples) / n_samples
     n_lo = -4
-    n_hi = int(math.ceil(math.log(8 * n_samples) / math.log(gamma)))
+    top = 8 * n_samples if max_frequency is None else max_frequency
+    n_hi = int(math.floor(math.log(top) / math.log(gamma) + 1e-9)) if max_frequency else \
+        int(math.ceil(math.log(top) / math.log(gamma)))
     h = np.zeros(n_samples)
     for k in range(n_lo, n_hi + 1):
         phi = rng.uniform(0, 2 * math.pi)
