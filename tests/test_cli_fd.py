@@ -64,9 +64,63 @@ def _write(tmp_path, name, image):
     return path
 
 
+def test_text_names_the_fitted_range_and_how_it_was_chosen(carpet_png, capsys):
+    assert main(["fd", str(carpet_png)]) == 0
+    out = capsys.readouterr().out
+    assert "chosen from the counts" in out and "fitted sizes" in out
+    assert main(["fd", str(carpet_png), "--json"]) == 0
+    fit = json.loads(capsys.readouterr().out)
+    assert fit["range_rule"].startswith("chosen from the counts")
+    assert 0.0 <= fit["range_spread"] <= 0.05  # a steady range: within SLOPE_TOLERANCE
+
+
+def _dimension(path, capsys):
+    assert main(["fd", str(path), "--json"]) == 0
+    return json.loads(capsys.readouterr().out)["dimension"]
+
+
+def test_colour_and_rgba_pngs_give_the_set_of_their_dark_opaque_pixels(tmp_path, capsys):
+    carpet = fractals.sierpinski_carpet(6)
+    grey = _write(tmp_path, "grey.png", carpet.astype(np.uint8) * 255)
+    # the set dark on white, in colour (BGR order) and as RGBA (what ``slice --out`` writes):
+    # a set pixel is #6b6b6b (luminance 107 < 128), a background pixel white, all opaque
+    bgr = np.where(carpet[..., None], np.uint8(0x6b), np.uint8(255)) * np.ones(3, np.uint8)
+    rgb = _write(tmp_path, "rgb.png", bgr)
+    rgba = _write(tmp_path, "rgba.png", np.dstack([bgr, np.full(carpet.shape, 255, np.uint8)]))
+    # a dark pixel that is transparent is background: the carpet with a transparent black frame
+    framed = np.pad(np.dstack([bgr, np.full(carpet.shape, 255, np.uint8)]),
+                    ((5, 5), (5, 5), (0, 0)))
+    transparent = _write(tmp_path, "transparent.png", framed)
+    d = _dimension(grey, capsys)
+    # the same set, so the same counts and fit, to the last digit
+    assert [_dimension(p, capsys) for p in (rgb, rgba, transparent)] == [d, d, d]
+
+
+def test_truncated_png_gives_our_line_only(tmp_path, capfd):
+    whole = _write(tmp_path, "whole.png", fractals.sierpinski_carpet(6).astype(np.uint8) * 255)
+    cut = tmp_path / "cut.png"
+    cut.write_bytes(whole.read_bytes()[:2000])
+    assert main(["fd", str(cut)]) == 2
+    err = capfd.readouterr().err  # file descriptor 2: libpng's and OpenCV's own lines too
+    assert err.strip().splitlines() == ["fouling fd: error: %s: cannot decode it as a PNG "
+                                        "image (truncated or not a PNG)" % cut]
+
+
+def test_profile_of_a_png_names_what_is_allowed(carpet_png, capfd):
+    assert main(["fd", str(carpet_png), "--of", "profile"]) == 2
+    err = capfd.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--of profile reads a CSV with header x,h" in err[0]
+
+
+def test_binary_profile_file_is_refused_in_one_line(tmp_path, capfd):
+    path = tmp_path / "profile.csv"
+    path.write_bytes(b"x,h\n\x89PNG\xff\xfe\n")
+    assert main(["fd", str(path), "--of", "profile"]) == 2
+    err = capfd.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "not a text file" in err[0]
+
+
 @pytest.mark.parametrize("make, message", [
-    (lambda p: _write(p, "rgb.png", np.dstack([fractals.sierpinski_carpet(5)] * 3)
-                      .astype(np.uint8) * 255), "3-channel"),
     (lambda p: _write(p, "grey.png", (np.arange(128 * 128) % 256).astype(np.uint8)
                       .reshape(128, 128)), "not binary"),
     (lambda p: _write(p, "empty.png", np.zeros((128, 128), np.uint8)), "single phase"),
