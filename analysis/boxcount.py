@@ -752,6 +752,8 @@ def box_count_dimension(mask, sizes=None, s_min=None, fit_stop=FIT_STOP, placeme
                 raise
             raise ValueError("%s (below %g px boxes fit wholly in the set's finest cells: "
                              "too few levels of the set at this size)" % (exc, start)) from None
+        if start > S_MIN_PX:
+            rule += "; below %g px boxes fit wholly in the set's finest cells" % start
     if per_placement is not None:
         per_placement = per_placement[:, fit_mask]
     dim, ci, r2, delta = fit_dilation_law(sizes, counts, fit_mask, max_offset_px)
