@@ -61,6 +61,12 @@ MIN_FIT_SIZES = 5
 # moves ln N by less than 0.01), unless it never falls so low up to extent / FIT_STOP (a
 # region: there the filled interior is the set).
 FILLED_SHARE = 0.01
+# The outline term b t (``fit_outline_law``) is taken where the dilation law's offset is
+# pinned at +1 px and b >= OUTLINE_MIN_EXTENT x extent: straight edges as long as the set's
+# sides (a carpet: b = (4/5) L in the half count; measured 0.7-1.0 L). A smaller b is the term
+# trading with the offset against the count's ripple (0.2-0.25 L on Sierpinski triangles of
+# 8-px cells, where it moved D by +0.02; under 0.07 L on curves and disks).
+OUTLINE_MIN_EXTENT = 0.5
 
 
 @dataclass(frozen=True)
@@ -760,10 +766,10 @@ def box_count_dimension(mask, sizes=None, s_min=None, fit_stop=FIT_STOP, placeme
     outline = 0.0
     if adaptive and max_offset_px > 0 and delta >= max_offset_px - 1e-9:
         # the offset pinned at +1 px: no way of making pixels bends ln N so (sets sampled at
-        # pixel centres give delta near -1). A straight outline does; with its term the
-        # offset must come out as pixels make it (<= 0), else the plain law stands
+        # pixel centres give delta near -1). A straight outline does: its term is taken when
+        # the edges it stands for are at least OUTLINE_MIN_EXTENT of the set's extent long
         law = fit_outline_law(sizes, counts, fit_mask, max_offset_px)
-        if law[3] <= 0.0 and law[4] > 0.0:
+        if law[4] >= OUTLINE_MIN_EXTENT * extent:
             dim, ci, r2, delta, outline = law
     if outline > 0:
         method += ", fitted as N s^2 = C (s + delta)^(2 - D) + b (s + delta) (outline term)"
