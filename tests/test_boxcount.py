@@ -103,6 +103,17 @@ def test_held_out_renderings_within_the_benchmark_bar(name):
         assert fit.sizes[fit.fit_mask].min() >= 2 * px and fit.outline_px > 0
 
 
+def test_carpet_of_several_pixel_squares_is_measured_above_its_squares():
+    # 6 levels of 4-px squares, 2916 px, axis-aligned and moved off the pixel grid by a
+    # fraction: the fixed range 4-64 px saw the filled squares (D 1.991, +0.098); the range
+    # starts above them and the law carries the outline of their straight edges (measured
+    # +0.0000; bar 0.02 as in the benchmark)
+    carpet = fractals.sierpinski_carpet(6, canvas_px=3000, size_px=2916, shift_px=(3.3, -7.1))
+    fit = box_count_dimension(carpet, n_offsets=0)
+    assert abs(fit.dimension - fractals.DIM_CARPET) <= 0.02
+    assert fit.sizes[fit.fit_mask].min() >= 8 and fit.outline_px > 0
+
+
 def _thicken(image):
     """The set dilated by a 2 x 2 box: one pixel more in +x and +y."""
     out = image.copy()
