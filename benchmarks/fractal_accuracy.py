@@ -4,6 +4,7 @@ Usage (from the repository root, with the project's venv)::
 
     .venv/bin/python benchmarks/fractal_accuracy.py [--quick] [--no-porespy]
     .venv/bin/python benchmarks/fractal_accuracy.py --ablation | --steiner | --resolution
+    .venv/bin/python benchmarks/fractal_accuracy.py --replot
 
 Every exact set of validation/fractals.py is drawn at 4096 px (1024 px with ``--quick``), on the
 pixel grid and off it (shifted by fractions of a pixel, rotated, scaled), and measured three ways
@@ -17,7 +18,12 @@ it. The speed-up is porespy's time (best of PORESPY_REPEAT calls) over ours (bes
 OURS_REPEAT calls), and the smallest speed-up over all images is reported. Profiles (Weierstrass-Mandelbrot and fBm, 16384 samples, 5 realisations) go
 through both profile estimators.
 
-Writes docs/fractal-accuracy.json and docs/fractal-accuracy.png and prints the table.
+Then the rendering grid (``rendering_cases``): every set of ``validation.fractals.EXACT_SETS`` at
+1, 2, 4 and 8 px per finest element and one level finer than a pixel, in four rotations and
+offsets, measured by our default fit (its range chosen from the counts) and the naive count;
+max and median |D - exact| over the tuned and the held-out renderings.
+
+Writes docs/fractal-accuracy.json and docs/fractal-accuracy.png and prints the tables.
 """
 
 import argparse
@@ -297,7 +303,7 @@ def timed(fn, repeat):
 def profile_rows(n_samples, realisations):
     rows = []
     for family in ("Weierstrass-Mandelbrot", "fBm (Davies-Harte)"):
-        for dim in (1.2, 1.3, 1.5, 1.7):
+        for dim in (1.2, 1.25, 1.3, 1.5, 1.7):
             est = {"boxcount": [], "higuchi": []}
             for seed in range(realisations):
                 rng = np.random.default_rng(seed)
@@ -321,7 +327,9 @@ def plot(results, path):
     sets = results["sets"]
     names = [r["set"] for r in sets]
     y = np.arange(len(names))
-    fig, ax = plt.subplots(figsize=(8, 0.42 * len(names) + 1.5))
+    fig, (ax, ax2) = plt.subplots(2, 1, figsize=(8.5, 0.42 * len(names) + 8.5),
+                                  gridspec_kw={"height_ratios": [0.42 * len(names) + 1.5, 7]})
+    plot_renderings(ax2, results["renderings"])
     ax.axvspan(-0.01, 0.01, color="0.9", label="±0.01")
     ax.scatter([r["D"] - r["exact"] for r in sets], y, marker="o", label="this project",
                zorder=3)
@@ -342,6 +350,35 @@ def plot(results, path):
     tmp = path + ".tmp.png"
     fig.savefig(tmp, dpi=110)
     os.replace(tmp, path)
+
+
+def plot_renderings(ax, renderings):
+    """D - exact of the rendering grid against pixels per finest element, one row of points per
+    set, tuned and held-out renderings apart; refused cases are left out."""
+    names = list(F.EXACT_SETS)
+    ticks = [str(p) for p in PX_PER_ELEMENT]
+    for r in renderings["cases"]:
+        if "D" not in r:
+            continue
+        col = ticks.index("1" if r["px_per_element"] == "-" else str(r["px_per_element"]))
+        x = col + 0.15 * ("ABCD".index(r["variant"]) - 1.5)
+        ax.scatter(x, np.clip(r["error"], -0.1, 0.1), s=10,
+                   color="C3" if r["held_out"] else "C0",
+                   marker="o" if names.index(r["set"]) % 2 else "s", zorder=3)
+    ax.axhspan(-0.02, 0.02, color="0.9", zorder=0)
+    ax.axhline(0, color="k", lw=0.8)
+    ax.set_xticks(range(len(ticks)), ["%s px" % t if t != "sub" else "1/scale px"
+                                      for t in ticks])
+    ax.set_ylim(-0.105, 0.105)
+    ax.set_ylabel("D estimated - D exact (clipped at ±0.1)")
+    ax.set_xlabel("pixels per finest element (smooth sets at 1 px)\nblue: tuned, red: held "
+                  "out; band ±0.02")
+    s = renderings["summary"]
+    ax.set_title("Every exact set, 4 rotations and offsets\nmax |err| %.3f / %.3f, "
+                 "median %.4f / %.4f (tuned / held out)"
+                 % (s["tuned"]["ours"]["max_abs_error"], s["held_out"]["ours"]["max_abs_error"],
+                    s["tuned"]["ours"]["median_abs_error"],
+                    s["held_out"]["ours"]["median_abs_error"]), fontsize=9)
 
 
 def set_dimension(kind, image):
@@ -405,13 +442,14 @@ def ablation(n):
     for name, exact, kind, image in exact_sets(n):
         if name.startswith(("Sierpinski", "Vicsek")):
             rows.append((name, exact, "frame" if kind == "frame" else "object", image))
-    print("| set | plain power law, to extent/16 | dilation law, to extent/16 | "
-          "dilation law, to extent/32 |")
-    print("|---|---|---|---|")
+    print("| set | plain power law, 4 px to extent/16 | dilation law, 4 px to extent/16 | "
+          "dilation law, 4 px to extent/32 | dilation law, range chosen from the counts |")
+    print("|---|---|---|---|---|")
     for name, exact, window, image in rows:
         d = [box_count_dimension(image, window=window, **options).dimension - exact
-             for options in ({"fit_stop": 16, "max_offset_px": 0}, {"fit_stop": 16}, {})]
-        print("| %s | %+.4f | %+.4f | %+.4f |" % (name, *d))
+             for options in ({"s_min": 4, "fit_stop": 16, "max_offset_px": 0},
+                             {"s_min": 4, "fit_stop": 16}, {"s_min": 4, "fit_stop": 32}, {})]
+        print("| %s | %+.4f | %+.4f | %+.4f | %+.4f |" % (name, *d))
 
 
 # Session 3 tried the Steiner-type terms of a bounded set's dilation (docs/fractal-dimension.md,
@@ -528,11 +566,11 @@ def steiner(n):
     print("|---|---|---|---|---|---|---|---|")
     for name, exact, kind, image in sets:
         if kind == "contour":
-            fit = contour_dimension(image, n_offsets=0)
+            fit = contour_dimension(image, n_offsets=0, s_min=4, fit_stop=32)
             image = draw_contours(image.shape, find_contours(image), inside=image)
         else:
             fit = box_count_dimension(image, window="frame" if kind == "frame" else "object",
-                                      n_offsets=0)
+                                      n_offsets=0, s_min=4, fit_stop=32)
         # the extent box_count_dimension used (the drawn contour for contour rows)
         extent = min(image.shape) if kind == "frame" else object_extent(image)
 
@@ -595,7 +633,7 @@ def resolution():
     print("|---|---|---|---|")
     for name, exact, images in cases:
         for n, image in images:
-            fit = box_count_dimension(image, n_offsets=0)
+            fit = box_count_dimension(image, n_offsets=0, s_min=4, fit_stop=32)
             extent = object_extent(image)
             slopes = []
             for ratio in RESOLUTION_RATIOS:
@@ -614,6 +652,8 @@ def resolution():
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="1024-px sets, 4096-sample profiles")
+    ap.add_argument("--replot", action="store_true",
+                    help="only redraw docs/fractal-accuracy.png from docs/fractal-accuracy.json")
     ap.add_argument("--no-porespy", action="store_true", help="skip the porespy comparison")
     ap.add_argument("--ablation", action="store_true",
                     help="only print what each session-2 change did to the session-1 misses")
@@ -624,6 +664,11 @@ def main(argv=None):
                          "slopes at fixed s/extent)")
     args = ap.parse_args(argv)
     n = 1024 if args.quick else 4096
+    if args.replot:
+        path = os.path.join(ROOT, "docs", "fractal-accuracy.json")
+        with open(path) as f:
+            plot(json.load(f), path[:-len(".json")] + ".png")
+        return 0
     if args.ablation:
         ablation(n)
         return 0
@@ -645,6 +690,18 @@ def main(argv=None):
             measured.append(measure_set(name, exact, kind, image, counted[name], ps))
         if ps is not None:
             ps.close()
+    grid = []
+    for case in rendering_cases():
+        grid.append(measure_case(*case, n))
+        r = grid[-1]
+        print("%-28s %4s %s %-8s %s" % (r["set"], r["px_per_element"], r["variant"],
+                                        "held out" if r["held_out"] else "tuned",
+                                        "D - exact %+.4f, fitted %g-%g px" % (
+                                            r["error"], *r["fit_range"]) if "D" in r
+                                        else "refused: " + r["refused"]), flush=True)
+    summary = {part: {"ours": error_summary(rows), "naive_2k": error_summary(rows, "naive_2k_D")}
+               for part, rows in (("tuned", [r for r in grid if not r["held_out"]]),
+                                  ("held_out", [r for r in grid if r["held_out"]]))}
     results = {
         "command": "benchmarks/fractal_accuracy.py" + (" --quick" if args.quick else ""),
         "machine": "%s, %d cores, %s" % (platform.platform(), os.cpu_count(),
@@ -652,6 +709,10 @@ def main(argv=None):
         "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
         "canvas_px": n,
         "sets": measured,
+        "renderings": {"px_per_element": list(PX_PER_ELEMENT), "variants": VARIANTS,
+                       "held_out_variants": list(HELD_OUT_VARIANTS),
+                       "held_out_sets": list(HELD_OUT_SETS), "summary": summary,
+                       "cases": grid},
         "profiles": profile_rows(4096 if args.quick else 16384, 5),
     }
     if all("speedup_vs_porespy" in r for r in measured):
@@ -673,9 +734,19 @@ def main(argv=None):
     print("| profile | exact | boxcount mean (bias), sd | higuchi mean (bias), sd |")
     print("|---|---|---|---|")
     for r in results["profiles"]:
-        print("| %s | %.1f | %s | %s |" % (r["profile"], r["exact"], *[
+        print("| %s | %.2f | %s | %s |" % (r["profile"], r["exact"], *[
             "%.4f (%+.4f), %.4f" % (r[m]["mean"], r[m]["bias"], r[m]["sd"])
             for m in ("boxcount", "higuchi")]))
+    print()
+    print("| renderings | cases | fitted | max abs err | median abs err | within 0.02 | "
+          "naive: max | naive: median |")
+    print("|---|---|---|---|---|---|---|---|")
+    for part, row in summary.items():
+        o, v = row["ours"], row["naive_2k"]
+        print("| %s | %d | %d | %.4f | %.4f | %d | %.4f | %.4f |"
+              % (part.replace("_", " "), o["cases"], o["fitted"], o["max_abs_error"],
+                 o["median_abs_error"], o["within_0.02"], v["max_abs_error"],
+                 v["median_abs_error"]))
     if "speedup_min" in results:
         print("\nsmallest speed-up over porespy: %.1fx (%s); box counts %.3f-%.3f s"
               % (results["speedup_min"]["speedup"], results["speedup_min"]["set"],
