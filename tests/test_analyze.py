@@ -581,7 +581,7 @@ def test_analyze_command_writes_and_prints_the_analysis(tmp_path, capsys):
 
 
 def test_slice_command_json_and_png(tmp_path, capsys):
-    from fouling.commands.fd import read_binary_png
+    from fouling.commands.fd import read_set_png
     from analysis.sections import section_image
 
     packing, _, _ = sc_on_plate(2)
@@ -598,7 +598,7 @@ def test_slice_command_json_and_png(tmp_path, capsys):
     # The PNG is what fd reads: one 8-bit channel, solid nonzero, the image with b upwards.
     image, _, _ = section_image(packing.centres_m, packing.radii_m, "z", A / 2,
                                 (A, 5 * A, -3 * A, 1 * A), A / 100)
-    np.testing.assert_array_equal(read_binary_png(out), np.flipud(image))
+    np.testing.assert_array_equal(read_set_png(out), np.flipud(image) != 0)
     assert result["pixel_solid_fraction"] == image.mean()
     assert sorted(os.listdir(tmp_path)) == ["cut.png", "packing.csv", "scene.json"]
 
