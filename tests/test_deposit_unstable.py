@@ -23,7 +23,7 @@ SPEED = 2.5  # m/s: below the check's speed limit (1.5 inlet speeds of 2 m/s and
 # radius) or through a target whose contacts are switched off (mask 0), as a blown-up contact
 # would let it through; lean=False where nothing but YADE may move it (no flight casts).
 SCRIPT = r"""
-import json, math, sys
+import json, sys
 sys.path[:0] = [%(scripts)r, %(repo)r]
 import numpy as np
 from yade import O

@@ -646,9 +646,9 @@ class Deposit:
             # a closed solid: a sphere wholly inside it came through its surface
             through = inside_capsule(pos, rad, t["radius"], t["x_range"])
         else:
-            # the facets' own circle (their planes' distance from the axis) and where they are
-            # built: a centre that came in through an open end or the open back of a lean
-            # sector crossed that circle elsewhere, or not at all
+            # the facets' own circle (their planes' distance from the axis; two facets make a
+            # segment) and where they are built: a centre that came in through an open end or
+            # the open back of a lean sector crossed that circle elsewhere, or not at all
             half_angle = (t["sector_rad"][1] - t["sector_rad"][0]) / t["facets"]
             through = crossed_tube_wall(before, pos, t["radius"] * math.cos(half_angle),
                                         t["x_range"], t["sector_rad"])
