@@ -42,14 +42,10 @@ def cluster(tmp_path_factory):
                                scheduler_file] + loopback, env=env,
                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
     try:
-        deadline = time.monotonic() + 60
-        while not os.path.exists(scheduler_file) and time.monotonic() < deadline:
-            time.sleep(0.1)
+        address = read_scheduler_address(scheduler_file, timeout_s=60)
         procs.append(subprocess.Popen([DASK, "worker", "--scheduler-file", scheduler_file,
                                        "--nworkers", "2", "--nthreads", "1"] + loopback, env=env,
                                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
-        with open(scheduler_file) as f:
-            address = json.load(f)["address"]
         from distributed import Client
         with Client(address, timeout="30s") as client:
             client.wait_for_workers(2, timeout=60)
@@ -59,6 +55,19 @@ def cluster(tmp_path_factory):
             proc.terminate()
         for proc in reversed(procs):
             proc.wait(timeout=30)
+
+
+def read_scheduler_address(path, timeout_s):
+    """The address in a scheduler file, once the scheduler has written it whole: the file can
+    exist before its JSON is complete (seen on a loaded machine)."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        try:
+            with open(path) as f:
+                return json.load(f)["address"]
+        except (FileNotFoundError, ValueError, KeyError):
+            assert time.monotonic() < deadline, "the scheduler wrote no address in " + path
+            time.sleep(0.1)
 
 
 def executions(log, descriptions):
