@@ -5,13 +5,13 @@ Built from the summary records (studies.runner.row_record) and the finished rows
 kept between calls.
 """
 
-import html
 import math
 import os
 import shutil
 from collections import Counter
 
 import numpy as np
+from jinja2 import Environment, PackageLoader
 
 from fouling import schema
 from studies.runner import STATUS_OK, STATUS_INCOMPLETE, format_duration, read_json, write_atomic
@@ -354,79 +354,72 @@ def figure_boxcount_fits(examples, path):
 # --- the page ----------------------------------------------------------------------------
 
 def _fmt(value, digits=3):
+    """A value as the page shows it: a float to ``digits`` + 1 significant digits, None empty."""
     if value is None:
         return ""
     if isinstance(value, float):
         return "%.*g" % (digits + 1, value) if value else "0"
-    return html.escape(str(value))
+    return str(value)
 
 
-def _img(fig_dir, path, caption):
-    rel = os.path.relpath(path, os.path.dirname(fig_dir))
-    return ('<figure><img src="%s" alt="%s"><figcaption>%s</figcaption></figure>'
-            % (html.escape(rel), html.escape(caption), caption))
+# studies/templates/report.html.j2, shipped as package data; autoescape, so every value from
+# the table and the runs (descriptions, messages, notes) reaches the page as text, not markup.
+PAGE = Environment(loader=PackageLoader("studies"), autoescape=True, trim_blocks=True,
+                   lstrip_blocks=True, keep_trailing_newline=True)
+PAGE.filters["num"] = _fmt
 
 
-def _trend_table(fits):
-    lines = ["<table><tr><th>rows</th><th>dimension</th><th>slope d(D)/d(porosity)</th>"
-             "<th>95% interval</th><th>n</th><th>claimed sign</th><th>verdict</th></tr>"]
-    for f in fits:
-        sign = "negative" if CLAIMED_SIGN[f["dimension"]] < 0 else "positive"
-        if "fit" in f:
-            cells = (_fmt(f["fit"]["slope"]), "[%s, %s]" % tuple(_fmt(v) for v in f["fit"]["ci95"]),
-                     str(f["fit"]["n"]))
-        else:
-            cells = ("", html.escape(f["reason"]), "")
-        lines.append('<tr><td>%s</td><td>%s</td><td>%s</td><td>%s</td><td>%s</td><td>%s</td>'
-                     '<td class="%s">%s</td></tr>'
-                     % ((html.escape(f["group"]), DIMENSION_LABEL[f["dimension"]]) + cells
-                        + (sign, f["verdict"].replace(" ", "-"), f["verdict"])))
-    lines.append("</table>")
-    return "\n".join(lines)
+def _figure(out_dir, path, caption):
+    """A figure of the page: its source relative to the page and its caption."""
+    return {"src": os.path.relpath(path, out_dir), "caption": caption}
+
+
+def _cell(record, key):
+    """The rows table's cell of ``key`` (a summary column or a factor) for one record."""
+    if key in ("run_time_s", "cpu_time_s"):
+        return format_duration(record[key]) if record.get(key) is not None else ""
+    if key in DERIVED_FACTORS or key in schema.PARAMS:
+        return _fmt(factor_value(record, key))
+    return _fmt(record.get(key))
 
 
 def _rows_table(records, factors):
+    """The rows table: ``headings``, ``rows`` (status and cells of each record) and ``notes``
+    [(description, what the run and the analysis said)] of the rows that said something."""
     cols = [("description", "row"), ("status", "status"), ("scene", "scene")]
     cols += [(f, factor_label(f)) for f in factors]
     cols += [("porosity", "porosity"), ("fd_pore_contour", "D pore contour"),
              ("fd_surface_profile", "D surface profile"), ("coordination_number", "coord."),
              ("run_time_s", "run time"), ("cpu_time_s", "cpu time")]
-    out = ["<div class='wide'><table class='rows'><tr>%s</tr>" % "".join("<th>%s</th>" % html.escape(c[1])
-                                                      for c in cols)]
-    for r in records:
-        cells = []
-        for key, _ in cols:
-            if key in ("run_time_s", "cpu_time_s"):
-                v = format_duration(r[key]) if r.get(key) is not None else ""
-            elif key in DERIVED_FACTORS or key in schema.PARAMS:
-                v = _fmt(factor_value(r, key))
-            else:
-                v = _fmt(r.get(key))
-            cells.append("<td>%s</td>" % v)
-        out.append('<tr class="%s">%s</tr>' % (r["status"], "".join(cells)))
-    out.append("</table></div>")
     notes = []
     for r in records:
         texts = [r["message"]] if r.get("message") else []
         texts += ["no %s: %s" % (DIMENSION_LABEL[k], r[k + "_note"]) for k in CLAIMED_SIGN
                   if r.get(k + "_note")]
         if texts:
-            notes.append("<li><b>%s</b>: %s</li>" % (html.escape(r["description"]),
-                                                     html.escape("; ".join(texts))))
-    if notes:
-        out.append("<p>What the runs and the analysis said:</p><ul>%s</ul>" % "".join(notes))
-    return "\n".join(out)
+            notes.append((r["description"], "; ".join(texts)))
+    return {"headings": [heading for _, heading in cols],
+            "rows": [{"status": r["status"], "cells": [_cell(r, key) for key, _ in cols]}
+                     for r in records],
+            "notes": notes}
 
 
-CSS = """body{font-family:sans-serif;max-width:1180px;margin:1.5em auto;color:#222;line-height:1.4}
-h1{font-size:1.6em}h2{border-bottom:1px solid #ccc;padding-bottom:.2em;margin-top:1.6em}
-table{border-collapse:collapse;margin:.6em 0;font-size:.88em}td,th{border:1px solid #ccc;
-padding:.2em .5em;text-align:left}th{background:#f3f3f3}figure{margin:1em 0}
-img{max-width:100%;border:1px solid #eee}figcaption{font-size:.9em;color:#555}
-.confirmed{color:#070;font-weight:bold}.contradicted{color:#b00;font-weight:bold}
-.not-resolved{color:#a60;font-weight:bold}tr.failed,tr.analysis_failed,tr.not_run{background:#fee}
-tr.incomplete{background:#ffd}.gallery{display:flex;flex-wrap:wrap;gap:1em}
-.gallery figure{flex:1 1 45%}.wide{overflow-x:auto}"""
+def _example_figures(out_dir, scene, record):
+    """The gallery of one example row: its 3-D view, then its analysis figures (copied into
+    figures/), sections first and box counts last (boxcount_fits compares them all)."""
+    fig_dir = os.path.join(out_dir, "figures")
+    figures = [_figure(out_dir, figure_deposit_3d(
+        record["run_dir"], "%s (%s)" % (scene, record["description"]),
+        os.path.join(fig_dir, "deposit_3d_%s.png" % record["description"])),
+        "3-D view of the deposit: spheres to scale, coloured by height.")]
+    for name in sorted(os.listdir(record["run_dir"]), key=lambda n: (
+            not n.startswith("section"), n.startswith("boxcount"), n)):
+        if name.endswith(".png"):
+            copy = os.path.join(fig_dir, "%s__%s" % (record["description"], name))
+            shutil.copyfile(os.path.join(record["run_dir"], name), copy)
+            figures.append(_figure(out_dir, copy, "%s (from the row's analysis)."
+                                   % name[:-4].replace("_", " ").capitalize()))
+    return figures
 
 
 def write_report(out_dir, records, title="study"):
@@ -450,73 +443,37 @@ def write_report(out_dir, records, title="study"):
     os.makedirs(fig_dir, exist_ok=True)
     good = analysed(records)
     statuses = Counter(r["status"] for r in records)
-    parts = ["<h1>Fouling deposit study: %s</h1>" % html.escape(title),
-             "<p>%d rows: %s. Each row is one YADE deposit (rows/&lt;row&gt;/), analysed on its "
-             "planar sections; numbers are in summary.csv.</p>"
-             % (len(records), ", ".join("%d %s" % (n, s) for s, n in statuses.most_common()))]
-    if statuses[STATUS_INCOMPLETE]:
-        parts.append("<p>%d rows stopped at a time or feed limit before the deposit came to rest "
-                     "(status incomplete): what had deposited is analysed and plotted with the "
-                     "others.</p>" % statuses[STATUS_INCOMPLETE])
-    if not good:
-        parts.append("<p><b>No row has an analysed deposit yet: nothing to plot.</b></p>")
-    else:
+    page = {"title": title, "statuses": statuses.most_common(),
+            "n_incomplete": statuses[STATUS_INCOMPLETE], "analysed": bool(good),
+            **_rows_table(records, swept_factors(records) if records else [])}
+    if good:
         examples = {}
         for r in good:
             examples.setdefault(r["scene"], r)
         fits = trends(good)
-        parts.append("<h2>Porosity and the fractal dimensions</h2>"
-                     "<p>The model authors' claim: <i>%s</i>. It says d(D)/d(porosity) &lt; 0 "
-                     "for the pore contour and &gt; 0 for the surface profile. The claim is "
-                     "<b>confirmed</b> when the slope's 95%% interval lies on its side of zero, "
-                     "<b>contradicted</b> when it lies on the other side, <b>not resolved</b> "
-                     "when it contains zero.</p>" % CLAIM)
-        parts.append(_trend_table(fits))
-        parts.append(_img(fig_dir, figure_dimensions_vs_porosity(
-            good, fits, os.path.join(fig_dir, "dimensions_vs_porosity.png")),
-            "Pore-contour and surface-profile box-count dimensions against porosity."))
         factors = sorted({f for rows in by_scene(good).values() for f in swept_factors(rows)},
                          key=lambda f: (list(DERIVED_FACTORS) + list(schema.PARAMS)).index(f))
-        if factors:
-            parts.append("<h2>What moves porosity</h2>")
-            parts.append(_img(fig_dir, figure_against_factors(
-                good, ["porosity"], factors, os.path.join(fig_dir, "porosity_vs_factors.png")),
-                "Porosity against each swept factor."))
         diameter = [f for f in DERIVED_FACTORS if f in factors]
-        if diameter:
-            parts.append("<h2>The particle diameter</h2>")
-            parts.append(_img(fig_dir, figure_against_factors(
+        page.update(
+            claim=CLAIM, labels=DIMENSION_LABEL, signs=CLAIMED_SIGN, fits=fits,
+            dimensions_figure=_figure(out_dir, figure_dimensions_vs_porosity(
+                good, fits, os.path.join(fig_dir, "dimensions_vs_porosity.png")),
+                "Pore-contour and surface-profile box-count dimensions against porosity."),
+            porosity_figure=_figure(out_dir, figure_against_factors(
+                good, ["porosity"], factors, os.path.join(fig_dir, "porosity_vs_factors.png")),
+                "Porosity against each swept factor.") if factors else None,
+            diameter_figure=_figure(out_dir, figure_against_factors(
                 good, list(CLAIMED_SIGN), diameter,
                 os.path.join(fig_dir, "diameter_effect.png")),
                 "Both dimensions against the mean particle diameter and the relative spread of "
-                "diameters (porosity against them is in the figure above)."))
-        parts.append("<h2>Deposits, sections and box counts</h2><p>One row per scene: the "
-                     "first analysed row of the table.</p>")
-        for scene, r in examples.items():
-            parts.append("<h3>Row %s (%s)</h3><div class='gallery'>"
-                         % (html.escape(r["description"]), html.escape(scene)))
-            parts.append(_img(fig_dir, figure_deposit_3d(
-                r["run_dir"], "%s (%s)" % (scene, r["description"]),
-                os.path.join(fig_dir, "deposit_3d_%s.png" % r["description"])),
-                "3-D view of the deposit: spheres to scale, coloured by height."))
-            # sections first, box counts last (the comparison figure below has them all)
-            for name in sorted(os.listdir(r["run_dir"]), key=lambda n: (
-                    not n.startswith("section"), n.startswith("boxcount"), n)):
-                if name.endswith(".png"):
-                    copy = os.path.join(fig_dir, "%s__%s" % (r["description"], name))
-                    shutil.copyfile(os.path.join(r["run_dir"], name), copy)
-                    parts.append(_img(fig_dir, copy, "%s (from the row's analysis)."
-                                      % name[:-4].replace("_", " ").capitalize()))
-            parts.append("</div>")
-        parts.append(_img(fig_dir, figure_boxcount_fits(
-            examples, os.path.join(fig_dir, "boxcount_fits.png")),
-            "Box counts of the example rows: log N(s) against log s; the dimension is minus the "
-            "slope over the filled points."))
-    parts.append("<h2>Rows</h2>")
-    parts.append(_rows_table(records, swept_factors(records) if records else []))
-    page = ("<!DOCTYPE html>\n<html><head><meta charset='utf-8'><title>%s</title><style>%s"
-            "</style></head><body>\n%s\n</body></html>\n"
-            % (html.escape(title), CSS, "\n".join(parts)))
+                "diameters (porosity against them is in the figure above).") if diameter else None,
+            examples=[{"description": r["description"], "scene": scene,
+                       "figures": _example_figures(out_dir, scene, r)}
+                      for scene, r in examples.items()],
+            boxcount_figure=_figure(out_dir, figure_boxcount_fits(
+                examples, os.path.join(fig_dir, "boxcount_fits.png")),
+                "Box counts of the example rows: log N(s) against log s; the dimension is minus "
+                "the slope over the filled points."))
     path = os.path.join(out_dir, "report.html")
-    write_atomic(path, page)
+    write_atomic(path, PAGE.get_template("report.html.j2").render(page))
     return path
