@@ -2,7 +2,8 @@
 
 Built from the summary records (studies.runner.row_record) and the finished rows' own files
 (packing.csv, analysis.json, the analysis figures). Matplotlib with the Agg backend; no state
-kept between calls.
+kept between calls. The page's markup and style are the Jinja2 template
+studies/templates/report.html.j2; this module computes what it shows.
 """
 
 import math
