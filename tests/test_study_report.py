@@ -63,7 +63,8 @@ class Page(HTMLParser):
 
 @pytest.fixture(scope="module")
 def report(tmp_path_factory):
-    """(study directory, records, page text) of a small study's report, with markup characters in its texts."""
+    """(study directory, records, page text) of a small study's report, with markup characters
+    in its texts."""
     tmp = tmp_path_factory.mktemp("study")
     (tmp / "s.table").write_text(TABLE)
     out = tmp / "out"
