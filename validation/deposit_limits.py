@@ -134,12 +134,16 @@ def in_window(centres_m, x_range_m, y_range_m, z_range_m):
     return mask
 
 
-def height_field(centres_m, radii_m, target, x_m, step_m, y_range_m):
-    """Top surface of the deposit on a grid: the analysis' outer profile of each x-section.
+def height_field(centres_m, radii_m, target, x_m, step_m, y_range_m, probe_radius_m=0.0):
+    """The deposit's top surface on a grid, as the analysis' outer profiles of x-sections.
 
-    The outer profile of the section x = const (``analysis.surface.envelope_profile``: the
-    highest solid above the plate at y) is the height of the spheres' union along that line, so
-    the rows of the field are exactly the profiles whose dimensions the analysis fits.
+    With ``probe_radius_m`` 0 a row is the outer profile of the section x = const
+    (``analysis.surface.envelope_profile``: the highest solid above the plate at y), the profile
+    whose dimensions the analysis fits. With a probe radius it is the height at which the
+    centre of a sphere of that radius falling straight down at (x, y) first touches the deposit
+    (the spheres dilated by the probe's radius): the surface ballistic deposition grows, where
+    the next sphere lands; a line of zero width instead drops into the narrow wells between
+    spheres.
 
     Parameters
     ----------
@@ -153,18 +157,21 @@ def height_field(centres_m, radii_m, target, x_m, step_m, y_range_m):
         Sample spacing along y.
     y_range_m : (2,) floats, m
         The sampled part of the width (samples at y_lo + (k + 1/2) step).
+    probe_radius_m : float, m
 
     Returns
     -------
     y_m : (ny,) ndarray, m
     h_m : (nx, ny) ndarray, m
-        Height above the plate (0 on bare plate), row i on plane x_m[i].
+        Height above the plate (0 where a line, probe_radius where a probe meets the bare
+        plate), row i on plane x_m[i].
     """
+    grown = np.asarray(radii_m, dtype=float) + probe_radius_m
     rows = []
     for x in np.asarray(x_m, dtype=float):
-        disk_c, disk_r, _ = section_disks(centres_m, radii_m, "x", x)
+        disk_c, disk_r, _ = section_disks(centres_m, grown, "x", x)
         y, h = surface.envelope_profile(disk_c, disk_r, target, "x", x, step_m, y_range_m)
-        rows.append(h)
+        rows.append(np.maximum(h, probe_radius_m))
     return y, np.array(rows)
 
 
@@ -308,14 +315,14 @@ def bulk_window(centres_m, radii_m, target, plate_x_m, plate_y_m, edge_m, base_m
     """The bulk box of a plate deposit: (x_range, y_range, z_range), m.
 
     ``edge_m`` in from the plate's open edges, from ``base_m`` above the plate (z = 0) to
-    ``top_m`` below the mean height of the top surface (``height_field`` sampled every
-    ``step_m`` over that x-y window). The z_range is empty (hi <= lo) when the deposit is too
-    thin.
+    ``top_m`` below the mean height of the top surface (``height_field`` with a probe of the
+    smallest radius, sampled every ``step_m`` over that x-y window: where the centres of the
+    next spheres would be). The z_range is empty (hi <= lo) when the deposit is too thin.
     """
     x = (float(plate_x_m[0]) + edge_m, float(plate_x_m[1]) - edge_m)
     y = (float(plate_y_m[0]) + edge_m, float(plate_y_m[1]) - edge_m)
     _, h = height_field(centres_m, radii_m, target, np.arange(x[0] + 0.5 * step_m, x[1], step_m),
-                        step_m, y)
+                        step_m, y, probe_radius_m=float(np.min(radii_m)))
     return x, y, (base_m, float(h.mean()) - top_m)
 
 

@@ -23,17 +23,24 @@ ROWS = (
     ("coordination", "ballistic", "ballistic_coordination", "bulk mean coordination"),
     ("moved_fraction", "ballistic", None, "fraction moved > %g d after first contact"
      % dl.MOVED_TOL_D),
-    ("alpha", "ballistic", "kpz_roughness_exponent", "roughness exponent alpha, C(r)"),
-    ("profile_boxcount_d", "ballistic", None, "profile box-count D (KPZ: 2 - alpha = %.2f)"
-     % dl.KPZ_PROFILE_DIMENSION),
-    ("profile_higuchi_d", "ballistic", None, "profile Higuchi D (KPZ: 2 - alpha = %.2f)"
-     % dl.KPZ_PROFILE_DIMENSION),
+    ("alpha_probe", "ballistic", "kpz_roughness_exponent",
+     "landing surface: roughness exponent alpha, C(r)"),
+    ("profile_boxcount_d_probe", "ballistic", None,
+     "landing surface: profile box-count D (KPZ: 2 - alpha = %.2f)" % dl.KPZ_PROFILE_DIMENSION),
+    ("profile_higuchi_d_probe", "ballistic", None,
+     "landing surface: profile Higuchi D (KPZ: 2 - alpha = %.2f)" % dl.KPZ_PROFILE_DIMENSION),
+    ("alpha_line", "ballistic", None, "outer profile (analysis): alpha, C(r)"),
+    ("profile_boxcount_d_line", "ballistic", None, "outer profile (analysis): box-count D"),
+    ("profile_higuchi_d_line", "ballistic", None, "outer profile (analysis): Higuchi D"),
     ("solid_fraction", "rolling", "rolling_solid_fraction", "bulk solid fraction"),
     ("coordination", "rolling", None, "bulk mean coordination (three supports each: 6)"),
     ("moved_fraction", "rolling", None, "fraction moved > %g d after first contact"
      % dl.MOVED_TOL_D),
-    ("alpha", "rolling", None, "roughness exponent alpha, C(r)"),
+    ("alpha_probe", "rolling", None, "landing surface: roughness exponent alpha, C(r)"),
 )
+
+
+SURFACE_TITLES = {"probe": "landing surface", "line": "outer profile (analysis)"}
 
 
 def _save(fig, out_dir, name):
@@ -51,10 +58,10 @@ def _fmt(x, digits=3):
 
 def plot_solid_profiles(results, out_dir):
     """Slab solid fraction against height for every deposit, the bulk window marked."""
-    d = results["settings"]["diameter_m"]
     fig, axes = plt.subplots(1, 2, figsize=(10.4, 4.0), squeeze=False)
     for ax, (case, key) in zip(axes[0], (("ballistic", "ballistic_solid_fraction"),
                                          ("rolling", "rolling_solid_fraction"))):
+        d = results["cases"][case]["params"]["d_min"]
         for k, rec in enumerate(results["cases"][case]["seeds"]):
             prof = rec["solid_profile"]
             ax.plot(np.asarray(prof["z_m"]) / d, prof["fraction"], "-", color="C%d" % k,
@@ -70,15 +77,16 @@ def plot_solid_profiles(results, out_dir):
     return _save(fig, out_dir, "solid_fraction_profile.png")
 
 
-def plot_correlation(results, out_dir):
-    """C(r) of every ballistic deposit with its fit range, and the local slopes."""
-    d = results["settings"]["diameter_m"]
+def plot_correlation(results, out_dir, surface):
+    """C(r) of every deposit's ``surface`` ("probe" or "line") with the fit range, and the
+    local slopes."""
     fig, axes = plt.subplots(1, 2, figsize=(10.4, 4.0), squeeze=False)
     ax, ax2 = axes[0]
     alpha_ref = results["literature"]["kpz_roughness_exponent"]["value"]
     for case, marker in (("ballistic", "o"), ("rolling", "s")):
+        d = results["cases"][case]["params"]["d_min"]
         for k, rec in enumerate(results["cases"][case]["seeds"]):
-            s = rec["surface"]
+            s = rec["surface"][surface]
             r, c, mask = np.asarray(s["r_m"]) / d, np.asarray(s["c_m"]) / d, np.asarray(
                 s["fit_mask"], bool)
             color = "C%d" % (k if case == "ballistic" else k + 5)
@@ -89,7 +97,8 @@ def plot_correlation(results, out_dir):
             if s["local_slopes"] is not None:
                 mid = np.sqrt(r[1:] * r[:-1])
                 ax2.semilogx(mid, s["local_slopes"], marker + "-", ms=3, lw=0.8, color=color)
-    rec = results["cases"]["ballistic"]["seeds"][0]["surface"]
+    d = results["cases"]["ballistic"]["params"]["d_min"]
+    rec = results["cases"]["ballistic"]["seeds"][0]["surface"][surface]
     r = np.asarray(rec["r_m"]) / d
     mask = np.asarray(rec["fit_mask"], bool)
     if mask.any():
@@ -102,8 +111,8 @@ def plot_correlation(results, out_dir):
             a.axvspan(rr[0], rr[-1], color="0.5", alpha=0.1)
     ax.set_xlabel("r / d")
     ax.set_ylabel("C(r) / d")
-    ax.set_title("height-height correlation (filled: fitted lags, shaded: fit range)",
-                 fontsize=9)
+    ax.set_title("%s: height-height correlation (filled: fitted lags, shaded: fit range)"
+                 % SURFACE_TITLES[surface], fontsize=9)
     ax.legend(fontsize=6)
     ax2.axhline(alpha_ref, color="k", ls="--", lw=1, label="KPZ alpha %.2f" % alpha_ref)
     ax2.axhline(1.0, color="0.5", ls=":", lw=1, label="smooth (alpha 1)")
@@ -111,7 +120,7 @@ def plot_correlation(results, out_dir):
     ax2.set_ylabel("local slope d ln C / d ln r")
     ax2.set_title("local slopes", fontsize=9)
     ax2.legend(fontsize=7)
-    return _save(fig, out_dir, "height_correlation.png")
+    return _save(fig, out_dir, "height_correlation_%s.png" % surface)
 
 
 def plot_displacement(results, out_dir):
@@ -152,8 +161,8 @@ def _runs_table(results):
              "window z / d | spheres in window | coordination (all, centres) | coordination "
              "(scene.json) | displacement / d: median, 90 %, max |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    d = results["settings"]["diameter_m"]
     for case, block in results["cases"].items():
+        d = block["params"]["d_min"]
         for rec in block["seeds"]:
             c = rec["counts"]
             z0, z1 = rec["window_m"]["z"]
@@ -185,16 +194,19 @@ def _params_lines(results):
 def write_report(results, out_dir, header):
     """Write report.md, results.json and the figures into ``out_dir``; return their names."""
     st = results["settings"]
-    figures = [plot_solid_profiles(results, out_dir), plot_correlation(results, out_dir),
-               plot_displacement(results, out_dir)]
+    figures = [plot_solid_profiles(results, out_dir), plot_correlation(results, out_dir, "probe"),
+               plot_correlation(results, out_dir, "line"), plot_displacement(results, out_dir)]
     write_json(os.path.join(out_dir, "results.json"), results)
     lit = results["literature"]
-    fit_note = [rec["surface"]["note"] for rec in results["cases"]["ballistic"]["seeds"]
-                if rec["surface"]["note"]]
+    fit_note = ["%s %s seed %d: %s" % (case, name, rec["seed"], s["note"])
+                for case, block in results["cases"].items() for rec in block["seeds"]
+                for name, s in rec["surface"].items() if s["note"]]
     lines = ["# Deposit limits: the deposit scene against published packings", ""] + [
         h + "  " for h in header] + [
-        "", "Equal spheres (d = %.3g m) fed straight down onto the plate; mode `%s`."
-        % (st["diameter_m"], results["mode"]), "",
+        "", "Equal spheres fed straight down onto the plate (ballistic d = %.3g m, rolling "
+        "d = %.3g m); mode `%s`." % (results["cases"]["ballistic"]["params"]["d_min"],
+                                     results["cases"]["rolling"]["params"]["d_min"],
+                                     results["mode"]), "",
         "## Measured against the literature", ""] + _table(results) + [
         "", "Intervals: t-based over the seeds (95 %%). Bulk window: %g d in from the plate's "
         "open edges, from %g d above the plate to %g d below the mean top surface. Solid "
@@ -206,7 +218,7 @@ def write_report(results, out_dir, header):
         "lags." % (st["edge_d"], st["base_d"], st["top_d"], st["contact_rel_tol"],
                    st["height_step_d"], st["fit_min_d"], st["fit_max_fraction"]), ""]
     if fit_note:
-        lines += ["Surface fits: " + "; ".join(sorted(set(fit_note))), ""]
+        lines += ["Surface fits not made:", ""] + ["- " + n for n in fit_note] + [""]
     lines += ["## Runs", ""] + _runs_table(results) + ["", "## Parameters", ""] + \
         _params_lines(results) + ["", "## Sources", ""] + [
         "- %s: %s" % (k, v["source"]) for k, v in lit.items()] + ["", "## Figures", ""] + [

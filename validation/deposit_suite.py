@@ -24,55 +24,59 @@ from fouling.errors import UserError
 from fouling.rundeposit import run_deposit
 from validation import deposit_limits as dl
 
-DIAMETER_M = 4e-5
-# What both cases share: equal spheres on the plate, softened contacts and the rest test of the
+# What both cases share: equal spheres on the plate, fed straight down, the rest test of the
 # thick-plate benchmarks (docs/performance.md), no VTK.
-COMMON = {"scene": "plate", "d_min": DIAMETER_M, "d_max": DIAMETER_M, "rest_ke_fraction": 1e-3,
-          "vtk": False, "inlet_angle_deg": 0.0}
+COMMON = {"scene": "plate", "rest_ke_fraction": 1e-3, "vtk": False, "inlet_angle_deg": 0.0}
 CASES = {
     # Sticking at first contact: the adhesive well (DMT, surface energy 0.1 J/m^2 at stiffness
     # 0.01) holds a sphere hitting at 0.2 m/s with restitution 0.1, and friction 2, rolling and
     # twisting resistance 1 stop it sliding or rolling once it touches. A deeper well is refused
     # by the scene's stability check, which takes the well to be small against the inlet energy.
-    "ballistic": {"surface_energy": 0.1, "inlet_speed": 0.2, "friction": 2.0,
-                  "target_friction": 2.0, "rolling_resistance": 1.0,
+    "ballistic": {"d_min": 4e-5, "d_max": 4e-5, "surface_energy": 0.1, "inlet_speed": 0.2,
+                  "friction": 2.0, "target_friction": 2.0, "rolling_resistance": 1.0,
                   "twisting_resistance": 1.0, "stiffness_scale": 0.01},
-    # Rolling to a stable site: no adhesion, friction 0.4, restitution 0.05, and a small rolling
-    # resistance (0.05: it holds a sphere on another only within 1.4 degrees of the top, yet stops
-    # first-layer spheres rolling off the flat plate's open edges). The feed waits for the
-    # previous sphere to settle (feed_rate far below the settling rate, so the lean feed's
-    # "quiet" rule paces it): sequential deposition. Gravity 1000 m/s^2 and stiffness 1e-4 make
-    # each settling (~sqrt(d/g), 0.2 ms) a few thousand steps; the limit is geometric, and the
-    # overlaps stay ~1 % of the radius.
-    "rolling": {"surface_energy": 0.0, "inlet_speed": 0.2, "friction": 0.4,
-                "target_friction": 0.4, "rolling_resistance": 0.05,
+    # Rolling to a stable site: no adhesion, friction 0.4, restitution 0.05 and rolling
+    # resistance 0.2 (the scene's default; it holds a sphere on another only within 5.7 degrees
+    # of the top; at 0.05 nearly every first-layer sphere rolls off the flat plate's open
+    # edges). The feed waits for the previous sphere to settle (feed_rate far below the
+    # settling rate, so the lean feed's "quiet" rule paces it): sequential deposition. Gravity
+    # 1000 m/s^2, stiffness 1e-4 and spheres of 160 um make each settling (~sqrt(d/g), 0.4 ms)
+    # about a thousand steps; the limit is geometric, and the overlaps stay ~1 % of the radius.
+    "rolling": {"d_min": 1.6e-4, "d_max": 1.6e-4, "surface_energy": 0.0, "inlet_speed": 0.2,
+                "friction": 0.4, "target_friction": 0.4, "rolling_resistance": 0.2,
                 "twisting_resistance": 0.0, "restitution": 0.05, "gravity": 1000.0,
                 "feed_rate": 1e3, "stiffness_scale": 1e-4, "freeze": True},
 }
-# Sizes per mode: particles, plate side (m), seeds. Quick checks the machinery in seconds; full
-# is the report's (its cost: docs/deposit-validation.md).
+# Sizes per mode: particles, plate side in diameters, seeds. Quick checks the machinery in
+# seconds; full is the report's (its cost: docs/deposit-validation.md).
 MODES = {
-    "quick": {"ballistic": (100, 2.4e-4, (1, 2)), "rolling": (8, 2e-4, (1,))},
-    "full": {"ballistic": (1500, 7e-4, (1, 2, 3, 4, 5)), "rolling": (500, 3.2e-4, (1, 2))},
+    "quick": {"ballistic": (100, 6.0, (1, 2)), "rolling": (8, 5.0, (1,))},
+    "full": {"ballistic": (1500, 17.5, (1, 2, 3, 4)), "rolling": (400, 8.0, (1, 2))},
 }
 # The bulk window: this many diameters in from the plate's open edges, above the plate and below
 # the mean top surface (the substrate's first layer and the rough top excluded).
 EDGE_D, BASE_D, TOP_D = 2.0, 2.0, 2.0
-# Height field sampled every quarter diameter (the spheres' caps are resolved: the field is
-# smooth below a diameter, so C(r) is fitted from FIT_MIN_D diameters up).
-HEIGHT_STEP_D = 0.25
-# C(r) is fitted from 2 d (above the single sphere's cap, where C ~ r) to a quarter of the
-# window's side (beyond it few independent pairs remain, and the field feels its finite size).
-FIT_MIN_D, FIT_MAX_FRACTION = 2.0, 0.25
+# Height field sampled every sixteenth of a diameter: the analysis' Higuchi estimator needs 160
+# samples along a profile, and the bulk windows are 10-15 d wide.
+HEIGHT_STEP_D = 1.0 / 16.0
+# C(r) is fitted from 1 d (below it the probe surface is one sphere's smooth cap, C ~ r) to a
+# quarter of the window's side (beyond it few independent pairs remain, and box counting reads
+# windows of twice the lag).
+FIT_MIN_D, FIT_MAX_FRACTION = 1.0, 0.25
 SOLID_PROFILE_BIN_D = 0.5
-QUANTITIES = ("solid_fraction", "coordination", "alpha", "profile_boxcount_d",
-              "profile_higuchi_d", "moved_fraction")
+# The surfaces measured: where the next sphere lands (a probe of the spheres' radius, the
+# surface ballistic deposition grows) and the analysis' own outer profile (a line, probe 0).
+SURFACES = {"probe": 1.0, "line": 0.0}
+QUANTITIES = ("solid_fraction", "coordination", "moved_fraction") + tuple(
+    "%s_%s" % (q, s) for s in SURFACES for q in ("alpha", "profile_boxcount_d",
+                                                  "profile_higuchi_d"))
 
 
 def case_params(case, mode, seed):
     """The resolved parameters (``fouling.schema.resolve``) of one case, mode and seed."""
-    n, side_m, _ = MODES[mode][case]
+    n, side_d, _ = MODES[mode][case]
     values = dict(COMMON, **CASES[case])
+    side_m = side_d * values["d_min"]
     values.update(n_particles=n, section_length=side_m, plate_width=side_m, seed=seed,
                   max_sim_time=10.0, max_wall_time=3600.0)
     return schema.resolve(values)
@@ -84,8 +88,9 @@ def lags_geometric(n_max):
                      .astype(int))
 
 
-def surface_measures(centres_m, radii_m, target, x_range_m, y_range_m, d_m):
-    """Roughness exponent from C(r) and the profile dimensions over the same scales.
+def surface_measures(centres_m, radii_m, target, x_range_m, y_range_m, d_m, probe_radius_m):
+    """Roughness exponent from C(r) and the profile dimensions over the same scales, of the
+    height field seen by a probe of ``probe_radius_m`` (``deposit_limits.height_field``).
 
     Returns
     -------
@@ -98,7 +103,7 @@ def surface_measures(centres_m, radii_m, target, x_range_m, y_range_m, d_m):
     """
     step = HEIGHT_STEP_D * d_m
     x = np.arange(x_range_m[0] + 0.5 * step, x_range_m[1], step)
-    y, h = dl.height_field(centres_m, radii_m, target, x, step, y_range_m)
+    y, h = dl.height_field(centres_m, radii_m, target, x, step, y_range_m, probe_radius_m)
     n = min(h.shape)
     lags = lags_geometric(n // 2)
     r = lags * step
@@ -185,7 +190,8 @@ def measure_deposit(run_dir):
     out["displacement_d_sorted"] = np.sort(dist / d).tolist()
     z_mid, frac = solid_fraction_profile(c, r, x_w, y_w, d)
     out["solid_profile"] = {"z_m": z_mid.tolist(), "fraction": frac.tolist()}
-    out["surface"] = surface_measures(c, r, target, x_w, y_w, d)
+    out["surface"] = {name: surface_measures(c, r, target, x_w, y_w, d, k * 0.5 * d)
+                      for name, k in SURFACES.items()}
     return out
 
 
@@ -218,7 +224,9 @@ def summarise(records):
     """``t_interval`` of each of QUANTITIES over a case's seeds, with the per-seed values."""
     summary = {}
     for q in QUANTITIES:
-        values = [rec["surface"][q] if q in rec["surface"] else rec[q] for rec in records]
+        quantity, _, surf = q.rpartition("_")
+        values = [rec["surface"][surf][quantity] if surf in SURFACES else rec[q]
+                  for rec in records]
         summary[q] = dict(dl.t_interval(values), per_seed=values)
     return summary
 
@@ -261,10 +269,10 @@ def run_suite(mode, deposits_dir=None, jobs=1, progress=None):
         if tmp:
             shutil.rmtree(tmp, ignore_errors=True)
     return {"mode": mode, "cases": cases, "literature": dl.LITERATURE,
-            "settings": {"diameter_m": DIAMETER_M, "edge_d": EDGE_D, "base_d": BASE_D,
+            "settings": {"edge_d": EDGE_D, "base_d": BASE_D,
                          "top_d": TOP_D, "height_step_d": HEIGHT_STEP_D,
                          "fit_min_d": FIT_MIN_D, "fit_max_fraction": FIT_MAX_FRACTION,
                          "contact_rel_tol": CONTACT_REL_TOL, "moved_tol_d": dl.MOVED_TOL_D,
-                         "modes": {m: {c: {"n_particles": v[0], "plate_side_m": v[1],
+                         "modes": {m: {c: {"n_particles": v[0], "plate_side_d": v[1],
                                            "seeds": list(v[2])} for c, v in cases_.items()}
                                    for m, cases_ in MODES.items()}}}
