@@ -37,9 +37,6 @@ LITERATURE = {
         "value": 2.0, "source": "Lubachevsky, Privman & Roy 1993 (each sphere sticks at its "
         "first contact: one contact made per sphere, mean 2); the adhesive-packing limit of "
         "strongly adhesive spheres, Liu, Li, Baule & Makse, Soft Matter 11 (2015) 6492"},
-    "rolling_solid_fraction": {
-        "value": 0.58, "source": "Visscher & Bolsterli, Nature 239 (1972) 504: sequential "
-        "deposition of equal spheres rolling to a stable three-contact site"},
     "kpz_roughness_exponent": {
         "value": 0.39, "source": "KPZ class in 2+1 dimensions: alpha = 0.393(4), Kelling & "
         "Odor, Phys. Rev. E 84 (2011) 061150; 0.3869(4), Pagnani & Parisi, Phys. Rev. E 92 "

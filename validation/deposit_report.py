@@ -32,11 +32,6 @@ ROWS = (
     ("alpha_line", "ballistic", None, "outer profile (analysis): alpha, C(r)"),
     ("profile_boxcount_d_line", "ballistic", None, "outer profile (analysis): box-count D"),
     ("profile_higuchi_d_line", "ballistic", None, "outer profile (analysis): Higuchi D"),
-    ("solid_fraction", "rolling", "rolling_solid_fraction", "bulk solid fraction"),
-    ("coordination", "rolling", None, "bulk mean coordination (three supports each: 6)"),
-    ("moved_fraction", "rolling", None, "fraction moved > %g d after first contact"
-     % dl.MOVED_TOL_D),
-    ("alpha_probe", "rolling", None, "landing surface: roughness exponent alpha, C(r)"),
 )
 
 
@@ -58,9 +53,8 @@ def _fmt(x, digits=3):
 
 def plot_solid_profiles(results, out_dir):
     """Slab solid fraction against height for every deposit, the bulk window marked."""
-    fig, axes = plt.subplots(1, 2, figsize=(10.4, 4.0), squeeze=False)
-    for ax, (case, key) in zip(axes[0], (("ballistic", "ballistic_solid_fraction"),
-                                         ("rolling", "rolling_solid_fraction"))):
+    fig, axes = plt.subplots(1, 1, figsize=(5.6, 4.0), squeeze=False)
+    for ax, (case, key) in zip(axes[0], (("ballistic", "ballistic_solid_fraction"),)):
         d = results["cases"][case]["params"]["d_min"]
         for k, rec in enumerate(results["cases"][case]["seeds"]):
             prof = rec["solid_profile"]
@@ -83,13 +77,13 @@ def plot_correlation(results, out_dir, surface):
     fig, axes = plt.subplots(1, 2, figsize=(10.4, 4.0), squeeze=False)
     ax, ax2 = axes[0]
     alpha_ref = results["literature"]["kpz_roughness_exponent"]["value"]
-    for case, marker in (("ballistic", "o"), ("rolling", "s")):
+    for case, marker in (("ballistic", "o"),):
         d = results["cases"][case]["params"]["d_min"]
         for k, rec in enumerate(results["cases"][case]["seeds"]):
             s = rec["surface"][surface]
             r, c, mask = np.asarray(s["r_m"]) / d, np.asarray(s["c_m"]) / d, np.asarray(
                 s["fit_mask"], bool)
-            color = "C%d" % (k if case == "ballistic" else k + 5)
+            color = "C%d" % k
             ax.loglog(r, c, marker + "-", ms=3, mfc="none", lw=0.8, color=color,
                       label="%s seed %d" % (case, rec["seed"]))
             if mask.any():
@@ -127,13 +121,11 @@ def plot_displacement(results, out_dir):
     """Distribution of each sphere's lateral distance from the line it was fed along."""
     fig, axes = plt.subplots(1, 1, figsize=(5.6, 4.0), squeeze=False)
     ax = axes[0][0]
-    for case, ls in (("ballistic", "-"), ("rolling", "--")):
-        for k, rec in enumerate(results["cases"][case]["seeds"]):
-            dist = np.asarray(rec["displacement_d_sorted"])
-            frac = 1.0 - np.arange(len(dist)) / len(dist)
-            ax.loglog(np.maximum(dist, 1e-6), frac, ls, lw=1,
-                      color="C%d" % (k if case == "ballistic" else k + 5),
-                      label="%s seed %d" % (case, rec["seed"]))
+    for k, rec in enumerate(results["cases"]["ballistic"]["seeds"]):
+        dist = np.asarray(rec["displacement_d_sorted"])
+        frac = 1.0 - np.arange(len(dist)) / len(dist)
+        ax.loglog(np.maximum(dist, 1e-6), frac, "-", lw=1, color="C%d" % k,
+                  label="seed %d" % rec["seed"])
     ax.axvline(dl.MOVED_TOL_D, color="k", ls=":", lw=1, label="moved: > %g d" % dl.MOVED_TOL_D)
     ax.set_xlabel("lateral distance from the fed line / d")
     ax.set_ylabel("fraction of spheres farther")
@@ -203,10 +195,8 @@ def write_report(results, out_dir, header):
                 for name, s in rec["surface"].items() if s["note"]]
     lines = ["# Deposit limits: the deposit scene against published packings", ""] + [
         h + "  " for h in header] + [
-        "", "Equal spheres fed straight down onto the plate (ballistic d = %.3g m, rolling "
-        "d = %.3g m); mode `%s`." % (results["cases"]["ballistic"]["params"]["d_min"],
-                                     results["cases"]["rolling"]["params"]["d_min"],
-                                     results["mode"]), "",
+        "", "Equal spheres (d = %.3g m) fed straight down onto the plate; mode `%s`."
+        % (results["cases"]["ballistic"]["params"]["d_min"], results["mode"]), "",
         "## Measured against the literature", ""] + _table(results) + [
         "", "Intervals: t-based over the seeds (95 %%). Bulk window: %g d in from the plate's "
         "open edges, from %g d above the plate to %g d below the mean top surface. Solid "

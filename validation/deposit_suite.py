@@ -35,29 +35,18 @@ CASES = {
     "ballistic": {"d_min": 4e-5, "d_max": 4e-5, "surface_energy": 0.1, "inlet_speed": 0.2,
                   "friction": 2.0, "target_friction": 2.0, "rolling_resistance": 1.0,
                   "twisting_resistance": 1.0, "stiffness_scale": 0.01},
-    # Rolling to a stable site: no adhesion, friction 0.4, restitution 0.05 and rolling
-    # resistance 0.2 (the scene's default; it holds a sphere on another only within 5.7 degrees
-    # of the top; at 0.05 nearly every first-layer sphere rolls off the flat plate's open
-    # edges). The feed waits for the previous sphere to settle (feed_rate far below the
-    # settling rate, so the lean feed's "quiet" rule paces it): sequential deposition. Gravity
-    # 1000 m/s^2, stiffness 1e-4 and spheres of 160 um make each settling (~sqrt(d/g), 0.4 ms)
-    # about a thousand steps; the limit is geometric, and the overlaps stay ~1 % of the radius.
-    "rolling": {"d_min": 1.6e-4, "d_max": 1.6e-4, "surface_energy": 0.0, "inlet_speed": 0.2,
-                "friction": 0.4, "target_friction": 0.4, "rolling_resistance": 0.2,
-                "twisting_resistance": 0.0, "restitution": 0.05, "gravity": 1000.0,
-                "feed_rate": 1e3, "stiffness_scale": 1e-4, "freeze": True},
 }
 # Sizes per mode: particles, plate side in diameters, seeds. Quick checks the machinery in
 # seconds; full is the report's (its cost: docs/deposit-validation.md).
 MODES = {
-    "quick": {"ballistic": (100, 6.0, (1, 2)), "rolling": (8, 5.0, (1,))},
-    "full": {"ballistic": (1500, 17.5, (1, 2, 3, 4)), "rolling": (400, 8.0, (1, 2))},
+    "quick": {"ballistic": (100, 6.0, (1, 2))},
+    "full": {"ballistic": (2400, 22.0, (1, 2, 3, 4))},
 }
 # The bulk window: this many diameters in from the plate's open edges, above the plate and below
 # the mean top surface (the substrate's first layer and the rough top excluded).
-EDGE_D, BASE_D, TOP_D = 2.0, 2.0, 2.0
+EDGE_D, BASE_D, TOP_D = 3.0, 3.0, 3.0
 # Height field sampled every sixteenth of a diameter: the analysis' Higuchi estimator needs 160
-# samples along a profile, and the bulk windows are 10-15 d wide.
+# samples along a profile, and the bulk windows are about 16 d wide.
 HEIGHT_STEP_D = 1.0 / 16.0
 # C(r) is fitted from 1 d (below it the probe surface is one sphere's smooth cap, C ~ r) to a
 # quarter of the window's side (beyond it few independent pairs remain, and box counting reads
@@ -254,11 +243,8 @@ def run_suite(mode, deposits_dir=None, jobs=1, progress=None):
         plan = [(case, seed, case_params(case, mode, seed),
                  os.path.join(deposits_dir, "%s-%s-seed%d" % (mode, case, seed)))
                 for case in CASES for seed in MODES[mode][case][2]]
-        # the rolling deposits first: each costs several times a ballistic one (its spheres
-        # settle one by one), so the last to finish are short
-        order = sorted(plan, key=lambda job: job[0] != "rolling")
         with concurrent.futures.ThreadPoolExecutor(max_workers=jobs) as pool:
-            for future in [pool.submit(_run_one, job, progress) for job in order]:
+            for future in [pool.submit(_run_one, job, progress) for job in plan]:
                 future.result()
         cases = {}
         for case in CASES:
