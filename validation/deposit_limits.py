@@ -163,6 +163,8 @@ def height_field(centres_m, radii_m, target, x_m, step_m, y_range_m, probe_radiu
         Height above the plate (0 where a line, probe_radius where a probe meets the bare
         plate), row i on plane x_m[i].
     """
+    if len(x_m) == 0:
+        raise ValueError("no section planes: the window is narrower than one sample step")
     grown = np.asarray(radii_m, dtype=float) + probe_radius_m
     rows = []
     for x in np.asarray(x_m, dtype=float):

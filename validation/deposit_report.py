@@ -199,13 +199,13 @@ def write_report(results, out_dir, header):
         % (results["cases"]["ballistic"]["params"]["d_min"], results["mode"]), "",
         "## Measured against the literature", ""] + _table(results) + [
         "", "Intervals: t-based over the seeds (95 %%). Bulk window: %g d in from the plate's "
-        "open edges, from %g d above the plate to %g d below the mean top surface. Solid "
+        "open edges, from %g d above the plate to %g d below the mean landing surface. Solid "
         "fraction: exact sphere-slab volumes of the spheres centred in the window. "
         "Coordination: contacts (centre distance <= (r_i + r_j)(1 + %g)) of the spheres "
         "centred in the window, with any sphere. C(r) from the top-surface height field "
         "sampled every %g d over the window, fitted from %g d to %g of the window's side; "
         "the profile dimensions are the analysis' estimators on the field's rows over the same "
-        "lags." % (st["edge_d"], st["base_d"], st["top_d"], st["contact_rel_tol"],
+        "lags." % (st["margin_d"], st["margin_d"], st["margin_d"], st["contact_rel_tol"],
                    st["height_step_d"], st["fit_min_d"], st["fit_max_fraction"]), ""]
     if fit_note:
         lines += ["Surface fits not made:", ""] + ["- " + n for n in fit_note] + [""]

@@ -36,15 +36,15 @@ CASES = {
                   "friction": 2.0, "target_friction": 2.0, "rolling_resistance": 1.0,
                   "twisting_resistance": 1.0, "stiffness_scale": 0.01},
 }
-# Sizes per mode: particles, plate side in diameters, seeds. Quick checks the machinery in
-# seconds; full is the report's (its cost: docs/deposit-validation.md).
+# Sizes per mode: particles, plate side in diameters, seeds, and the bulk window's margin: this
+# many diameters in from the plate's open edges, above the plate and below the mean top surface
+# (the substrate's first layers and the rough top excluded; the quick mode's deposits are too
+# small for the report's margin). Quick checks the machinery in seconds; full is the report's
+# (its cost: docs/deposit-validation.md).
 MODES = {
-    "quick": {"ballistic": (100, 6.0, (1, 2))},
-    "full": {"ballistic": (2400, 22.0, (1, 2, 3, 4))},
+    "quick": {"ballistic": (100, 6.0, (1, 2), 1.0)},
+    "full": {"ballistic": (2400, 22.0, (1, 2, 3, 4), 3.0)},
 }
-# The bulk window: this many diameters in from the plate's open edges, above the plate and below
-# the mean top surface (the substrate's first layer and the rough top excluded).
-EDGE_D, BASE_D, TOP_D = 3.0, 3.0, 3.0
 # Height field sampled every sixteenth of a diameter: the analysis' Higuchi estimator needs 160
 # samples along a profile, and the bulk windows are about 16 d wide.
 HEIGHT_STEP_D = 1.0 / 16.0
@@ -63,7 +63,7 @@ QUANTITIES = ("solid_fraction", "coordination", "moved_fraction") + tuple(
 
 def case_params(case, mode, seed):
     """The resolved parameters (``fouling.schema.resolve``) of one case, mode and seed."""
-    n, side_d, _ = MODES[mode][case]
+    n, side_d = MODES[mode][case][:2]
     values = dict(COMMON, **CASES[case])
     side_m = side_d * values["d_min"]
     values.update(n_particles=n, section_length=side_m, plate_width=side_m, seed=seed,
@@ -130,8 +130,9 @@ def solid_fraction_profile(centres_m, radii_m, x_range_m, y_range_m, d_m):
     return 0.5 * (edges[:-1] + edges[1:]), np.array(frac)
 
 
-def measure_deposit(run_dir):
-    """Every measurement of one deposit (packing.csv and scene.json of ``run_dir``).
+def measure_deposit(run_dir, margin_d):
+    """Every measurement of one deposit (packing.csv and scene.json of ``run_dir``), its bulk
+    window ``margin_d`` diameters from the plate's edges, the plate and the mean top.
 
     Returns
     -------
@@ -150,7 +151,7 @@ def measure_deposit(run_dir):
     d = params["d_min"]
     target = check_target(scene["target"])
     x_w, y_w, z_w = dl.bulk_window(c, r, target, target["x_range"], target["y_range"],
-                                   EDGE_D * d, BASE_D * d, TOP_D * d, HEIGHT_STEP_D * d)
+                                   margin_d * d, margin_d * d, margin_d * d, HEIGHT_STEP_D * d)
     out = {"seed": params["seed"], "n": len(r), "stop_reason": scene["stop_reason"],
            "complete": scene["complete"], "counts": scene["counts"], "steps": scene["steps"],
            "yade_cpu_s": scene.get("yade_cpu_s"), "wall_time_s": scene["wall_time_s"],
@@ -166,7 +167,7 @@ def measure_deposit(run_dir):
     else:
         out["note"] = ("deposit too thin for a bulk window: mean top %.2f d, window %.0f d "
                        "above the plate to %.0f d below the top"
-                       % ((z_w[1] + TOP_D * d) / d, BASE_D, TOP_D))
+                       % ((z_w[1] + margin_d * d) / d, margin_d, margin_d))
     out["coordination_all"] = dl.coordination_in_window(c, r, np.ones(len(r), bool),
                                                         CONTACT_REL_TOL)
     out["coordination_scene"] = scene["contacts"]["coordination_number"]
@@ -248,17 +249,18 @@ def run_suite(mode, deposits_dir=None, jobs=1, progress=None):
                 future.result()
         cases = {}
         for case in CASES:
-            records = [measure_deposit(job[3]) for job in plan if job[0] == case]
+            records = [measure_deposit(job[3], MODES[mode][case][3]) for job in plan
+                       if job[0] == case]
             cases[case] = {"params": case_params(case, mode, MODES[mode][case][2][0]),
                            "seeds": records, "summary": summarise(records)}
     finally:
         if tmp:
             shutil.rmtree(tmp, ignore_errors=True)
     return {"mode": mode, "cases": cases, "literature": dl.LITERATURE,
-            "settings": {"edge_d": EDGE_D, "base_d": BASE_D,
-                         "top_d": TOP_D, "height_step_d": HEIGHT_STEP_D,
+            "settings": {"margin_d": MODES[mode]["ballistic"][3], "height_step_d": HEIGHT_STEP_D,
                          "fit_min_d": FIT_MIN_D, "fit_max_fraction": FIT_MAX_FRACTION,
                          "contact_rel_tol": CONTACT_REL_TOL, "moved_tol_d": dl.MOVED_TOL_D,
                          "modes": {m: {c: {"n_particles": v[0], "plate_side_d": v[1],
-                                           "seeds": list(v[2])} for c, v in cases_.items()}
+                                           "seeds": list(v[2]), "margin_d": v[3]}
+                                       for c, v in cases_.items()}
                                    for m, cases_ in MODES.items()}}}
