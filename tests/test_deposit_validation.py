@@ -177,3 +177,32 @@ def test_quick_run_writes_the_report_and_the_spheres_stick(tmp_path):
         assert rec["displacement_d"]["p50"] < dl.MOVED_TOL_D
         assert rec["solid_fraction"] is not None and 0.0 < rec["solid_fraction"] < 1.0
     assert "| ballistic | bulk solid fraction | 0.15 |" in (out / "report.md").read_text()
+
+
+def test_fed_lines_refuse_a_slanted_flow():
+    from validation import deposit_suite
+    params = deposit_suite.case_params("ballistic", "quick", 1)
+    params["inlet_angle_deg"] = 30.0
+    with pytest.raises(ValueError, match="inlet_angle_deg=30.0"):
+        dl.fed_lines(params, 3)
+
+
+def test_fed_lines_lie_on_the_plate_and_a_sphere_on_its_line_has_not_moved():
+    from validation import deposit_suite
+    params = deposit_suite.case_params("ballistic", "quick", 3)
+    lines = dl.fed_lines(params, 50)
+    assert np.all((lines[:, 0] >= 0.0) & (lines[:, 0] <= params["section_length"]))
+    assert np.all(np.abs(lines[:, 1]) <= 0.5 * params["plate_width"])
+    d = params["d_min"]
+    centres = np.column_stack([lines[:5], np.full(5, d)])
+    centres[4, 0] += 0.2 * d  # this one has rolled a fifth of a diameter
+    dist, moved = dl.moved_after_contact(centres, lines, d)
+    assert dist[:4].tolist() == [0.0] * 4
+    assert moved.tolist() == [False] * 4 + [True]
+
+
+def test_bad_jobs_is_refused_before_anything_runs(tmp_path, capsys):
+    out = tmp_path / "report"
+    assert cli.main(["validate", "deposit", "--quick", "--jobs", "0", "--out", str(out)]) == 2
+    assert "--jobs=0: allowed an integer >= 1" in capsys.readouterr().err
+    assert not out.exists()
