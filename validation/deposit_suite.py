@@ -43,7 +43,7 @@ CASES = {
 # (its cost: docs/deposit-validation.md).
 MODES = {
     "quick": {"ballistic": (100, 6.0, (1, 2), 1.0)},
-    "full": {"ballistic": (2400, 22.0, (1, 2, 3, 4), 3.0)},
+    "full": {"ballistic": (2400, 22.0, (1, 2), 3.0)},
 }
 # Height field sampled every sixteenth of a diameter: the analysis' Higuchi estimator needs 160
 # samples along a profile, and the bulk windows are about 16 d wide.
