@@ -206,3 +206,16 @@ def test_bad_jobs_is_refused_before_anything_runs(tmp_path, capsys):
     assert cli.main(["validate", "deposit", "--quick", "--jobs", "0", "--out", str(out)]) == 2
     assert "--jobs=0: allowed an integer >= 1" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_a_deposit_is_measured_at_rest_or_settling_at_its_wall_limit_with_all_deposited():
+    from validation.deposit_suite import case_params, measurable
+    params = case_params("ballistic", "quick", 1)
+    n = params["n_particles"]
+    assert measurable({"params": params, "complete": True}, params)
+    settling = {"params": params, "complete": False, "stop_reason": "wall_time_limit",
+                "counts": {"deposited": n}}
+    assert measurable(settling, params)
+    assert not measurable(dict(settling, counts={"deposited": n - 1}), params)
+    assert not measurable(dict(settling, stop_reason="feed_limit"), params)
+    assert not measurable({"params": dict(params, seed=9), "complete": True}, params)

@@ -185,15 +185,25 @@ def measure_deposit(run_dir, margin_d):
     return out
 
 
+def measurable(scene, params):
+    """True when a deposit's scene.json (a dict) is of exactly ``params`` and at rest, or
+    stopped at its wall-time limit with every sphere deposited (settling: at rest but for the
+    last factor of a few in kinetic energy; the runs table gives its stop reason)."""
+    if scene.get("params") != params:
+        return False
+    return scene.get("complete") is True or (
+        scene.get("stop_reason") == "wall_time_limit"
+        and scene.get("counts", {}).get("deposited") == params["n_particles"])
+
+
 def _reusable(run_dir, params):
-    """True when ``run_dir`` holds a finished deposit of exactly ``params``."""
+    """True when ``run_dir`` holds a packing whose scene.json is ``measurable``."""
     try:
         with open(os.path.join(run_dir, "scene.json")) as f:
             scene = json.load(f)
     except (OSError, ValueError):
         return False
-    return (scene.get("complete") is True and scene.get("params") == params
-            and os.path.isfile(os.path.join(run_dir, "packing.csv")))
+    return measurable(scene, params) and os.path.isfile(os.path.join(run_dir, "packing.csv"))
 
 
 def _run_one(job, progress):
@@ -206,6 +216,8 @@ def _run_one(job, progress):
     try:
         run_deposit(params, run_dir, force=True)
     except UserError as exc:
+        if exc.exit_code == 3 and _reusable(run_dir, params):
+            return  # stopped settling at its wall-time limit with every sphere deposited
         raise UserError("deposit %s seed %d: %s" % (case, seed, exc),
                         exit_code=exc.exit_code) from None
 
