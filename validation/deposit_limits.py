@@ -14,9 +14,7 @@ surface as a height field and its height-height correlation with the roughness e
 fraction of spheres that moved after their first contact, and the t-interval over seeds.
 """
 
-import importlib.util
 import math
-import os
 import random
 
 import numpy as np
@@ -25,8 +23,8 @@ from scipy import spatial, stats
 from analysis import surface
 from analysis.packing import coordination_number
 from analysis.sections import section_disks
+from core import feed
 
-REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 # Literature values, each with its source.
 LITERATURE = {
@@ -258,15 +256,6 @@ def t_interval(values, level=0.95):
     return {"mean": mean, "sd": sd, "lo": mean - half, "hi": mean + half, "n": len(v)}
 
 
-def _feed_module():
-    """yade_scripts/feed.py, the scene's own seeded feed (standard library and numpy only)."""
-    spec = importlib.util.spec_from_file_location(
-        "fouling_scene_feed", os.path.join(REPO, "yade_scripts", "feed.py"))
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def fed_lines(params, n_fed):
     """The (x, y) lines the scene's first ``n_fed`` particles are fed along, m: (n_fed, 2).
 
@@ -278,7 +267,6 @@ def fed_lines(params, n_fed):
     if params["inlet_angle_deg"] != 0.0:
         raise ValueError("inlet_angle_deg=%r: fed lines are vertical only at 0"
                          % params["inlet_angle_deg"])
-    feed = _feed_module()
     rng = random.Random(params["seed"])
     inlet = feed.Inlet(params, far_distance_m=1.0)  # x, y do not depend on the far distance
     points = np.empty((n_fed, 2))
