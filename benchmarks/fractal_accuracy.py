@@ -3,7 +3,7 @@
 Usage (from the repository root, with the project's venv)::
 
     .venv/bin/python benchmarks/fractal_accuracy.py [--quick] [--no-porespy]
-    .venv/bin/python benchmarks/fractal_accuracy.py --ablation | --steiner | --resolution
+    .venv/bin/python benchmarks/fractal_accuracy.py --ablation | --steiner | --resolution | --grid
     .venv/bin/python benchmarks/fractal_accuracy.py --replot
 
 Every exact set of validation/fractals.py is drawn at 4096 px (1024 px with ``--quick``), on the
@@ -19,9 +19,10 @@ OURS_REPEAT calls), and the smallest speed-up over all images is reported. Profi
 through both profile estimators.
 
 Then the rendering grid (``rendering_cases``): every set of ``validation.fractals.EXACT_SETS`` at
-1, 2, 4 and 8 px per finest element and one level finer than a pixel, in four rotations and
+1, 2, 4 and 8 px per finest element and one level finer than a pixel, in six rotations and
 offsets, measured by our default fit (its range chosen from the counts) and the naive count;
-max and median |D - exact| over the tuned and the held-out renderings.
+max and median |D - exact| and the refusals over the tuned, the held-out and the fresh
+renderings.
 
 Writes docs/fractal-accuracy.json and docs/fractal-accuracy.png and prints the tables.
 """
@@ -168,24 +169,30 @@ def exact_sets(n):
 # element and one level finer than a pixel (1/scale px per element), rotated and moved off the
 # pixel grid. Which renderings were held out of the tuning of the fit range was decided before
 # any rule was tried: the sets of HELD_OUT_SETS in every variant, and every set in the variants
-# of HELD_OUT_VARIANTS; the fit range's rule was chosen on the rest ("tuned").
+# of HELD_OUT_VARIANTS; the fit range's rule was chosen on the rest ("tuned"). The held-out
+# part was seen when the range's refusal rule was set; FRESH_VARIANTS, with angles and offsets
+# used nowhere before, were defined before that rule was tried and never tuned on ("fresh").
 PX_PER_ELEMENT = ("sub", 1, 2, 4, 8)
 VARIANTS = {"A": (17.0, (3.3, -7.1)), "B": (-23.0, (5.5, 2.25)),
-            "C": (31.7, (-4.45, 6.3)), "D": (-8.9, (1.85, -2.6))}
+            "C": (31.7, (-4.45, 6.3)), "D": (-8.9, (1.85, -2.6)),
+            "E": (41.3, (-6.7, 3.85)), "F": (-37.6, (2.95, 7.4))}
 HELD_OUT_VARIANTS = ("C", "D")
+FRESH_VARIANTS = ("E", "F")
+PARTS = ("tuned", "held_out", "fresh")
 HELD_OUT_SETS = ("carpet of base 4", "Cantor dust", "Koch curve of 75 degrees",
                  "Minkowski island, outline", "Minkowski island, filled", "square")
 
 
 def rendering_cases():
-    """(set name, px per element or "sub", variant, held out?) of the rendering grid; smooth
-    sets once per variant."""
+    """(set name, px per element or "sub", variant, part) of the rendering grid, part one of
+    PARTS; smooth sets once per variant."""
     cases = []
     for name, (_, kind, _, _) in F.EXACT_SETS.items():
         for variant in VARIANTS:
-            held_out = name in HELD_OUT_SETS or variant in HELD_OUT_VARIANTS
+            part = ("fresh" if variant in FRESH_VARIANTS else "held_out"
+                    if name in HELD_OUT_SETS or variant in HELD_OUT_VARIANTS else "tuned")
             for p in (("-",) if kind == "smooth" else PX_PER_ELEMENT):
-                cases.append((name, p, variant, held_out))
+                cases.append((name, p, variant, part))
     return cases
 
 
@@ -199,11 +206,11 @@ def render_case(name, p, variant, n):
     return image, ("contour" if kind == "region" else "set"), level
 
 
-def measure_case(name, p, variant, held_out, n):
+def measure_case(name, p, variant, part, n):
     """One rendering-grid row: our D (and fit range) and the naive count's."""
     exact = F.EXACT_SETS[name][0]
     image, kind, level = render_case(name, p, variant, n)
-    row = {"set": name, "px_per_element": p, "variant": variant, "held_out": held_out,
+    row = {"set": name, "px_per_element": p, "variant": variant, "part": part,
            "level": level, "exact": exact, "of": kind}
     try:
         fit = set_dimension(kind, image)
@@ -354,16 +361,16 @@ def plot(results, path):
 
 def plot_renderings(ax, renderings):
     """D - exact of the rendering grid against pixels per finest element, one row of points per
-    set, tuned and held-out renderings apart; refused cases are left out."""
+    set, the parts (tuned, held out, fresh) in three colours; refused cases are left out."""
     names = list(F.EXACT_SETS)
     ticks = [str(p) for p in PX_PER_ELEMENT]
     for r in renderings["cases"]:
         if "D" not in r:
             continue
         col = ticks.index("1" if r["px_per_element"] == "-" else str(r["px_per_element"]))
-        x = col + 0.15 * ("ABCD".index(r["variant"]) - 1.5)
+        x = col + 0.12 * (list(VARIANTS).index(r["variant"]) - 0.5 * (len(VARIANTS) - 1))
         ax.scatter(x, np.clip(r["error"], -0.1, 0.1), s=10,
-                   color="C3" if r["held_out"] else "C0",
+                   color={"tuned": "C0", "held_out": "C3", "fresh": "C2"}[r["part"]],
                    marker="o" if names.index(r["set"]) % 2 else "s", zorder=3)
     ax.axhspan(-0.02, 0.02, color="0.9", zorder=0)
     ax.axhline(0, color="k", lw=0.8)
@@ -372,13 +379,15 @@ def plot_renderings(ax, renderings):
     ax.set_ylim(-0.105, 0.105)
     ax.set_ylabel("D estimated - D exact (clipped at ±0.1)")
     ax.set_xlabel("pixels per finest element (smooth sets at 1 px)\nblue: tuned, red: held "
-                  "out; band ±0.02")
+                  "out, green: fresh; band ±0.02")
     s = renderings["summary"]
-    ax.set_title("Every exact set, 4 rotations and offsets\nmax |err| %.3f / %.3f, "
-                 "median %.4f / %.4f (tuned / held out)"
-                 % (s["tuned"]["ours"]["max_abs_error"], s["held_out"]["ours"]["max_abs_error"],
-                    s["tuned"]["ours"]["median_abs_error"],
-                    s["held_out"]["ours"]["median_abs_error"]), fontsize=9)
+    ax.set_title("Every exact set, %d rotations and offsets\nmax |err| %s, median %s, "
+                 "refused %s (tuned / held out / fresh)"
+                 % (len(VARIANTS),
+                    " / ".join("%.3f" % s[p]["ours"]["max_abs_error"] for p in PARTS),
+                    " / ".join("%.4f" % s[p]["ours"]["median_abs_error"] for p in PARTS),
+                    " / ".join("%d" % (s[p]["ours"]["cases"] - s[p]["ours"]["fitted"])
+                               for p in PARTS)), fontsize=9)
 
 
 def set_dimension(kind, image):
@@ -649,6 +658,36 @@ def resolution():
                                                 ", ".join(slopes)), flush=True)
 
 
+def rendering_grid(n):
+    """Every case of ``rendering_cases`` measured in an n x n canvas (printed as it goes), and
+    the summary of each part: (rows, {part: {"ours": ..., "naive_2k": ...}})."""
+    grid = []
+    for case in rendering_cases():
+        grid.append(measure_case(*case, n))
+        r = grid[-1]
+        print("%-28s %4s %s %-8s %s" % (r["set"], r["px_per_element"], r["variant"], r["part"],
+                                        "D - exact %+.4f, fitted %g-%g px" % (
+                                            r["error"], *r["fit_range"]) if "D" in r
+                                        else "refused: " + r["refused"]), flush=True)
+    summary = {part: {"ours": error_summary(rows), "naive_2k": error_summary(rows, "naive_2k_D")}
+               for part, rows in ((p, [r for r in grid if r["part"] == p]) for p in PARTS)}
+    return grid, summary
+
+
+def print_grid_summary(summary):
+    """The rendering grid's summary as a markdown table."""
+    print()
+    print("| renderings | cases | fitted | max abs err | median abs err | within 0.02 | "
+          "naive: max | naive: median |")
+    print("|---|---|---|---|---|---|---|---|")
+    for part, row in summary.items():
+        o, v = row["ours"], row["naive_2k"]
+        print("| %s | %d | %d | %.4f | %.4f | %d | %.4f | %.4f |"
+              % (part.replace("_", " "), o["cases"], o["fitted"], o["max_abs_error"],
+                 o["median_abs_error"], o["within_0.02"], v["max_abs_error"],
+                 v["median_abs_error"]))
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="1024-px sets, 4096-sample profiles")
@@ -662,6 +701,8 @@ def main(argv=None):
     ap.add_argument("--resolution", action="store_true",
                     help="only print the two missed sets at three canvas sizes (their local "
                          "slopes at fixed s/extent)")
+    ap.add_argument("--grid", action="store_true",
+                    help="only measure and print the rendering grid (writes nothing)")
     args = ap.parse_args(argv)
     n = 1024 if args.quick else 4096
     if args.replot:
@@ -678,6 +719,9 @@ def main(argv=None):
     if args.resolution:
         resolution()
         return 0
+    if args.grid:
+        print_grid_summary(rendering_grid(n)[1])
+        return 0
     sets = exact_sets(n)
     # the naive count and porespy see the image we count: the drawn contour for contour rows
     counted = {name: image if kind != "contour" else
@@ -690,18 +734,7 @@ def main(argv=None):
             measured.append(measure_set(name, exact, kind, image, counted[name], ps))
         if ps is not None:
             ps.close()
-    grid = []
-    for case in rendering_cases():
-        grid.append(measure_case(*case, n))
-        r = grid[-1]
-        print("%-28s %4s %s %-8s %s" % (r["set"], r["px_per_element"], r["variant"],
-                                        "held out" if r["held_out"] else "tuned",
-                                        "D - exact %+.4f, fitted %g-%g px" % (
-                                            r["error"], *r["fit_range"]) if "D" in r
-                                        else "refused: " + r["refused"]), flush=True)
-    summary = {part: {"ours": error_summary(rows), "naive_2k": error_summary(rows, "naive_2k_D")}
-               for part, rows in (("tuned", [r for r in grid if not r["held_out"]]),
-                                  ("held_out", [r for r in grid if r["held_out"]]))}
+    grid, summary = rendering_grid(n)
     results = {
         "command": "benchmarks/fractal_accuracy.py" + (" --quick" if args.quick else ""),
         "machine": "%s, %d cores, %s" % (platform.platform(), os.cpu_count(),
@@ -711,7 +744,8 @@ def main(argv=None):
         "sets": measured,
         "renderings": {"px_per_element": list(PX_PER_ELEMENT), "variants": VARIANTS,
                        "held_out_variants": list(HELD_OUT_VARIANTS),
-                       "held_out_sets": list(HELD_OUT_SETS), "summary": summary,
+                       "held_out_sets": list(HELD_OUT_SETS),
+                       "fresh_variants": list(FRESH_VARIANTS), "summary": summary,
                        "cases": grid},
         "profiles": profile_rows(4096 if args.quick else 16384, 5),
     }
@@ -737,16 +771,7 @@ def main(argv=None):
         print("| %s | %.2f | %s | %s |" % (r["profile"], r["exact"], *[
             "%.4f (%+.4f), %.4f" % (r[m]["mean"], r[m]["bias"], r[m]["sd"])
             for m in ("boxcount", "higuchi")]))
-    print()
-    print("| renderings | cases | fitted | max abs err | median abs err | within 0.02 | "
-          "naive: max | naive: median |")
-    print("|---|---|---|---|---|---|---|---|")
-    for part, row in summary.items():
-        o, v = row["ours"], row["naive_2k"]
-        print("| %s | %d | %d | %.4f | %.4f | %d | %.4f | %.4f |"
-              % (part.replace("_", " "), o["cases"], o["fitted"], o["max_abs_error"],
-                 o["median_abs_error"], o["within_0.02"], v["max_abs_error"],
-                 v["median_abs_error"]))
+    print_grid_summary(summary)
     if "speedup_min" in results:
         print("\nsmallest speed-up over porespy: %.1fx (%s); box counts %.3f-%.3f s"
               % (results["speedup_min"]["speedup"], results["speedup_min"]["set"],
