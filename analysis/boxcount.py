@@ -21,9 +21,10 @@ C (s + delta)**(2 - D): the mean count is an area over s**2, and how the pixels 
 (drawn through, sampled at pixel centres, traced) shifts that area's box size by a constant
 delta of at most a pixel, which a plain power law would read as a slope bias (2 - D) delta / s.
 The fit range is chosen from the image (``choose_fit_range``): the widest range of sizes, from
-2 px to extent / 16, over which the local slopes of that law stay within 0.03 of the fitted D.
-Below it the set looks like its finest elements (straight segments, filled cells: slopes near
-1 or 2) or its pixels; above it the finite extent bends the count.
+3 px to extent / 16 and at least 3 octaves long, over which the local slopes of that law stay
+within 0.03 of the fitted D. Below it the set looks like its finest elements (straight
+segments, filled cells: slopes near 1 or 2) or its pixels; above it the finite extent bends
+the count. An image with no such range is refused: it holds too few levels at its size.
 """
 
 import math
@@ -44,12 +45,19 @@ PYRAMID_MIN_BOX = 8
 # the pixels were made (drawn through, sampled at centres, traced) moves it by at most a pixel.
 PIXEL_OFFSET_MAX = 1.0
 # The fit range is chosen from the image (``choose_fit_range``) between S_MIN_PX and
-# extent / FIT_STOP. 1-px boxes count the pixels themselves. A bounded set's count carries terms
-# of its finite extent (the ends of a curve, the corners of a region: about (s / extent)**D of
+# extent / FIT_STOP. 1- and 2-px boxes see the pixels: how a line or a cell below a pixel was
+# sampled (runs from 2 px: 2-8 px on a Cantor dust one level below a pixel, D off by -0.40, and
+# on a quadratic Koch curve of 8-px segments, -0.36). A bounded set's count carries terms of its
+# finite extent (the ends of a curve, the corners of a region: about (s / extent)**D of
 # N, 3 % at extent/16 for D = 1.26, 6 % at extent/8): beyond extent/16 they bend ln N more
 # than a steady range allows.
-S_MIN_PX = 2
+S_MIN_PX = 3
 FIT_STOP = 16
+# A run must span MIN_FIT_OCTAVES octaves (a factor 8 in box size) to be read as self-similar:
+# shorter steady runs were the ripple of a few levels between the pixels and the extent (off
+# by 0.05-0.16 on 2-octave runs of dusts and quadratic Koch curves). An image with no steady
+# run that long is refused ("no self-similar range"): it holds too few levels at its size.
+MIN_FIT_OCTAVES = 3
 # A range is steady when every local slope in it (over an octave, s to 2 s: the ladder's
 # uneven steps and most of a lacunary set's ripple average out) is within SLOPE_TOLERANCE of
 # the D fitted over it, and it holds at least MIN_FIT_SIZES sizes (an octave and a half).
@@ -585,17 +593,18 @@ def finest_detail(sizes, touching, full, s_max):
 
 def choose_fit_range(sizes, counts, extent_px, max_offset_px=PIXEL_OFFSET_MAX,
                      tolerance=SLOPE_TOLERANCE, s_min=S_MIN_PX, fit_stop=FIT_STOP,
-                     min_sizes=MIN_FIT_SIZES, unit="px"):
+                     min_sizes=MIN_FIT_SIZES, unit="px", min_octaves=1.0, refuse_unsteady=False):
     """The fit range where the set is self-similar, chosen from its own counts.
 
     Among the runs of consecutive sizes from ``s_min`` to ``extent_px / fit_stop`` holding at
-    least ``min_sizes`` sizes over at least an octave, the widest (in ln s) whose octave slopes (``octave_slopes``,
+    least ``min_sizes`` sizes over at least ``min_octaves`` octaves, the widest (in ln s) whose octave slopes (``octave_slopes``,
     with the run's fitted pixel offset) all lie within ``tolerance`` of the D fitted over it
     (``fit_dilation_law``); of equally wide ones the steadier. Below such a run the set looks
     like its finest elements or its pixels (straight segments and filled cells turn the slopes
     to 1 or 2, or above 2 where the count of filled cells vanishes), above it the finite extent
     bends the count. Runs whose D exceeds 2 (+ tolerance) are not a planar set's and are never
-    taken. When no run is steady the steadiest is taken and the rule says so.
+    taken. When no run is steady the steadiest is taken and the rule says so, or, with
+    ``refuse_unsteady``, the set is refused.
 
     Parameters
     ----------
@@ -617,7 +626,9 @@ def choose_fit_range(sizes, counts, extent_px, max_offset_px=PIXEL_OFFSET_MAX,
     Raises
     ------
     ValueError
-        When fewer than ``min_sizes`` sizes lie between ``s_min`` and ``extent_px / fit_stop``.
+        When fewer than ``min_sizes`` sizes lie between ``s_min`` and ``extent_px / fit_stop``,
+        when they span less than ``min_octaves`` octaves, or, with ``refuse_unsteady``, when no
+        run is steady (no self-similar range).
     """
     s = np.asarray(sizes, dtype=float)
     n = np.asarray(counts, dtype=float)
@@ -628,7 +639,8 @@ def choose_fit_range(sizes, counts, extent_px, max_offset_px=PIXEL_OFFSET_MAX,
                          % (extent_px, min_sizes, s_min, fit_stop))
     best = None
     for i in allowed:
-        for j in allowed[(allowed >= i + min_sizes - 1) & (s[allowed] >= 2.0 * s[i])]:
+        wide = s[allowed] >= 2.0 ** min_octaves * s[i] * (1.0 - 1e-9)
+        for j in allowed[(allowed >= i + min_sizes - 1) & wide]:
             mask = np.zeros(len(s), dtype=bool)
             mask[i:j + 1] = True
             dim, _, _, delta = fit_dilation_law(s, n, mask, max_offset_px)
@@ -639,10 +651,18 @@ def choose_fit_range(sizes, counts, extent_px, max_offset_px=PIXEL_OFFSET_MAX,
                    -spread)
             if best is None or key > best[0]:
                 best = (key, mask, spread)
+    top = s[allowed].max()
+    if top < 2.0 ** min_octaves * s[allowed].min() * (1.0 - 1e-9):
+        raise ValueError("no self-similar range: from %g %s to extent/%g (%g %s) is less than "
+                         "%g octaves" % (s_min, unit, fit_stop, top, unit, min_octaves))
     if best is None:
-        raise ValueError("no range of box sizes from %g px to extent/%g gives a dimension of "
-                         "at most 2" % (s_min, fit_stop))
+        raise ValueError("no range of box sizes over %g octaves from %g %s to extent/%g gives "
+                         "a dimension of at most 2" % (min_octaves, s_min, unit, fit_stop))
     (steady, _, _), mask, spread = best
+    if refuse_unsteady and not steady:
+        raise ValueError("no self-similar range: no run of sizes over %g octaves from %g %s to "
+                         "extent/%g has octave slopes within %g of its D (the steadiest: "
+                         "within %.3f)" % (min_octaves, s_min, unit, fit_stop, tolerance, spread))
     fitted = s[mask]
     rule = ("chosen from the counts: the widest range of sizes from %g %s to extent/%g whose "
             "octave slopes stay within %g of D" % (s_min, unit, fit_stop, tolerance) if steady
@@ -751,8 +771,9 @@ def box_count_dimension(mask, sizes=None, s_min=None, fit_stop=FIT_STOP, placeme
         start = (S_MIN_PX if placement == "grid" else
                  max(S_MIN_PX, finest_detail(sizes, touching, full, extent / fit_stop)))
         try:
-            fit_mask, range_spread, rule = choose_fit_range(sizes, counts, extent, max_offset_px,
-                                                            s_min=start, fit_stop=fit_stop)
+            fit_mask, range_spread, rule = choose_fit_range(
+                sizes, counts, extent, max_offset_px, s_min=start, fit_stop=fit_stop,
+                min_octaves=MIN_FIT_OCTAVES, refuse_unsteady=True)
         except ValueError as exc:
             if start == S_MIN_PX:
                 raise

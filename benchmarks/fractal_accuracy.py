@@ -338,7 +338,9 @@ def plot(results, path):
                                   gridspec_kw={"height_ratios": [0.42 * len(names) + 1.5, 7]})
     plot_renderings(ax2, results["renderings"])
     ax.axvspan(-0.01, 0.01, color="0.9", label="±0.01")
-    ax.scatter([r["D"] - r["exact"] for r in sets], y, marker="o", label="this project",
+    # refused sets have no point of ours (nan is not drawn)
+    ax.scatter([r.get("D", float("nan")) - r["exact"] for r in sets], y, marker="o",
+               label="this project (refused: no point)",
                zorder=3)
     ax.scatter([r["naive_2k_D"] - r["exact"] for r in sets], y, marker="x",
                label="naive 2^k, one grid")
@@ -401,8 +403,14 @@ def set_dimension(kind, image):
 def measure_set(name, exact, kind, image, counted, ps):
     """One row: our fit of ``image``, the naive count and porespy (``ps``, or None) of the
     image porespy gets (``counted``: the drawn contour for contour rows). Our box count of it is
-    timed just before and just after porespy's, so both see the machine's load of the moment."""
-    fit, dt = timed(lambda: set_dimension(kind, image), OURS_REPEAT)
+    timed just before and just after porespy's, so both see the machine's load of the moment.
+    A set our fit refuses gets its reason ("refused") and no timing."""
+    try:
+        fit, dt = timed(lambda: set_dimension(kind, image), OURS_REPEAT)
+    except ValueError as exc:
+        print("%-36s %.4f  refused: %s" % (name, exact, exc), flush=True)
+        return {"set": name, "exact": exact, "of": kind, "refused": str(exc),
+                "naive_2k_D": naive_dimension(counted)}
 
     def count():
         # the box count alone on the image porespy gets (for contour rows: without tracing)
@@ -749,8 +757,8 @@ def main(argv=None):
                        "cases": grid},
         "profiles": profile_rows(4096 if args.quick else 16384, 5),
     }
-    if all("speedup_vs_porespy" in r for r in measured):
-        slowest = min(measured, key=lambda r: r["speedup_vs_porespy"])
+    if all("speedup_vs_porespy" in r for r in measured if "D" in r):
+        slowest = min((r for r in measured if "D" in r), key=lambda r: r["speedup_vs_porespy"])
         results["speedup_min"] = {"set": slowest["set"],
                                   "speedup": slowest["speedup_vs_porespy"]}
     print()
@@ -758,6 +766,11 @@ def main(argv=None):
           "porespy D (err) | porespy s | speed-up |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     for r in measured:
+        if "D" not in r:
+            print("| %s | %.4f | refused: %s | | | | %.4f (%.3f) | | | |"
+                  % (r["set"], r["exact"], r["refused"], r["naive_2k_D"],
+                     abs(r["naive_2k_D"] - r["exact"])))
+            continue
         ps = ("%.4f (%.3f) | %.2f | %.0fx" % (r["porespy_D"], abs(r["porespy_D"] - r["exact"]),
                                               r["porespy_time_s"], r["speedup_vs_porespy"])
               if "porespy_D" in r else "- | - | -")
@@ -775,8 +788,8 @@ def main(argv=None):
     if "speedup_min" in results:
         print("\nsmallest speed-up over porespy: %.1fx (%s); box counts %.3f-%.3f s"
               % (results["speedup_min"]["speedup"], results["speedup_min"]["set"],
-                 min(r["count_time_s"] for r in measured),
-                 max(r["count_time_s"] for r in measured)))
+                 min(r["count_time_s"] for r in measured if "D" in r),
+                 max(r["count_time_s"] for r in measured if "D" in r)))
     docs = os.path.join(ROOT, "docs")
     os.makedirs(docs, exist_ok=True)
     suffix = "-quick" if args.quick else ""

@@ -74,33 +74,53 @@ OFF_GRID_1024 = {  # name: (make, exact D, tolerance)
 
 # Renderings of the benchmark's held-out rotations and offsets (benchmarks/fractal_accuracy.py
 # VARIANTS "C" and "D", kept out of the choice of the fit rule), each within the benchmark's bar
-# of 0.02 (measured: carpets of 4-px squares +0.0019 and -0.0004, where the fixed range 4 px
-# to extent/32 read +0.098 and +0.127 from the filled squares; snowflake of 1-px segments
-# +0.0089, refused by the fixed range as too small; Vicsek -0.0131 against -0.117; triangle
-# -0.0135 against -0.0046).
+# of 0.02 (measured: Vicsek -0.0131 against -0.117 for the fixed range 4 px to extent/32;
+# triangle -0.0135 against -0.0046).
 HELD_OUT = {  # name: (set, px per finest element, canvas px, variant)
-    "carpet of 4-px squares, C": ("Sierpinski carpet", 4, 2048, (31.7, (-4.45, 6.3))),
-    "carpet of 4-px squares, D": ("Sierpinski carpet", 4, 2048, (-8.9, (1.85, -2.6))),
-    "filled snowflake of 1-px segments, C": ("Koch snowflake, filled", 1, 1024,
-                                             (31.7, (-4.45, 6.3))),
     "Vicsek of 2-px cells, D": ("Vicsek", 2, 1024, (-8.9, (1.85, -2.6))),
     "triangle of 2-px cells, C": ("Sierpinski triangle", 2, 1024, (31.7, (-4.45, 6.3))),
 }
 
+# Renderings with no self-similar range of 3 octaves above the pixels, refused with the reason
+# (each gave a number before: Cantor dust one level below a pixel -0.144, fitted 8-32 px;
+# quadratic Koch curve of 8-px segments -0.370, fitted 2-8 px; carpet of 4-px squares in 2048
+# px +0.0019 over 12-64 px, two octaves between its squares and extent/16; snowflake of 1-px
+# segments, 280 px, +0.0089 over 2.5 octaves).
+TOO_FEW_LEVELS = {  # name: (set, px per finest element, canvas px, variant, reason)
+    "Cantor dust below a pixel, C": ("Cantor dust", 1.0 / 3.0, 1024, (31.7, (-4.45, 6.3)),
+                                     "no self-similar range: no run"),
+    "quadratic Koch curve of 8-px segments, D": ("quadratic Koch curve", 8, 1024,
+                                                 (-8.9, (1.85, -2.6)),
+                                                 "no self-similar range: no run"),
+    "carpet of 4-px squares, C": ("Sierpinski carpet", 4, 2048, (31.7, (-4.45, 6.3)),
+                                  "less than 3 octaves"),
+    "filled snowflake of 1-px segments, C": ("Koch snowflake, filled", 1, 1024,
+                                             (31.7, (-4.45, 6.3)), "less than 3 octaves"),
+}
+
+
+def _measure_rendering(which, px, canvas, angle, shift):
+    """The project's D of ``fractals.draw_exact_set(which, ...)``: contour_dimension for
+    regions, else box_count_dimension."""
+    from analysis.contours import contour_dimension
+
+    image, _, _ = fractals.draw_exact_set(which, px, canvas, angle, shift)
+    kind = fractals.EXACT_SETS[which][1]
+    return contour_dimension(image) if kind == "region" else box_count_dimension(image)
+
+
+@pytest.mark.parametrize("name", sorted(TOO_FEW_LEVELS))
+def test_renderings_without_a_self_similar_range_are_refused(name):
+    which, px, canvas, (angle, shift), reason = TOO_FEW_LEVELS[name]
+    with pytest.raises(ValueError, match=reason):
+        _measure_rendering(which, px, canvas, angle, shift)
+
 
 @pytest.mark.parametrize("name", sorted(HELD_OUT))
 def test_held_out_renderings_within_the_benchmark_bar(name):
-    from analysis.contours import contour_dimension
-
     which, px, canvas, (angle, shift) = HELD_OUT[name]
-    image, _, _ = fractals.draw_exact_set(which, px, canvas, angle, shift)
-    exact, kind = fractals.EXACT_SETS[which][:2]
-    fit = contour_dimension(image) if kind == "region" else box_count_dimension(image)
-    assert abs(fit.dimension - exact) <= 0.02, name
-    if which == "Sierpinski carpet":
-        # the fit starts above the squares (below them the carpet looks filled) and carries
-        # the outline term of their straight edges
-        assert fit.sizes[fit.fit_mask].min() >= 2 * px and fit.outline_px > 0
+    fit = _measure_rendering(which, px, canvas, angle, shift)
+    assert abs(fit.dimension - fractals.EXACT_SETS[which][0]) <= 0.02, name
 
 
 def test_carpet_of_several_pixel_squares_is_measured_above_its_squares():
@@ -158,6 +178,23 @@ def test_fit_range_is_the_run_of_sizes_that_follows_one_power_law():
     assert spread < 1e-9 and "8 to 256 px" in rule
     dim = boxcount.fit_dilation_law(sizes, counts, mask)[0]
     assert dim == pytest.approx(1.5, abs=1e-9)
+
+
+def test_a_steady_run_shorter_than_the_octaves_asked_for_is_refused():
+    # one power law from 8 to 32 px only (two octaves); outside it the local slope drifts by
+    # ln(s / 8) or ln(32 / s) (0.35 over the first octave out), steady nowhere
+    sizes = boxcount.default_sizes(8192.0, 4).astype(float)
+    drift = np.log(np.clip(sizes, 8.0, 32.0) / sizes)
+    counts = np.exp(20.0 - 1.5 * np.log(sizes) + 0.5 * drift * np.abs(drift))
+    with pytest.raises(ValueError, match="no self-similar range"):
+        boxcount.choose_fit_range(sizes, counts, 8192.0, min_octaves=3, refuse_unsteady=True)
+    mask, spread, _ = boxcount.choose_fit_range(sizes, counts, 8192.0, min_octaves=2,
+                                                refuse_unsteady=True)
+    # two octaves are enough when asked for: the run holds 8 to 32 px (the pixel offset may
+    # take in one size below), its D within the steadiness tolerance of the law's 1.5
+    assert {8, 32} <= set(sizes[mask].tolist()) and spread <= boxcount.SLOPE_TOLERANCE
+    dim = boxcount.fit_dilation_law(sizes, counts, mask)[0]
+    assert abs(dim - 1.5) <= boxcount.SLOPE_TOLERANCE
 
 
 def test_fit_range_never_takes_a_run_steeper_than_a_plane():
