@@ -383,8 +383,8 @@ def plot_renderings(ax, renderings):
     ax.set_xlabel("pixels per finest element (smooth sets at 1 px)\nblue: tuned, red: held "
                   "out, green: fresh; band ±0.02")
     s = renderings["summary"]
-    ax.set_title("Every exact set, %d rotations and offsets\nmax |err| %s, median %s, "
-                 "refused %s (tuned / held out / fresh)"
+    ax.set_title("Every exact set, %d rotations and offsets; tuned / held out / fresh:\n"
+                 "max |err| %s, median %s,\nrefused %s"
                  % (len(VARIANTS),
                     " / ".join("%.3f" % s[p]["ours"]["max_abs_error"] for p in PARTS),
                     " / ".join("%.4f" % s[p]["ours"]["median_abs_error"] for p in PARTS),
