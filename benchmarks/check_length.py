@@ -33,7 +33,7 @@ sys.path.insert(0, HERE)
 
 from deposit_levers import (machine, run_scenes, summarise, work_directory,  # noqa: E402
                             write_result, TOLERANCE)
-from fouling import schema  # noqa: E402
+from core import schema  # noqa: E402
 
 
 def scene_name(fraction):

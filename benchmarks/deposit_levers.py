@@ -36,9 +36,9 @@ import sys
 import tempfile
 
 from analysis.analyze import analyze_run
-from fouling import schema
-from fouling.errors import UserError
-from fouling.jsonfile import write_json
+from core import schema
+from core.errors import UserError
+from core.jsonfile import write_json
 from fouling.rundeposit import run_deposit
 
 # The surface profile's Higuchi dimension beside its box count: on a plate a few grains wide the
@@ -64,7 +64,7 @@ def machine():
 
 
 def write_json_atomic(path, data):
-    """Write a result to ``path`` (fouling.jsonfile.write_json, nothing half-written), its keys
+    """Write a result to ``path`` (core.jsonfile.write_json, nothing half-written), its keys
     in the order the benchmark built them (scenes in run order), creating the folder."""
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
     write_json(path, data, sort_keys=False)

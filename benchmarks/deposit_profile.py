@@ -37,7 +37,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.dirname(HERE))
 
 from deposit_levers import machine, work_directory, write_json_atomic  # noqa: E402
-from fouling import schema, yadelaunch  # noqa: E402
+from core import schema, yadelaunch  # noqa: E402
 
 TOP_FUNCTIONS = 15
 
@@ -46,7 +46,7 @@ import cProfile, json, pstats, sys, time
 sys.path[:0] = [%(scripts)r, %(repo)r]
 from yade import O, timing
 import deposit, physics
-from fouling import schema
+from core import schema
 params = schema.resolve(json.loads(%(params)r))
 # the engines' work grows with the contacts they step: each check's steps times the
 # interactions (all, and real contacts) at its end

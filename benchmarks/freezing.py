@@ -28,8 +28,8 @@ from deposit_levers import (STATISTICS, deposit_record, difference_summary, fmt,
                             machine, save_figure, value_summary, work_directory,
                             write_json_atomic)
 
-from fouling import schema, yadelaunch  # noqa: E402
-from fouling.errors import UserError  # noqa: E402
+from core import schema, yadelaunch  # noqa: E402
+from core.errors import UserError  # noqa: E402
 
 SCENE = {"scene": "tube", "tube_diameter": 1e-3, "section_length": 3e-4, "stiffness_scale": 0.01,
          "vtk": False}

@@ -24,7 +24,7 @@ from yade import (O, Bo1_Sphere_Aabb, ForceResetter, InsertionSortCollider,  # n
 
 import physics  # noqa: E402
 from core.burial import BURIED_RADIUS_FRACTION  # noqa: E402
-from fouling import schema  # noqa: E402
+from core import schema  # noqa: E402
 
 
 

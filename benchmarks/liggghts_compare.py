@@ -35,8 +35,8 @@ from deposit_levers import (STATISTICS, add_statistics, children_cpu_s,  # noqa:
 from liggghts.deck import derived, target_description, write_deck  # noqa: E402
 
 from analysis.packing import read_liggghts_dump  # noqa: E402
-from fouling import schema  # noqa: E402
-from fouling.errors import UserError  # noqa: E402
+from core import schema  # noqa: E402
+from core.errors import UserError  # noqa: E402
 
 # The scene both codes model the same way (docs/performance.md, section 6): a plate facing a
 # flow along gravity, where particles settle under gravity; no adhesion (LIGGGHTS has no DMT),

@@ -37,8 +37,8 @@ import tempfile
 import numpy as np
 
 from deposit_levers import log_axes, machine, save_figure, write_json_atomic
-from fouling import yadelaunch
-from fouling.stability import OVERLAP_LIMIT, critical_factor, elastic_overlap_ratio
+from core import yadelaunch
+from core.stability import OVERLAP_LIMIT, critical_factor, elastic_overlap_ratio
 from validation.contact_suite import IMPACT_SCRIPT, YADE_TIMEOUT_S
 from validation.integrator import beta_for_restitution, dimensionless_restitution
 
@@ -46,14 +46,14 @@ from validation.integrator import beta_for_restitution, dimensionless_restitutio
 # an undamped Hertz impact is far smaller at every step tried (measured: max ratio in results).
 ENERGY_GROWTH_TOL = 0.01
 # Largest overlap, as a fraction of the smaller radius, that Hertz theory is used for here
-# (fouling.stability.OVERLAP_LIMIT, where the reason is given).
+# (core.stability.OVERLAP_LIMIT, where the reason is given).
 OVERLAP_LIMIT = OVERLAP_LIMIT
 # Absolute restitution error that counts as a wrong result: a fifth of the deposits' e = 0.1
 # (absolute, because the relative error of a restitution near 0 means nothing for capture).
 RESTITUTION_ABS_TOL = 0.02
 RADIUS_M = 25e-6
 # The damping rows of the dt-damping sweeps, as restitutions (1 = undamped); with beta = 10,
-# the schema's cap, they become fouling.stability's DAMPING_ROWS.
+# the schema's cap, they become core.stability's DAMPING_ROWS.
 RESTITUTION_ROWS = (1.0, 0.9, 0.5, 0.2, 0.1, 0.05, 0.02, 0.01, 0.005)
 MAX_BETA = 10.0
 CLASSES = ("stable", "overlap", "inaccurate", "no_separation", "energy_growth", "through", "nan")
@@ -199,7 +199,7 @@ def plot_map(records, rule_c, path):
 
 
 def wall_overlap_ratio(contact):
-    """Elastic Hertz peak overlap / radius of a sphere-wall case (fouling.stability's formula)."""
+    """Elastic Hertz peak overlap / radius of a sphere-wall case (core.stability's formula)."""
     e_star = 1.0 / ((1 - contact.get("poisson", 0.25) ** 2) / contact.get("young", 7e10)
                     + (1 - contact.get("wall_poisson", 0.3) ** 2) / contact.get("wall_young", 2e11))
     return elastic_overlap_ratio(contact["speed"], e_star, contact.get("density", 2300.0))
@@ -207,7 +207,7 @@ def wall_overlap_ratio(contact):
 
 def onset_measure(contact):
     """dt_fraction (overlap/R)^(1/4) / (sqrt(1+z^2) - z): the time step over the damped
-    contact's critical step, up to a constant (fouling.stability's docstring)."""
+    contact's critical step, up to a constant (core.stability's docstring)."""
     return (contact["dt_fraction"] * wall_overlap_ratio(contact) ** 0.25
             / critical_factor(contact["beta"]))
 

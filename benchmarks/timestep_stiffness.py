@@ -25,7 +25,7 @@ import tempfile
 
 from deposit_levers import (deposit_record, difference_summary, log_axes, machine, save_figure,
                             value_summary, write_json_atomic)
-from fouling import schema
+from core import schema
 from validation import contact_suite
 
 DT_FRACTIONS = (0.05, 0.1, 0.2, 0.3, 0.5)

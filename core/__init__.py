@@ -1,8 +1,10 @@
 """The YADE-free ground floor: standard library and numpy only, imported both by the scripts
 that run in YADE's Python (Debian's numpy) and by the project's own environment.
 
-Modules: ``feed`` (the seeded feed and its flight casts), ``domain`` (gaps, the deposit's domain,
-flight times), ``walls`` (moves through the target's wall), ``rest`` (speeds, kinetic energy,
-the rest tests), ``burial`` (whom freezing freezes and buries), ``export`` (the packing and VTK
-writers).
+Modules: ``schema`` (every parameter, declared once), ``stability`` (the rule refusing settings
+outside the measured stable region), ``errors`` (UserError), ``jsonfile`` (the atomic JSON
+writer), ``yadelaunch`` (runs YADE scripts with nothing listening), ``feed`` (the seeded feed and
+its flight casts), ``domain`` (gaps, the deposit's domain, flight times), ``walls`` (moves through
+the target's wall), ``rest`` (speeds, kinetic energy, the rest tests), ``burial`` (whom freezing
+freezes and buries), ``export`` (the packing and VTK writers).
 """

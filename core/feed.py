@@ -27,7 +27,7 @@ class Inlet:
     Parameters
     ----------
     params : dict
-        Resolved parameters (fouling.schema.resolve).
+        Resolved parameters (core.schema.resolve).
     far_distance_m : float
         Distance of the inlet plane upstream of the target's centre, metres.
     """

@@ -14,7 +14,7 @@ import signal
 import sys
 
 import fouling
-from fouling.errors import UserError
+from core.errors import UserError
 
 # Each module defines register(subparsers), adding a parser whose default `func(args)` runs it
 # and returns the exit code.

@@ -13,9 +13,9 @@ import sys
 import tempfile
 from collections import deque
 
-from fouling import schema, stability, yadelaunch
-from fouling.errors import UserError
-from fouling.jsonfile import write_json
+from core import schema, stability, yadelaunch
+from core.errors import UserError
+from core.jsonfile import write_json
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DEPOSIT_SCRIPT = os.path.join(REPO, "yade_scripts", "deposit.py")
@@ -129,7 +129,7 @@ def deposit_folder_fault(path):
 
 
 def yade_command(params, out_dir, threads):
-    """The command line and environment (``fouling.yadelaunch.command``) running deposit.py on
+    """The command line and environment (``core.yadelaunch.command``) running deposit.py on
     ``params`` (every value given explicitly) in YADE's Python, with no server listening."""
     assignments = ["%s=%r" % (name, value) for name, value in params.items() if value is not None]
     return yadelaunch.command(DEPOSIT_SCRIPT, ["--out", out_dir] + assignments, threads)
@@ -141,7 +141,7 @@ def run_deposit(params, out_dir, threads=1, force=False, progress=None):
     Parameters
     ----------
     params : dict
-        Parameter values (checked and completed with ``fouling.schema.resolve``).
+        Parameter values (checked and completed with ``core.schema.resolve``).
     out_dir : str
         Directory to create; on success it holds packing.csv, scene.json, deposit.vtk,
         target.vtk and yade.log. A run stopped as numerically unstable leaves scene.json

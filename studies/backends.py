@@ -17,7 +17,7 @@ import re
 import signal
 from multiprocessing import connection
 
-from fouling.errors import UserError
+from core.errors import UserError
 from studies.runner import STATUS_FAILED, execute_row
 
 # How long the Dask client waits for the scheduler to answer before giving up.

@@ -13,7 +13,7 @@ from collections import Counter
 
 import numpy as np
 
-from fouling import schema
+from core import schema
 from studies.runner import STATUS_OK, STATUS_INCOMPLETE, format_duration, read_json, write_atomic
 
 # The claim the study tests (the model authors'), as the sign of d(dimension)/d(porosity).

@@ -19,7 +19,7 @@ The table format is yade-batch's (``yade-batch TABLE yade_scripts/deposit.py`` r
 row above, ``*`` leaves the parameter at its default, values are Python literals (strings quoted).
 The ``description`` column names each row; the special columns ``!THREADS`` and
 ``!OMP_NUM_THREADS`` give a row's YADE threads. Every other column must be a parameter of
-``fouling.schema``.
+``core.schema``.
 """
 
 import ast
@@ -40,8 +40,8 @@ import time
 import traceback
 from dataclasses import dataclass
 
-from fouling import schema, stability
-from fouling.errors import UserError
+from core import schema, stability
+from core.errors import UserError
 
 THREAD_COLUMNS = ("!THREADS", "!OMP_NUM_THREADS")
 # A description names a directory and yade-batch's log file: no separators, no leading dot.

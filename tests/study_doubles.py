@@ -24,7 +24,7 @@ import time
 
 import numpy as np
 
-from fouling.errors import UserError
+from core.errors import UserError
 
 FAIL_FRICTION = 1.5
 TIME_LIMIT_FRICTION = 1.25

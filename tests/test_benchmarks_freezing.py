@@ -18,7 +18,7 @@ import shutil
 import pytest
 
 from core import burial
-from fouling import yadelaunch
+from core import yadelaunch
 
 pytestmark = pytest.mark.skipif(shutil.which("yade") is None, reason="yade not installed")
 

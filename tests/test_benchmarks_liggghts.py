@@ -15,7 +15,7 @@ from liggghts import deck  # noqa: E402
 from liggghts_compare import EQUAL_PHYSICS, log_warnings  # noqa: E402
 
 from analysis import surface  # noqa: E402
-from fouling import schema  # noqa: E402
+from core import schema  # noqa: E402
 from validation.integrator import beta_for_restitution  # noqa: E402
 
 # What LIGGGHTS can express the model's way (no twisting resistance, restitution above 0.214).

@@ -18,9 +18,10 @@ import tomllib
 import pytest
 
 import fouling
-from fouling import cli, schema
+from core import schema
+from core.errors import UserError
+from fouling import cli
 from fouling.commands import contact
-from fouling.errors import UserError
 from fouling.rundeposit import check_out_dir, deposit_folder_fault, run_deposit
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from fouling import schema
+from core import schema
 from validation import contact_suite, hertz, integrator
 
 # The integrator's error control (validation/integrator.py): DOP853 keeps each step's local error

@@ -14,7 +14,7 @@ import sys
 
 import pytest
 
-from fouling import schema, yadelaunch
+from core import schema, yadelaunch
 from validation import contact_suite, hertz, integrator
 
 pytestmark = pytest.mark.skipif(shutil.which("yade") is None, reason="yade not installed")
@@ -25,7 +25,7 @@ BATCH_TIMEOUT_S = 600.0
 
 def launch_yade(args, cwd=None, timeout=contact_suite.YADE_TIMEOUT_S):
     """This module's one way to start YADE: a script and its arguments ``args`` in YADE's
-    Python (``fouling.yadelaunch``); returns the CompletedProcess (text output captured)."""
+    Python (``core.yadelaunch``); returns the CompletedProcess (text output captured)."""
     return yadelaunch.run(args[0], [str(a) for a in args[1:]], capture_output=True, text=True,
                           timeout=timeout, cwd=cwd)
 
@@ -189,7 +189,7 @@ DEPOSIT_BETAN_SCRIPT = """
 import json, sys
 sys.path[:0] = [sys.argv[1], sys.argv[1] + "/yade_scripts"]
 import physics
-from fouling import schema
+from core import schema
 from yade import O
 params = schema.resolve({})
 particle, target = physics.make_materials(params)

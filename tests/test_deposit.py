@@ -12,7 +12,8 @@ import sys
 import numpy as np
 import pytest
 
-from fouling import cli, yadelaunch
+from core import yadelaunch
+from fouling import cli
 from fouling.rundeposit import run_deposit
 
 SMALL = {"n_particles": 40, "max_wall_time": 300.0}
@@ -116,7 +117,7 @@ def test_another_seed_gives_another_packing(deposits):
     (["--set", "restitution=0.3", "--set", "beta=0.2"], "both given"),
     (["--set", "scene=pipe"], "scene="),
     (["--set", "n_particles"], "expected NAME=VALUE"),
-    # outside the measured stable region (fouling.stability): refused before YADE starts
+    # outside the measured stable region (core.stability): refused before YADE starts
     (["--set", "dt_fraction=0.95", "--set", "restitution=0.01"], "dt_fraction=0.95 is too large"),
     (["--set", "stiffness_scale=0.001", "--set", "inlet_speed=100"], "overlaps"),
 ])
@@ -175,7 +176,7 @@ sys.path[:0] = [%(scripts)r, %(repo)r]
 import numpy as np
 from yade import O, utils
 import deposit
-from fouling import schema
+from core import schema
 
 seen = {"checks": 0, "position_mismatches": 0, "contact_mismatches": 0}
 d = deposit.Deposit(schema.resolve(json.loads(sys.argv[2])))

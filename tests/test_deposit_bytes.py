@@ -17,7 +17,7 @@ import shutil
 
 import pytest
 
-from fouling import yadelaunch
+from core import yadelaunch
 from tests.yade_script import REPO
 
 pytestmark = pytest.mark.skipif(shutil.which("yade") is None, reason="yade not installed")

@@ -22,7 +22,7 @@ sys.path[:0] = [%(scripts)r, %(repo)r]
 from yade import O, utils
 import numpy as np
 import deposit
-from fouling import schema
+from core import schema
 
 out = {}
 for rule in (False, True):

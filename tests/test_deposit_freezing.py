@@ -24,7 +24,7 @@ import numpy as np
 from yade import O
 import deposit, physics
 from scene import SAG_FRACTION
-from fouling import schema
+from core import schema
 
 PARAMS = schema.resolve({"scene": "tube", "tube_diameter": 1e-3, "n_particles": 10,
                          "surface_energy": 0.3, "freeze": True, "vtk": False})

@@ -22,7 +22,7 @@ sys.path[:0] = [%(scripts)r, %(repo)r]
 import numpy as np
 import deposit
 from scene import SAG_FRACTION
-from fouling import schema
+from core import schema
 
 rng = np.random.default_rng(3)
 out = {}

@@ -28,7 +28,7 @@ sys.path[:0] = [%(scripts)r, %(repo)r]
 import numpy as np
 from yade import O
 import deposit
-from fouling import schema
+from core import schema
 
 SPEED = %(speed)r
 out = {}

@@ -1,4 +1,4 @@
-"""YADE runs that listen on nothing (fouling.yadelaunch), with the same bytes as the yade launcher.
+"""YADE runs that listen on nothing (core.yadelaunch), with the same bytes as the yade launcher.
 
 The ``yade`` launcher opens a Python console (port 9000) and an XML-RPC info server (port 21000)
 on all interfaces before it runs a script; the project runs its scripts in YADE's Python without
@@ -16,8 +16,9 @@ import sys
 import pytest
 
 import listening
-from fouling import rundeposit, yadelaunch
-from fouling.errors import UserError
+from core import yadelaunch
+from core.errors import UserError
+from fouling import rundeposit
 from validation import contact_suite
 
 pytestmark = pytest.mark.skipif(shutil.which("yade") is None, reason="yade not installed")
@@ -25,7 +26,7 @@ pytestmark = pytest.mark.skipif(shutil.which("yade") is None, reason="yade not i
 TESTS = os.path.dirname(os.path.abspath(__file__))
 # These hashes pin the current model's bytes: packing.csv of a 20-particle deposit at the
 # defaults, seed 1, --threads 1 (one OpenMP thread: a fixed order of the force sums), YADE
-# 2023.02a on x86-64. Measured the same under the yade launcher and fouling.yadelaunch. A change
+# 2023.02a on x86-64. Measured the same under the yade launcher and core.yadelaunch. A change
 # is a change of the deposits' results (or of the machine's floating point), to be explained.
 PACKING_SHA256 = {"tube": "ec07a09b0948abc0d09c463eafc4065508f83e59074a03d84788242d6ed2b4c9",
                   "plate": "975f1d9d7928c3848b0b42c87f60cf8cf60b121c06f339ca4e9dd4f001c9a220"}
@@ -83,7 +84,7 @@ def test_the_contact_and_validation_runs_listen_on_nothing(tmp_path):
 @pytest.mark.parametrize("threads", [1, 2])
 def test_the_launcher_sets_the_number_of_yade_threads(tmp_path, threads):
     # without OMP_NUM_THREADS YADE would take one thread per core, as OpenMP does; run as the
-    # docs show it, python -m fouling.yadelaunch -j N SCRIPT ARGS
+    # docs show it, python -m core.yadelaunch -j N SCRIPT ARGS
     script, out = tmp_path / "self_check.py", tmp_path / "out.json"
     script.write_text(SELF_CHECK % TESTS)
     assert yadelaunch.main(["-j", str(threads), str(script), str(out)]) == 0

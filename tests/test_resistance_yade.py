@@ -13,7 +13,7 @@ import shutil
 import numpy as np
 import pytest
 
-from fouling import yadelaunch
+from core import yadelaunch
 from validation import contact_suite, resistance
 
 pytestmark = pytest.mark.skipif(shutil.which("yade") is None, reason="yade not installed")

@@ -1,4 +1,4 @@
-"""fouling.stability: the rule refuses what the measured stability map found wrong or unstable,
+"""core.stability: the rule refuses what the measured stability map found wrong or unstable,
 and accepts the defaults (the map: docs/performance/stability.json, benchmarks/stability.py)."""
 
 import json
@@ -7,7 +7,7 @@ import os
 
 import pytest
 
-from fouling import schema, stability
+from core import schema, stability
 
 MAP_PATH = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "docs",
                         "performance", "stability.json")

@@ -10,7 +10,7 @@ import time
 import pytest
 
 import study_doubles
-from fouling.errors import UserError
+from core.errors import UserError
 from studies import backends
 from studies.runner import run_study
 

@@ -11,7 +11,7 @@ import time
 import pytest
 
 import study_doubles
-from fouling.errors import UserError
+from core.errors import UserError
 from studies.runner import StudyLock, run_study
 
 TESTS = os.path.dirname(os.path.abspath(__file__))

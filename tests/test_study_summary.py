@@ -13,7 +13,8 @@ import pytest
 from scipy import stats
 
 import study_doubles
-from fouling import cli, schema
+from core import schema
+from fouling import cli
 from studies import runner
 from studies.report import by_scene, panel_series, verdict, weighted_slope
 

@@ -8,8 +8,8 @@ import textwrap
 
 import pytest
 
-from fouling import yadelaunch
-from fouling.errors import UserError
+from core import yadelaunch
+from core.errors import UserError
 from studies.runner import read_table
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))

@@ -14,7 +14,7 @@ import shutil
 
 import pytest
 
-from fouling import schema
+from core import schema
 from validation import hertz
 from yade_script import run_deposit_script
 
@@ -31,7 +31,7 @@ sys.path[:0] = [%(scripts)r, %(repo)r]
 import numpy as np
 from yade import O
 import deposit
-from fouling import schema
+from core import schema
 
 TUBE = %(tube)r
 out = {}

@@ -4,7 +4,7 @@ YADE's Python, which the project's Python never imports)."""
 import json
 from pathlib import Path
 
-from fouling import yadelaunch
+from core import yadelaunch
 
 REPO = Path(__file__).resolve().parent.parent
 

@@ -22,8 +22,8 @@ import tempfile
 
 import numpy as np
 
-from fouling import schema, yadelaunch
-from fouling.errors import UserError
+from core import schema, yadelaunch
+from core.errors import UserError
 from validation import hertz, integrator
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -272,7 +272,7 @@ def deposit_damping_residuals(params, diameters_m, speeds):
     Parameters
     ----------
     params : dict
-        Deposit parameters (``fouling.schema.resolve``), without adhesion's effect (see the
+        Deposit parameters (``core.schema.resolve``), without adhesion's effect (see the
         report: with adhesion YADE's law differs anyway).
     diameters_m, speeds : sequence of float
         Particle diameters (m) and normal impact speeds (m/s).
@@ -315,7 +315,7 @@ def run_case(values, workdir=None):
 
 
 def _run_yade_script(args, out_name, workdir=None):
-    """Run the YADE script ``args[0]`` with ``args[1:]`` (fouling.yadelaunch: no server
+    """Run the YADE script ``args[0]`` with ``args[1:]`` (core.yadelaunch: no server
     listening; the output file's name is ``out_name`` in a temporary directory, passed where
     args hold None) and return the JSON it wrote."""
     with tempfile.TemporaryDirectory(dir=workdir) as tmp:
@@ -365,7 +365,7 @@ def run_resistance(values, workdir=None):
     Parameters
     ----------
     values : dict
-        ``mode`` ("roll" or "twist") and deposit parameters (fouling.schema names).
+        ``mode`` ("roll" or "twist") and deposit parameters (core.schema names).
 
     Returns
     -------

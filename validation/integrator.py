@@ -221,7 +221,7 @@ YADE_GEOMETRY = {"sphere-wall": (1.0, 0.0), "sphere-facet": (0.5, 0.5),
 
 
 def from_case(contact, beta, geometry="model"):
-    """Contact and initial state for a contact case (fouling.schema.resolve_contact output).
+    """Contact and initial state for a contact case (core.schema.resolve_contact output).
 
     Parameters
     ----------
@@ -475,7 +475,7 @@ def yade_leapfrog_impact(contact, betan, dt, phase):
     Parameters
     ----------
     contact : dict
-        A contact case (fouling.schema.resolve_contact output).
+        A contact case (core.schema.resolve_contact output).
     betan : float
         YADE's betan (as physics.py gave it).
     dt : float

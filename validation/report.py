@@ -16,7 +16,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from fouling import schema  # noqa: E402
+from core import schema  # noqa: E402
 from validation import contact_suite, integrator  # noqa: E402
 
 UNITS = {"contact_time": "s", "max_overlap": "m", "max_force": "N", "restitution": "-",

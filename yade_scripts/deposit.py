@@ -7,10 +7,10 @@ tangential spring, Coulomb slip (yade_scripts/physics.py). No numerical damping.
 
 The same script runs four ways:
     fouling deposit --scene tube --out DIR [--set NAME=VALUE ...]
-    .venv/bin/python -m fouling.yadelaunch yade_scripts/deposit.py [--out DIR] [NAME=VALUE ...]
+    .venv/bin/python -m core.yadelaunch yade_scripts/deposit.py [--out DIR] [NAME=VALUE ...]
     yade -n -x yade_scripts/deposit.py [--out DIR] [NAME=VALUE ...]
     yade-batch studies/demo.table yade_scripts/deposit.py      (one row = one deposit)
-The first two run it in YADE's Python with nothing listening (fouling/yadelaunch.py); the yade
+The first two run it in YADE's Python with nothing listening (core/yadelaunch.py); the yade
 launcher, and so yade-batch, opens YADE's console and info server on all interfaces.
 It writes DIR/packing.csv (id,x,y,z,r; SI; %.17g), DIR/scene.json and DIR/deposit.vtk,
 DIR/target.vtk, into a temporary directory renamed to DIR when complete.
@@ -41,7 +41,7 @@ import output  # noqa: E402
 import physics  # noqa: E402
 from core import burial, feed, rest  # noqa: E402
 from feeding import LeanFeed, StraightFeed  # noqa: E402
-from fouling import schema, stability  # noqa: E402
+from core import schema, stability  # noqa: E402
 from freezer import Freezer  # noqa: E402
 from grains import Grains  # noqa: E402
 from scene import Scene  # noqa: E402

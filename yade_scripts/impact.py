@@ -1,8 +1,8 @@
 """Two-body impact benchmark scene: a sphere against a sphere, a wall, a facet or the tube.
 
-Run in YADE's Python: ``python -m fouling.yadelaunch yade_scripts/impact.py CASE.json OUT.json``
+Run in YADE's Python: ``python -m core.yadelaunch yade_scripts/impact.py CASE.json OUT.json``
 (or ``yade -n -x``, which also opens YADE's servers). CASE.json holds contact parameters
-(fouling.schema.CONTACT_PARAMS names; missing ones take their defaults); OUT.json receives
+(core.schema.CONTACT_PARAMS names; missing ones take their defaults); OUT.json receives
 the resolved parameters, the contact physics YADE built (kno, kso, radii) and the time series of
 the impact, one row per step.
 
@@ -32,7 +32,7 @@ import yade.config  # noqa: E402
 
 import physics  # noqa: E402
 import targets  # noqa: E402
-from fouling import schema  # noqa: E402
+from core import schema  # noqa: E402
 
 # Steps of free flight before the bodies touch: the first rows are free flight, which the
 # analysis uses to interpolate the contact start exactly.

@@ -10,7 +10,7 @@ from yade.config import version
 import physics
 import targets
 from core import burial, export, rest
-from fouling.jsonfile import write_json
+from core.jsonfile import write_json
 from scene import stream_solid_fraction
 from stops import contact_statistics
 

@@ -1,9 +1,9 @@
 """Rolling and twisting resistance benchmark: one adhesive sphere on the plate.
 
 Run in YADE's Python (``yade -n -x`` runs it too, and opens YADE's servers):
-``python -m fouling.yadelaunch yade_scripts/resistance.py roll|twist OUT.json [--checks N]
+``python -m core.yadelaunch yade_scripts/resistance.py roll|twist OUT.json [--checks N]
 [--after N] [NAME=VALUE ...]``
-(deposit parameter names, fouling/schema.py). The sphere (diameter d_min) sits on the deposit
+(deposit parameter names, core/schema.py). The sphere (diameter d_min) sits on the deposit
 plate at its equilibrium overlap under gravity and adhesion, then either rolls along +x at
 ``inlet_speed`` (``roll``) or spins about the plate normal at ``inlet_speed / r`` (``twist``).
 The contact physics, the check interval and the moment caps between checks come from
@@ -24,7 +24,7 @@ from yade import (Bo1_Facet_Aabb, Bo1_Sphere_Aabb, ForceResetter,  # noqa: E402
 
 import physics  # noqa: E402
 import targets  # noqa: E402
-from fouling import schema  # noqa: E402
+from core import schema  # noqa: E402
 
 # The sphere has stopped once its speed (spin times radius) falls below this fraction of the
 # start; the run goes on AFTER_CHECKS (--after) checks after that, or stops at --checks (default

@@ -24,7 +24,7 @@ import sys
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, REPO)
 
-from fouling import schema  # noqa: E402
+from core import schema  # noqa: E402
 from validation.integrator import beta_for_restitution, dimensionless_restitution  # noqa: E402
 
 # Radii of the discrete size distribution LIGGGHTS inserts (it has no continuous one): this many

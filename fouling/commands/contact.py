@@ -3,8 +3,8 @@
 import json
 import math
 
-from fouling import schema
-from fouling.errors import UserError
+from core import schema
+from core.errors import UserError
 
 # Names of the oblique quantities in this command's output.
 OUTPUT_NAMES = {"vt1": "rebound_tangential_velocity", "spin1": "rebound_spin"}

@@ -2,7 +2,7 @@
 
 import sys
 
-from fouling import schema, stability
+from core import schema, stability
 from fouling.rundeposit import run_deposit
 
 

@@ -7,7 +7,7 @@ import math
 import os
 import sys
 
-from fouling.errors import UserError
+from core.errors import UserError
 
 KINDS = ("set", "contour", "profile")
 

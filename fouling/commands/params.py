@@ -2,7 +2,7 @@
 
 import json
 
-from fouling import schema
+from core import schema
 
 
 def register(sub):

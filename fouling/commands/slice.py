@@ -6,7 +6,7 @@ import math
 import os
 import re
 
-from fouling.errors import UserError
+from core.errors import UserError
 
 # argparse (before Python 3.13) takes "-1e-6" for an option, not a value: accept any word that
 # starts like a negative number as a value, so that --px -1e-6 is refused by parse_px below.

@@ -3,7 +3,7 @@
 import os
 import sys
 
-from fouling.errors import UserError
+from core.errors import UserError
 
 
 def register(sub):

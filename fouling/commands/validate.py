@@ -7,7 +7,7 @@ import shutil
 import sys
 import tempfile
 
-from fouling.errors import UserError
+from core.errors import UserError
 
 
 def register(sub):

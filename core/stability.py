@@ -24,7 +24,7 @@ stiffening in a dense deposit was not measured (SAFETY covers two simultaneous c
 
 import math
 
-from fouling.schema import ParamError
+from core.schema import ParamError
 
 # Largest peak overlap, as a fraction of the radius, accepted. The map's impacts beyond it were
 # still numerically stable, but at delta = 0.1 R the contact radius sqrt(R delta) is 0.32 R,
@@ -144,7 +144,7 @@ def check_stability(params):
     Parameters
     ----------
     params : dict
-        A resolved deposit parameter set (``fouling.schema.resolve``).
+        A resolved deposit parameter set (``core.schema.resolve``).
     """
     eps = worst_overlap_ratio(params)
     if eps > OVERLAP_LIMIT:

@@ -12,7 +12,7 @@ once, at start; without ``-j`` the launcher sets 1). ``command`` sets it in the 
 environment, which YADE then reports as ``O.numThreads``.
 
 Standard library only: it runs in the project's environment and in YADE's Python. Also a
-command: ``python3 -m fouling.yadelaunch [-j N] SCRIPT [ARG ...]``.
+command: ``python3 -m core.yadelaunch [-j N] SCRIPT [ARG ...]``.
 """
 
 import os
@@ -21,7 +21,7 @@ import shutil
 import subprocess
 import sys
 
-from fouling.errors import UserError
+from core.errors import UserError
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 MISSING = "yade is not installed (./install.sh installs it)"
@@ -121,7 +121,7 @@ def command(script, args=(), threads=1):
     argv : list of str
     env : dict
         This process' environment with PYTHONPATH = YADE's ``py`` folder and the repository
-        (``fouling`` imports in the script), OMP_NUM_THREADS = ``threads``, no PYTHONHOME.
+        (``core`` imports in the script), OMP_NUM_THREADS = ``threads``, no PYTHONHOME.
     """
     if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
         raise UserError("threads=%r: allowed an integer >= 1" % (threads,))
@@ -145,9 +145,9 @@ def run(script, args=(), threads=1, **kwargs):
 
 
 def main(argv=None):
-    """``python3 -m fouling.yadelaunch [-j N] SCRIPT [ARG ...]``: run SCRIPT, return its code."""
+    """``python3 -m core.yadelaunch [-j N] SCRIPT [ARG ...]``: run SCRIPT, return its code."""
     import argparse
-    parser = argparse.ArgumentParser(prog="python3 -m fouling.yadelaunch",
+    parser = argparse.ArgumentParser(prog="python3 -m core.yadelaunch",
                                      description="Run a YADE script in YADE's Python without the "
                                                  "yade launcher's console and info server.")
     parser.add_argument("-j", "--threads", type=int, default=1, help="OpenMP threads (default 1)")
