@@ -24,7 +24,7 @@ from yade import (O, Bo1_Sphere_Aabb, ForceResetter, InsertionSortCollider,  # n
 
 import physics  # noqa: E402
 from core.burial import BURIED_RADIUS_FRACTION  # noqa: E402
-from core import schema  # noqa: E402
+from core import contact, schema  # noqa: E402
 
 
 
@@ -34,10 +34,10 @@ def build(p, n_side):
     mat, target = physics.make_materials(p)
     O.materials.append(mat)
     O.materials.append(target)
-    r, r_star, e_star, _ = physics.mean_pair(p)
+    r, r_star, e_star, _ = contact.mean_pair(p)
     # spacing at the overlap where the Hertz force balances the DMT pull-off 4 pi gamma R*:
     # the block rests, every contact closed
-    kno = 4.0 / 3.0 * e_star * r_star ** 0.5
+    kno = contact.hertz_coefficient(r_star, e_star)
     step = 2.0 * r - (4.0 * 3.141592653589793 * p["surface_energy"] * r_star / kno) ** (2 / 3)
     layers = []
     for k in range(n_side):
@@ -47,7 +47,7 @@ def build(p, n_side):
     ig2, ip2, law2 = physics.contact_functors(p, mat, target)
     O.engines = [ForceResetter(), InsertionSortCollider([Bo1_Sphere_Aabb()], verletDist=0.2 * r),
                  InteractionLoop(ig2, ip2, law2), NewtonIntegrator(damping=0.0)]
-    O.dt = physics.time_step(p, 0.5 * p["d_min"])
+    O.dt = contact.time_step(p, 0.5 * p["d_min"])
     return layers
 
 
@@ -64,7 +64,7 @@ def main():
     out, n_side, checks = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
     fractions = [float(f) for f in sys.argv[4:]]
     p = schema.resolve({})
-    steps = physics.check_steps(p, 0.5 * p["d_min"])
+    steps = contact.check_steps(p, 0.5 * p["d_min"])
     shrink = BURIED_RADIUS_FRACTION
     rows = []
     cases = [(0.0, "dynamic")] + [(f, m) for f in fractions for m in ("frozen", "buried")]

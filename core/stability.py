@@ -24,6 +24,7 @@ stiffening in a dense deposit was not measured (SAFETY covers two simultaneous c
 
 import math
 
+from core.contact import TANGENT_OVER_SECANT, hertz_impact, pair_modulus
 from core.schema import ParamError
 
 # Largest peak overlap, as a fraction of the radius, accepted. The map's impacts beyond it were
@@ -57,7 +58,6 @@ DAMPING_ROWS = (
     (0.005, 7.7291079169609285, 0.1178079720288352),
     (0.003032416598105011, 10.0, 0.09599396729739627),
 )
-TANGENT_OVER_SECANT = 1.5
 
 
 def elastic_overlap_ratio(speed_m_s, e_star_pa, density_kg_m3, mass_factor=1.0,
@@ -78,9 +78,9 @@ def elastic_overlap_ratio(speed_m_s, e_star_pa, density_kg_m3, mass_factor=1.0,
     mass_factor, radius_factor : float
         m* / m and R* / r (1 and 1 for a sphere against a wall or a far larger sphere).
     """
+    # the overlap in metres of a sphere of radius 1 m is the ratio
     mass_over_r3 = mass_factor * 4.0 / 3.0 * math.pi * density_kg_m3
-    return (15.0 * mass_over_r3 * speed_m_s ** 2
-            / (16.0 * e_star_pa * math.sqrt(radius_factor))) ** 0.4
+    return hertz_impact((radius_factor, e_star_pa, mass_over_r3, speed_m_s))[0]
 
 
 def critical_factor(beta):
@@ -120,9 +120,7 @@ def worst_elastic_overlap_ratio(params):
     """Elastic peak overlap / radius of the hardest impact of a deposit: a particle hitting a far
     larger particle at the inlet speed (particle-particle E*, m* = m, R* = r; equal particles and
     the stiffer steel target overlap less)."""
-    young = params["young"] * params["stiffness_scale"]
-    e_star = young / (2.0 * (1.0 - params["poisson"] ** 2))
-    return elastic_overlap_ratio(params["inlet_speed"], e_star, params["density"])
+    return elastic_overlap_ratio(params["inlet_speed"], pair_modulus(params), params["density"])
 
 
 def worst_overlap_ratio(params):

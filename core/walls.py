@@ -18,7 +18,7 @@ def crossed_plate(before, after, point, normal, in_plane, half_extents):
     rectangle or round its rim, and only where the centre crossed the plane tells which: a
     centre below the plate and within its footprint may have gone round the rim and under it.
     The move is taken as straight: between two checks a centre moves at most ~1.5 r_min
-    (physics.check_steps, rest.speed_limit), so one rolling round the rim turns less than half a
+    (contact.check_steps, rest.speed_limit), so one rolling round the rim turns less than half a
     turn about it, and the chord of such an arc crosses the plane on the arc's side of the rim.
     """
     s0, s1 = (before - point) @ normal, (after - point) @ normal

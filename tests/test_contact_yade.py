@@ -176,10 +176,10 @@ def test_restitution_matches_the_model_within_one_percent_at_the_default_step(ya
                                                                               restitution):
     record = yade_record(yade_runs, {"case": "sphere-wall", "restitution": restitution})
     assert abs(record["table"]["restitution"]["rel_error"]) <= contact_suite.TARGET_RESTITUTION
-    # YADE's restitution is the leapfrog scheme's at its betan and this scene's phase: physics.py
+    # YADE's restitution is the leapfrog scheme's at its betan and this scene's phase: core.contact
     # solved betan for YADE's own discrete scheme, not a fit (measured 1e-11 apart)
     assert record["yade"]["restitution"] == pytest.approx(record["leapfrog"]["scene"], abs=1e-8)
-    # physics.py averages 16 phases, the reference 64: measured within 6e-6 of e
+    # core.contact averages 16 phases, the reference 64: measured within 6e-6 of e
     assert record["leapfrog"]["phase_mean"] == pytest.approx(restitution, abs=2e-5)
     # the compensation is real: the continuous mapping beta / sqrt(1.5) is 0.02-2.2 % higher
     assert record["beta_yade"] < record["beta_model"]
@@ -211,7 +211,7 @@ def test_deposits_get_the_damping_solved_for_their_design_impact(yade_runs, tmp_
     params = schema.resolve({})
     _, steps = contact_suite.deposit_design_steps(params)
     for kind in ("particle", "target"):
-        # 16 phases in physics.py, 64 here: measured 1.3e-5 apart
+        # 16 phases in core.contact, 64 here: measured 1.3e-5 apart
         assert betan[kind] == pytest.approx(
             integrator.leapfrog_betan(params["restitution"], steps[kind]), rel=1e-4), kind
     # the same impact run in YADE: its betan is the deposit's, and its restitution the model's

@@ -28,7 +28,7 @@ print(json.dumps(sorted(loaded - set(sys.stdlib_module_names) - {"core"})))
 
 def test_core_holds_the_base_modules():
     # the modules every floor imports live here, not in the CLI package
-    assert {"errors", "jsonfile", "schema", "stability", "yadelaunch"} <= set(MODULES)
+    assert {"contact", "errors", "jsonfile", "schema", "stability", "yadelaunch"} <= set(MODULES)
 
 
 @pytest.mark.parametrize("python", [sys.executable, DEBIAN_PYTHON], ids=["venv", "debian"])

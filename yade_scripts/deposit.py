@@ -39,7 +39,7 @@ from yade import O, ForceResetter, InteractionLoop, NewtonIntegrator, utils  # n
 
 import output  # noqa: E402
 import physics  # noqa: E402
-from core import burial, feed, rest  # noqa: E402
+from core import burial, contact, feed, rest  # noqa: E402
 from feeding import LeanFeed, StraightFeed  # noqa: E402
 from core import schema, stability  # noqa: E402
 from freezer import Freezer  # noqa: E402
@@ -111,8 +111,8 @@ class Deposit:
             InteractionLoop(ig2, ip2, law2),  # Hertz-Mindlin with DMT adhesion (physics.py)
             NewtonIntegrator(damping=0.0, gravity=tuple(scene.inlet.gravity)),
         ]
-        O.dt = physics.time_step(p, scene.r_min)
-        self.chunk_steps = physics.check_steps(p, scene.r_min)
+        O.dt = contact.time_step(p, scene.r_min)
+        self.chunk_steps = contact.check_steps(p, scene.r_min)
         self.ke_in = 0.5 * feed.mean_particle_mass(p) * p["inlet_speed"] ** 2
         self.counts = {"fed": 0, "inserted": 0, "skipped_missing": 0, "removed_rebound": 0,
                        "removed_missed": 0, "fast_forwarded": 0, "feed_waits": 0}

@@ -33,6 +33,8 @@ import yade.config  # noqa: E402
 import physics  # noqa: E402
 import targets  # noqa: E402
 from core import schema  # noqa: E402
+from core.contact import (design_step, effective_modulus, hertz_impact, reduced,  # noqa: E402
+                          time_step)
 
 # Steps of free flight before the bodies touch: the first rows are free flight, which the
 # analysis uses to interpolate the contact start exactly.
@@ -54,14 +56,13 @@ def pair_constants(contact, m1, m2):
     r1, r2 = contact["radius"], contact["radius2"]
     if m2 is None:
         # A wall or facet is flat (infinite radius); the tube is curved across its axis only.
-        r_star = physics.reduced(r1, r2 if contact["case"] == "sphere-tube" else math.inf)
+        r_star = reduced(r1, r2 if contact["case"] == "sphere-tube" else math.inf)
         m_star = m1
         young2, poisson2 = contact["wall_young"], contact["wall_poisson"]
     else:
-        r_star, m_star = physics.reduced(r1, r2), physics.reduced(m1, m2)
+        r_star, m_star = reduced(r1, r2), reduced(m1, m2)
         young2, poisson2 = contact["young"], contact["poisson"]
-    e_star = 1.0 / ((1 - contact["poisson"] ** 2) / contact["young"]
-                    + (1 - poisson2 ** 2) / young2)
+    e_star = effective_modulus(contact["young"], contact["poisson"], young2, poisson2)
     vn = contact["speed"] * math.cos(math.radians(contact["angle_deg"]))
     return r_star, e_star, m_star, vn
 
@@ -74,7 +75,7 @@ def build_scene(contact):
     O.materials.append(particle_mat)
     O.materials.append(target_mat)
     r1, r2 = contact["radius"], contact["radius2"]
-    dt = physics.time_step(params, min(r1, r2))
+    dt = time_step(params, min(r1, r2))
     vn = contact["speed"] * math.cos(math.radians(contact["angle_deg"]))
     vt = contact["speed"] * math.sin(math.radians(contact["angle_deg"]))
     # Each body starts where free flight brings it to the touching position, line of centres
@@ -149,7 +150,7 @@ def _vec(v):
 def run(contact):
     """Run one impact; return the JSON-ready result (see the module docstring)."""
     id1, id2, masses, dt, params, impact = build_scene(contact)
-    max_steps = int(MAX_CONTACT_TIMES * physics.hertz_impact(impact)[1] / dt) + 100
+    max_steps = int(MAX_CONTACT_TIMES * hertz_impact(impact)[1] / dt) + 100
     names = ("t", "overlap", "overlap_yade", "fn", "ft", "pos1", "vel1", "angvel1", "pos2", "vel2",
              "angvel2")
     series = {k: [] for k in names}
@@ -192,7 +193,7 @@ def run(contact):
         stop = "captured"
     return {"contact": contact, "deposit_params": params, "dt": dt, "yade_version":
             yade.config.version, "masses": list(masses), "stop": stop, "phys": phys_seen,
-            "design_step": physics.design_step(impact, dt),
+            "design_step": design_step(impact, dt),
             "series": series}
 
 

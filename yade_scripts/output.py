@@ -7,9 +7,8 @@ import shutil
 from yade import O, utils
 from yade.config import version
 
-import physics
 import targets
-from core import burial, export, rest
+from core import burial, contact, export, rest
 from core.jsonfile import write_json
 from scene import stream_solid_fraction
 from stops import contact_statistics
@@ -73,8 +72,8 @@ def scene_record(deposit, stop, wall, stats, deposited):
         "sim_time_s": O.time,
         "wall_time_s": wall,
         "yade_version": version,
-        "model_beta": physics.model_beta(p),
-        "yade_betan": physics.yade_betan(p),
+        "model_beta": contact.model_beta(p),
+        "yade_betan": contact.yade_betan(p),
         "inlet": {"far_distance_m": inlet.far_distance, "width_m": inlet.width,
                   "flow_dir": list(inlet.flow), "speed_m_s": p["inlet_speed"],
                   "solid_fraction": stream_solid_fraction(p, inlet),

@@ -7,8 +7,9 @@ Run in YADE's Python (``yade -n -x`` runs it too, and opens YADE's servers):
 plate at its equilibrium overlap under gravity and adhesion, then either rolls along +x at
 ``inlet_speed`` (``roll``) or spins about the plate normal at ``inlet_speed / r`` (``twist``).
 The contact physics, the check interval and the moment caps between checks come from
-yade_scripts/physics.py exactly as the deposits use them. OUT.json receives the sphere's speed
-and spin at every check, and what the theory needs (mass, radius, loads, overlap).
+yade_scripts/physics.py and core/contact.py exactly as the deposits use them. OUT.json receives
+the sphere's speed and spin at every check, and what the theory needs (mass, radius, loads,
+overlap).
 """
 
 import json
@@ -24,7 +25,7 @@ from yade import (Bo1_Facet_Aabb, Bo1_Sphere_Aabb, ForceResetter,  # noqa: E402
 
 import physics  # noqa: E402
 import targets  # noqa: E402
-from core import schema  # noqa: E402
+from core import contact, schema  # noqa: E402
 
 # The sphere has stopped once its speed (spin times radius) falls below this fraction of the
 # start; the run goes on AFTER_CHECKS (--after) checks after that, or stops at --checks (default
@@ -51,17 +52,14 @@ def main(argv):
                  InteractionLoop(ig2, ip2, law2),
                  NewtonIntegrator(damping=0.0, gravity=(0.0, 0.0, -params["gravity"]))]
     radius = 0.5 * params["d_min"]
-    O.dt = physics.time_step(params, radius)
-    steps = physics.check_steps(params, radius)
+    O.dt = contact.time_step(params, radius)
+    steps = contact.check_steps(params, radius)
 
     # inside the first of the plate's two triangles, far from the diagonal and the edges
     centre = (0.75 * params["section_length"], -0.25 * params["plate_width"])
     sphere = utils.sphere(centre + (radius,), radius, material=particle_mat)
     mass = sphere.state.mass
-    e_star = 1.0 / ((1.0 - params["poisson"] ** 2) / (params["young"] * params["stiffness_scale"])
-                    + (1.0 - params["target_poisson"] ** 2)
-                    / (params["target_young"] * params["stiffness_scale"]))
-    kno = physics.hertz_coefficient(radius, e_star)
+    kno = contact.hertz_coefficient(radius, contact.target_modulus(params))
     adhesion = 4.0 * math.pi * params["surface_energy"] * radius
     load = adhesion + mass * params["gravity"]  # Hertz load at rest: kno delta^1.5 = F_ad + m g
     overlap = (load / kno) ** (2.0 / 3.0)
@@ -86,7 +84,7 @@ def main(argv):
               "adhesion": adhesion, "load": load, "overlap": overlap, "kno": kno,
               "yade_kno": phys.kno if phys else None,
               "yade_adhesion": phys.adhesionForce if phys else None,
-              "twist_stiffness": physics.rolling_stiffness(params),
+              "twist_stiffness": contact.rolling_stiffness(params),
               "check_steps": steps, "dt": O.dt,
               "columns": ["t", "vx", "speed", "spin_z", "spin_y"], "rows": rows}
     with open(out + ".part", "w") as handle:
