@@ -20,6 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from core.jsonfile import atomic_path
+
 REQUIRED_COLUMNS = ("x", "y", "z", "r")
 
 
@@ -151,10 +153,9 @@ def read_packing(path):
 def write_csv(path, packing):
     """Write ``packing`` as ``id,x,y,z,r`` with full precision (%.17g), atomically."""
     table = np.column_stack([packing.ids, packing.centres_m, packing.radii_m])
-    tmp = "%s.tmp%d" % (path, os.getpid())
-    np.savetxt(tmp, table, fmt=["%d"] + ["%.17g"] * 4, delimiter=",", header="id,x,y,z,r",
-               comments="")
-    os.replace(tmp, path)
+    with atomic_path(path) as tmp:
+        np.savetxt(tmp, table, fmt=["%d"] + ["%.17g"] * 4, delimiter=",", header="id,x,y,z,r",
+                   comments="")
 
 
 def contact_pairs(centres_m, radii_m, rel_tol=1e-3):

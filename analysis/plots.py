@@ -2,7 +2,8 @@
 a surface profile, porosity against wall distance.
 
 Each function draws one figure from arrays and writes it as PNG to ``path`` (the caller chooses
-the name; ``analyze`` writes to a temporary name and renames). Lengths are shown in um or mm.
+the name). ``save_png`` is the project's one way to write a figure: whole or not at all.
+Lengths are shown in um or mm.
 """
 
 import textwrap
@@ -16,14 +17,21 @@ from matplotlib.collections import LineCollection  # noqa: E402
 from matplotlib.colors import ListedColormap  # noqa: E402
 from scipy import ndimage  # noqa: E402
 
+from core.jsonfile import atomic_path  # noqa: E402
+
 _UM, _MM = 1e6, 1e3
 _DPI = 130
 # Fixed margins for the line plots: tight_layout on log axes costs ~1 s a figure (tick layout).
 _MARGINS = dict(left=0.12, right=0.97, bottom=0.13, top=0.91)
 
 
-def _save(fig, path):
-    fig.savefig(path, format="png", dpi=_DPI)
+def save_png(fig, path, dpi=_DPI, **savefig_kwargs):
+    """Write ``fig`` as PNG to ``path`` through a temporary name and a rename, then close it.
+
+    ``dpi`` and ``savefig_kwargs`` (``bbox_inches``, ...) go to ``Figure.savefig``.
+    """
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=dpi, **savefig_kwargs)
     plt.close(fig)
 
 
@@ -74,7 +82,7 @@ def plot_section(solid, region, contours, window_m, px_m, path, title, axis_name
     ax.set_title(title + "\n" + key, fontsize=9)
     ax.set_aspect("equal")
     fig.tight_layout()
-    _save(fig, path)
+    save_png(fig, path)
 
 
 def _inner_pieces(contours, region):
@@ -140,7 +148,7 @@ def plot_boxcount(fit, unit_m, path, title, size_label="box size", note=None):
     ax.legend(fontsize=8)
     ax.grid(True, which="both", alpha=0.3)
     fig.subplots_adjust(**dict(_MARGINS, top=_MARGINS["top"] if note is None else 0.86))
-    _save(fig, path)
+    save_png(fig, path)
 
 
 def fit_title(fig, ax, title, fontsize=10):
@@ -166,7 +174,7 @@ def plot_profile(s_m, h_m, path, title, along_label, height_label):
     ax.set_ylabel("%s (um)" % height_label)
     ax.grid(True, alpha=0.3)
     fit_title(fig, ax, title)
-    _save(fig, path)
+    save_png(fig, path)
 
 
 def plot_porosity_profile(distance_m, porosity, path, title):
@@ -178,4 +186,4 @@ def plot_porosity_profile(distance_m, porosity, path, title):
     ax.set_ylim(0.0, 1.0)
     ax.grid(True, alpha=0.3)
     fit_title(fig, ax, title)
-    _save(fig, path)
+    save_png(fig, path)

@@ -38,6 +38,8 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from analysis.analyze import analyze_run  # noqa: E402
 from analysis.packing import ballistic_deposit, read_csv, write_csv  # noqa: E402
 from analysis_speed import RADIUS_RANGE_M, TARGETS  # noqa: E402
+from core.jsonfile import write_json  # noqa: E402
+from deposit_levers import save_figure  # noqa: E402
 from fractal_accuracy import exact_sets, set_dimension  # noqa: E402
 
 # Pixel sizes as r_min / PX_DIVISOR; the last is the reference. 10 is the analysis's default.
@@ -166,10 +168,7 @@ def plot(canvas_rows, pixel_rows, label, path):
                  fontsize=10)
     a2.legend(fontsize=8)
     a2.grid(alpha=0.3, which="both")
-    fig.tight_layout()
-    tmp = path + ".tmp.png"
-    fig.savefig(tmp, dpi=110)
-    os.replace(tmp, path)
+    save_figure(fig, path)
 
 
 def main(argv=None):
@@ -206,9 +205,7 @@ def main(argv=None):
               "deposit": label, "canvases": canvas_rows, "pixels": pixel_rows}
     os.makedirs(args.out_dir, exist_ok=True)
     stem = os.path.join(args.out_dir, "analysis-resolution")
-    with open(stem + ".json.tmp", "w") as fh:
-        json.dump(result, fh, indent=1)
-    os.replace(stem + ".json.tmp", stem + ".json")
+    write_json(stem + ".json", result, sort_keys=False)
     plot(canvas_rows, pixel_rows, label, stem + ".png")
     print()
     print("| canvas (px) | sets | max abs error | median abs error | median time (s) |")

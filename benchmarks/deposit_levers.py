@@ -89,13 +89,10 @@ def log_axes(ax, xlabel, ylabel, title):
 
 
 def save_figure(fig, path):
-    """Save a matplotlib figure as PNG through a temporary name, and close it."""
-    import matplotlib.pyplot as plt
+    """Lay out a matplotlib figure and save it as PNG (``analysis.plots.save_png``)."""
+    from analysis.plots import save_png
     fig.tight_layout()
-    tmp = path + ".tmp.png"
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    os.replace(tmp, path)
+    save_png(fig, path, dpi=110)
 
 
 def run_name(params, label=None):

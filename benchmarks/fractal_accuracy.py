@@ -45,7 +45,9 @@ from scipy import optimize, stats  # noqa: E402
 from analysis.boxcount import (PIXEL_OFFSET_MAX, box_count_dimension,  # noqa: E402
                                fit_dilation_law, fit_range_mask, object_extent)
 from analysis.contours import contour_dimension, draw_contours, find_contours  # noqa: E402
+from analysis.plots import save_png  # noqa: E402
 from analysis.profile import profile_dimension  # noqa: E402
+from core.jsonfile import write_json  # noqa: E402
 from validation import fractals as F  # noqa: E402
 
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
@@ -347,9 +349,7 @@ def plot(results, path):
                                                           results["date"][:10]), fontsize=10)
     ax.legend(fontsize=8, loc="upper right")
     fig.tight_layout()
-    tmp = path + ".tmp.png"
-    fig.savefig(tmp, dpi=110)
-    os.replace(tmp, path)
+    save_png(fig, path, dpi=110)
 
 
 def plot_renderings(ax, renderings):
@@ -756,9 +756,7 @@ def main(argv=None):
     os.makedirs(docs, exist_ok=True)
     suffix = "-quick" if args.quick else ""
     out = os.path.join(docs, "fractal-accuracy%s.json" % suffix)
-    with open(out + ".tmp", "w") as f:
-        json.dump(results, f, indent=1)
-    os.replace(out + ".tmp", out)
+    write_json(out, results, sort_keys=False)
     plot(results, os.path.join(docs, "fractal-accuracy%s.png" % suffix))
     print("\nwrote %s and its .png" % out)
     return 0

@@ -10,7 +10,6 @@ search). Writes CPU seconds per step for each fraction of layers. Run by benchma
     yade -n -x benchmarks/freezing_steps.py OUT.json N_SIDE CHECKS FRACTION [FRACTION ...]
 """
 
-import json
 import os
 import sys
 import time
@@ -25,6 +24,7 @@ from yade import (O, Bo1_Sphere_Aabb, ForceResetter, InsertionSortCollider,  # n
 import physics  # noqa: E402
 from core.burial import BURIED_RADIUS_FRACTION  # noqa: E402
 from core import contact, schema  # noqa: E402
+from core.jsonfile import write_json  # noqa: E402
 
 
 
@@ -81,9 +81,7 @@ def main():
                      "contacts": O.interactions.countReal(), "cpu_s_per_step": cost})
         print("%5.2f %-8s %6d particles, %6d contacts, %.3g ms/step"
               % (fraction, mode, n_side ** 3, rows[-1]["contacts"], 1e3 * cost), flush=True)
-    with open(out + ".tmp", "w") as f:
-        json.dump({"steps_per_check": steps, "checks": checks, "rows": rows}, f, indent=1)
-    os.replace(out + ".tmp", out)
+    write_json(out, {"steps_per_check": steps, "checks": checks, "rows": rows}, sort_keys=False)
 
 
 main()

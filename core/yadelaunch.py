@@ -22,8 +22,8 @@ import subprocess
 import sys
 
 from core.errors import UserError
+from core.paths import REPO
 
-REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 MISSING = "yade is not installed (./install.sh installs it)"
 # Interpreter settings of the calling environment (a virtual environment's or pyenv's) that
 # would make Debian's python3 load another numpy than YADE's: not passed on.

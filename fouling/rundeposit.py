@@ -16,8 +16,8 @@ from collections import deque
 from core import schema, stability, yadelaunch
 from core.errors import UserError
 from core.jsonfile import write_json
+from core.paths import REPO
 
-REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DEPOSIT_SCRIPT = os.path.join(REPO, "yade_scripts", "deposit.py")
 LOG_TAIL_LINES = 12
 # Exit codes of deposit.py (see its docstring).

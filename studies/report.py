@@ -14,7 +14,8 @@ from collections import Counter
 import numpy as np
 
 from core import schema
-from studies.runner import STATUS_OK, STATUS_INCOMPLETE, format_duration, read_json, write_atomic
+from core.jsonfile import write_text
+from studies.runner import STATUS_OK, STATUS_INCOMPLETE, format_duration, read_json
 
 # The claim the study tests (the model authors'), as the sign of d(dimension)/d(porosity).
 CLAIM = ("as porosity decreases, the pore-contour dimension increases and the surface-profile "
@@ -42,11 +43,9 @@ def _plt():
 
 
 def _save(fig, path):
-    """Save a figure as PNG through a temporary name, then close it."""
-    tmp = path + ".tmp.png"
-    fig.savefig(tmp, dpi=110, bbox_inches="tight")
-    _plt().close(fig)
-    os.replace(tmp, path)
+    """Save a figure as PNG (``analysis.plots.save_png``), close it and return ``path``."""
+    from analysis.plots import save_png  # matplotlib loads only once a figure is drawn
+    save_png(fig, path, dpi=110, bbox_inches="tight")
     return path
 
 
@@ -518,5 +517,5 @@ def write_report(out_dir, records, title="study"):
             "</style></head><body>\n%s\n</body></html>\n"
             % (html.escape(title), CSS, "\n".join(parts)))
     path = os.path.join(out_dir, "report.html")
-    write_atomic(path, page)
+    write_text(path, page)
     return path

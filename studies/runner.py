@@ -42,6 +42,7 @@ from dataclasses import dataclass
 
 from core import schema, stability
 from core.errors import UserError
+from core.jsonfile import write_text
 
 THREAD_COLUMNS = ("!THREADS", "!OMP_NUM_THREADS")
 # A description names a directory and yade-batch's log file: no separators, no leading dot.
@@ -232,14 +233,6 @@ def is_finished(out_dir, description):
     folder = os.path.join(rows_dir(out_dir), description)
     return all(os.path.isfile(os.path.join(folder, name))
                for name in ("analysis.json", "row.json"))
-
-
-def write_atomic(path, text):
-    """Write ``text`` to ``path`` through a temporary name and one rename."""
-    tmp = "%s.tmp-%d-%s" % (path, os.getpid(), secrets.token_hex(4))
-    with open(tmp, "w") as f:
-        f.write(text)
-    os.replace(tmp, path)
 
 
 def read_json(path):
@@ -492,7 +485,7 @@ def _relocate_analysis(staging, final):
     analysis = read_json(path)
     if analysis.get("run_dir") == os.path.abspath(staging):
         analysis["run_dir"] = os.path.abspath(final)
-        write_atomic(path, json.dumps(analysis, indent=1, allow_nan=False) + "\n")
+        write_text(path, json.dumps(analysis, indent=1, allow_nan=False) + "\n")
 
 
 def _cpu_seconds():
@@ -565,7 +558,7 @@ def _run_row(task, run_dir):
     record["message"] = record["message"].replace(run_dir, final)  # where the files will be
     _relocate_analysis(run_dir, final)
     name = "row.json" if finished else "status.json"
-    write_atomic(os.path.join(run_dir, name), json.dumps(record, indent=1, sort_keys=True))
+    write_text(os.path.join(run_dir, name), json.dumps(record, indent=1, sort_keys=True))
     if finished:
         if _publish(run_dir, final):
             shutil.rmtree(os.path.join(failed_dir(task.out_dir), task.description),
@@ -769,7 +762,7 @@ def run_study(table, out_dir, jobs=1, backend="local", scheduler=None, simulate=
                 stop.total = len(rows)
                 raise
             records = [row_record(out_dir, r) for r in rows]
-            write_atomic(os.path.join(out_dir, "summary.csv"), summary_csv(records))
+            write_text(os.path.join(out_dir, "summary.csv"), summary_csv(records))
             if report:
                 from studies.report import write_report
                 write_report(out_dir, records, title=os.path.basename(table))

@@ -24,9 +24,9 @@ import numpy as np
 
 from core import schema, yadelaunch
 from core.errors import UserError
+from core.paths import REPO
 from validation import hertz, integrator
 
-REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 IMPACT_SCRIPT = os.path.join(REPO, "yade_scripts", "impact.py")
 RESISTANCE_SCRIPT = os.path.join(REPO, "yade_scripts", "resistance.py")
 NORMAL_QUANTITIES = ("contact_time", "max_overlap", "max_force", "restitution")

@@ -16,6 +16,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from analysis.plots import save_png  # noqa: E402
 from core import schema  # noqa: E402
 from validation import contact_suite, integrator  # noqa: E402
 
@@ -36,8 +37,7 @@ def _title(ax, test):
 
 def _save(fig, out_dir, name):
     fig.tight_layout()
-    fig.savefig(os.path.join(out_dir, name), dpi=110)
-    plt.close(fig)
+    save_png(fig, os.path.join(out_dir, name), dpi=110)
     return name
 
 

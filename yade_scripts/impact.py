@@ -35,6 +35,7 @@ import targets  # noqa: E402
 from core import schema  # noqa: E402
 from core.contact import (design_step, effective_modulus, hertz_impact, reduced,  # noqa: E402
                           time_step)
+from core.jsonfile import write_text  # noqa: E402
 
 # Steps of free flight before the bodies touch: the first rows are free flight, which the
 # analysis uses to interpolate the contact start exactly.
@@ -208,10 +209,7 @@ def main(argv):
             sys.stderr.write("impact.py: %s\n" % exc)
             return 2
     result = run(contact)
-    tmp = argv[2] + ".tmp"
-    with open(tmp, "w") as f:
-        json.dump(result, f)
-    os.replace(tmp, argv[2])
+    write_text(argv[2], json.dumps(result))
     return 0 if result["stop"] in ("separated", "captured") else 1
 
 

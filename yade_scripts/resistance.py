@@ -26,6 +26,7 @@ from yade import (Bo1_Facet_Aabb, Bo1_Sphere_Aabb, ForceResetter,  # noqa: E402
 import physics  # noqa: E402
 import targets  # noqa: E402
 from core import contact, schema  # noqa: E402
+from core.jsonfile import write_text  # noqa: E402
 
 # The sphere has stopped once its speed (spin times radius) falls below this fraction of the
 # start; the run goes on AFTER_CHECKS (--after) checks after that, or stops at --checks (default
@@ -87,9 +88,7 @@ def main(argv):
               "twist_stiffness": contact.rolling_stiffness(params),
               "check_steps": steps, "dt": O.dt,
               "columns": ["t", "vx", "speed", "spin_z", "spin_y"], "rows": rows}
-    with open(out + ".part", "w") as handle:
-        json.dump(record, handle)
-    os.replace(out + ".part", out)
+    write_text(out, json.dumps(record))
 
 
 main(sys.argv)

@@ -25,6 +25,7 @@ REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 sys.path.insert(0, REPO)
 
 from core import schema  # noqa: E402
+from core.jsonfile import write_text  # noqa: E402
 from validation.integrator import beta_for_restitution, dimensionless_restitution  # noqa: E402
 
 # Radii of the discrete size distribution LIGGGHTS inserts (it has no continuous one): this many
@@ -366,10 +367,7 @@ def write_deck(out_dir, params):
         "deck.json": json.dumps({"params": p, "derived": d}, indent=1) + "\n",
     }
     for name, text in files.items():
-        tmp = os.path.join(out_dir, name + ".tmp")
-        with open(tmp, "w") as f:
-            f.write(text)
-        os.replace(tmp, os.path.join(out_dir, name))
+        write_text(os.path.join(out_dir, name), text)
     return d
 
 

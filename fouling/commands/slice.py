@@ -3,10 +3,10 @@ and (optionally) a PNG of it."""
 
 import json
 import math
-import os
 import re
 
 from core.errors import UserError
+from core.jsonfile import atomic_path
 
 # argparse (before Python 3.13) takes "-1e-6" for an option, not a value: accept any word that
 # starts like a negative number as a value, so that --px -1e-6 is refused by parse_px below.
@@ -74,14 +74,9 @@ def write_section_png(path, image):
     import cv2
     import numpy as np
 
-    tmp = "%s.tmp%d.png" % (path, os.getpid())
-    try:
+    with atomic_path(path) as tmp:
         if not cv2.imwrite(tmp, np.flipud(image).astype(np.uint8) * np.uint8(255)):
             raise UserError("--out %s: cannot write the PNG there" % path)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
 
 
 def run(args):
