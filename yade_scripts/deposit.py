@@ -30,7 +30,7 @@ import os
 import sys
 
 HERE = os.path.dirname(os.path.abspath(sys.argv[0]))
-sys.path[:0] = [HERE, os.path.dirname(HERE)]  # its parts, and core/ and fouling/ (yade -x)
+sys.path[:0] = [HERE, os.path.dirname(HERE)]  # its parts, and core/ (yade -x)
 
 import time  # noqa: E402
 
