@@ -14,8 +14,9 @@ from collections import Counter
 import numpy as np
 from jinja2 import Environment, PackageLoader
 
-from fouling import schema
-from studies.runner import STATUS_OK, STATUS_INCOMPLETE, format_duration, read_json, write_atomic
+from core import schema
+from core.jsonfile import write_text
+from studies.runner import STATUS_OK, STATUS_INCOMPLETE, format_duration, read_json
 
 # The claim the study tests (the model authors'), as the sign of d(dimension)/d(porosity).
 CLAIM = ("as porosity decreases, the pore-contour dimension increases and the surface-profile "
@@ -43,11 +44,9 @@ def _plt():
 
 
 def _save(fig, path):
-    """Save a figure as PNG through a temporary name, then close it."""
-    tmp = path + ".tmp.png"
-    fig.savefig(tmp, dpi=110, bbox_inches="tight")
-    _plt().close(fig)
-    os.replace(tmp, path)
+    """Save a figure as PNG (``analysis.plots.save_png``), close it and return ``path``."""
+    from analysis.plots import save_png  # matplotlib loads only once a figure is drawn
+    save_png(fig, path, dpi=110, bbox_inches="tight")
     return path
 
 
@@ -476,5 +475,5 @@ def write_report(out_dir, records, title="study"):
                 "Box counts of the example rows: log N(s) against log s; the dimension is minus "
                 "the slope over the filled points."))
     path = os.path.join(out_dir, "report.html")
-    write_atomic(path, PAGE.get_template("report.html.j2").render(page))
+    write_text(path, PAGE.get_template("report.html.j2").render(page))
     return path

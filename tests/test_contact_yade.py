@@ -14,7 +14,7 @@ import sys
 
 import pytest
 
-from fouling import schema, yadelaunch
+from core import schema, yadelaunch
 from validation import contact_suite, hertz, integrator
 
 pytestmark = pytest.mark.skipif(shutil.which("yade") is None, reason="yade not installed")
@@ -25,7 +25,7 @@ BATCH_TIMEOUT_S = 600.0
 
 def launch_yade(args, cwd=None, timeout=contact_suite.YADE_TIMEOUT_S):
     """This module's one way to start YADE: a script and its arguments ``args`` in YADE's
-    Python (``fouling.yadelaunch``); returns the CompletedProcess (text output captured)."""
+    Python (``core.yadelaunch``); returns the CompletedProcess (text output captured)."""
     return yadelaunch.run(args[0], [str(a) for a in args[1:]], capture_output=True, text=True,
                           timeout=timeout, cwd=cwd)
 
@@ -176,10 +176,10 @@ def test_restitution_matches_the_model_within_one_percent_at_the_default_step(ya
                                                                               restitution):
     record = yade_record(yade_runs, {"case": "sphere-wall", "restitution": restitution})
     assert abs(record["table"]["restitution"]["rel_error"]) <= contact_suite.TARGET_RESTITUTION
-    # YADE's restitution is the leapfrog scheme's at its betan and this scene's phase: physics.py
+    # YADE's restitution is the leapfrog scheme's at its betan and this scene's phase: core.contact
     # solved betan for YADE's own discrete scheme, not a fit (measured 1e-11 apart)
     assert record["yade"]["restitution"] == pytest.approx(record["leapfrog"]["scene"], abs=1e-8)
-    # physics.py averages 16 phases, the reference 64: measured within 6e-6 of e
+    # core.contact averages 16 phases, the reference 64: measured within 6e-6 of e
     assert record["leapfrog"]["phase_mean"] == pytest.approx(restitution, abs=2e-5)
     # the compensation is real: the continuous mapping beta / sqrt(1.5) is 0.02-2.2 % higher
     assert record["beta_yade"] < record["beta_model"]
@@ -189,7 +189,7 @@ DEPOSIT_BETAN_SCRIPT = """
 import json, sys
 sys.path[:0] = [sys.argv[1], sys.argv[1] + "/yade_scripts"]
 import physics
-from fouling import schema
+from core import schema
 from yade import O
 params = schema.resolve({})
 particle, target = physics.make_materials(params)
@@ -211,7 +211,7 @@ def test_deposits_get_the_damping_solved_for_their_design_impact(yade_runs, tmp_
     params = schema.resolve({})
     _, steps = contact_suite.deposit_design_steps(params)
     for kind in ("particle", "target"):
-        # 16 phases in physics.py, 64 here: measured 1.3e-5 apart
+        # 16 phases in core.contact, 64 here: measured 1.3e-5 apart
         assert betan[kind] == pytest.approx(
             integrator.leapfrog_betan(params["restitution"], steps[kind]), rel=1e-4), kind
     # the same impact run in YADE: its betan is the deposit's, and its restitution the model's

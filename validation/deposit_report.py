@@ -14,7 +14,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from fouling.jsonfile import write_json  # noqa: E402
+from core.jsonfile import write_json  # noqa: E402
 from validation import deposit_limits as dl  # noqa: E402
 
 # (quantity, case, literature key or None, label)

@@ -19,8 +19,8 @@ from analysis.analyze import CONTACT_REL_TOL, pooled_fit
 from analysis.packing import read_packing
 from analysis.profile import profile_dimension
 from analysis.surface import check_target
-from fouling import schema
-from fouling.errors import UserError
+from core import schema
+from core.errors import UserError
 from fouling.rundeposit import run_deposit
 from validation import deposit_limits as dl
 
@@ -62,7 +62,7 @@ QUANTITIES = ("solid_fraction", "coordination", "moved_fraction") + tuple(
 
 
 def case_params(case, mode, seed):
-    """The resolved parameters (``fouling.schema.resolve``) of one case, mode and seed."""
+    """The resolved parameters (``core.schema.resolve``) of one case, mode and seed."""
     n, side_d = MODES[mode][case][:2]
     values = dict(COMMON, **CASES[case])
     side_m = side_d * values["d_min"]

@@ -7,10 +7,10 @@ tangential spring, Coulomb slip (yade_scripts/physics.py). No numerical damping.
 
 The same script runs four ways:
     fouling deposit --scene tube --out DIR [--set NAME=VALUE ...]
-    .venv/bin/python -m fouling.yadelaunch yade_scripts/deposit.py [--out DIR] [NAME=VALUE ...]
+    .venv/bin/python -m core.yadelaunch yade_scripts/deposit.py [--out DIR] [NAME=VALUE ...]
     yade -n -x yade_scripts/deposit.py [--out DIR] [NAME=VALUE ...]
     yade-batch studies/demo.table yade_scripts/deposit.py      (one row = one deposit)
-The first two run it in YADE's Python with nothing listening (fouling/yadelaunch.py); the yade
+The first two run it in YADE's Python with nothing listening (core/yadelaunch.py); the yade
 launcher, and so yade-batch, opens YADE's console and info server on all interfaces.
 It writes DIR/packing.csv (id,x,y,z,r; SI; %.17g), DIR/scene.json and DIR/deposit.vtk,
 DIR/target.vtk, into a temporary directory renamed to DIR when complete.
@@ -30,7 +30,7 @@ import os
 import sys
 
 HERE = os.path.dirname(os.path.abspath(sys.argv[0]))
-sys.path[:0] = [HERE, os.path.dirname(HERE)]  # its parts, and core/ and fouling/ (yade -x)
+sys.path[:0] = [HERE, os.path.dirname(HERE)]  # its parts, and core/ (yade -x)
 
 import time  # noqa: E402
 
@@ -39,9 +39,9 @@ from yade import O, ForceResetter, InteractionLoop, NewtonIntegrator, utils  # n
 
 import output  # noqa: E402
 import physics  # noqa: E402
-from core import burial, feed, rest  # noqa: E402
+from core import burial, contact, feed, rest  # noqa: E402
 from feeding import LeanFeed, StraightFeed  # noqa: E402
-from fouling import schema, stability  # noqa: E402
+from core import schema, stability  # noqa: E402
 from freezer import Freezer  # noqa: E402
 from grains import Grains  # noqa: E402
 from scene import Scene  # noqa: E402
@@ -111,8 +111,8 @@ class Deposit:
             InteractionLoop(ig2, ip2, law2),  # Hertz-Mindlin with DMT adhesion (physics.py)
             NewtonIntegrator(damping=0.0, gravity=tuple(scene.inlet.gravity)),
         ]
-        O.dt = physics.time_step(p, scene.r_min)
-        self.chunk_steps = physics.check_steps(p, scene.r_min)
+        O.dt = contact.time_step(p, scene.r_min)
+        self.chunk_steps = contact.check_steps(p, scene.r_min)
         self.ke_in = 0.5 * feed.mean_particle_mass(p) * p["inlet_speed"] ** 2
         self.counts = {"fed": 0, "inserted": 0, "skipped_missing": 0, "removed_rebound": 0,
                        "removed_missed": 0, "fast_forwarded": 0, "feed_waits": 0}
