@@ -39,6 +39,7 @@ from analysis.packing import connected_to, coordination_number, read_packing, su
 from analysis.profile import profile_dimension
 from analysis.sections import (MAX_DEFAULT_SIDE, default_px, packing_window, plane_cuts,
                                section_disks)
+from core.deposit_files import FIGURES
 
 N_PLANES = 5
 N_BULK_SECTIONS = 16
@@ -86,8 +87,6 @@ MIN_R2 = 0.99
 MIN_PROFILE_COVER = 0.9
 # Margin of the section figure round the deposit region, in largest diameters.
 FIGURE_MARGIN_DMAX = 1.0
-FIGURES = ("section.png", "boxcount_pore_contour.png", "surface_profile.png",
-           "boxcount_surface_profile.png", "porosity_vs_distance.png")
 
 
 def load_run(run_dir):

@@ -39,7 +39,7 @@ from analysis.analyze import analyze_run
 from core import schema
 from core.errors import UserError
 from core.jsonfile import write_json
-from fouling.rundeposit import run_deposit
+from core.rundeposit import run_deposit
 
 # The surface profile's Higuchi dimension beside its box count: on a plate a few grains wide the
 # profile is too short for a decade of boxes, while Higuchi's lags (0.1-1 r_min) still fit.

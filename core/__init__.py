@@ -8,5 +8,6 @@ writer), ``paths`` (the repository's root), ``yadelaunch`` (runs YADE scripts wi
 listening), ``feed`` (the seeded feed and its flight casts), ``domain`` (gaps, the deposit's
 domain, flight times), ``walls`` (moves through the target's wall), ``rest`` (speeds, kinetic
 energy, the rest tests), ``burial`` (whom freezing freezes and buries), ``export`` (the packing
-and VTK writers).
+and VTK writers), ``deposit_files`` (what a deposit folder holds), ``rundeposit`` (one deposit
+in a YADE subprocess, its files moved in atomically).
 """

@@ -1,6 +1,6 @@
 """Files a deposit leaves: packing.csv (full precision), last_state.csv (a failed run's particles
 with their velocities) and VTK for ParaView (scene.json goes through core.jsonfile, which
-fouling.rundeposit also writes it with).
+core.rundeposit also writes it with).
 
 Standard library only, so the exporters are the contract itself: ``id,x,y,z,r`` in SI with
 ``%.17g`` (YADE's own exporters write 6 digits).

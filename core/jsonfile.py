@@ -3,7 +3,7 @@ never sees half a file (scene.json, result records, tables, pages; figures throu
 ``analysis.plots.save_png``).
 
 Standard library only: the deposit scene inside YADE (yade_scripts/deposit.py) and the project's
-Python (fouling.rundeposit, adding the run's CPU) both write scene.json through it, so the file
+Python (core.rundeposit, adding the run's CPU) both write scene.json through it, so the file
 has one format; the benchmarks write their results through it too, in their own key order.
 """
 

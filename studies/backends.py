@@ -2,7 +2,7 @@
 
 ``connect(backend, jobs, scheduler)`` checks the backend (for Dask: reaches the scheduler) before
 the study creates anything, and returns a context manager whose ``run(tasks)`` runs
-``runner.execute_row`` on every task and yields each row's result dict as soon as that row
+``studies.rows.execute_row`` on every task and yields each row's result dict as soon as that row
 finishes, in completion order. Results are read from the rows' own output (execute_row never
 raises for a row's failure), never from an exit code. Closing the ``run`` generator stops the
 rows it started: the local backend kills them, the Dask one cancels those not yet running.
@@ -18,7 +18,7 @@ import signal
 from multiprocessing import connection
 
 from core.errors import UserError
-from studies.runner import STATUS_FAILED, execute_row
+from studies.rows import STATUS_FAILED, execute_row
 
 # How long the Dask client waits for the scheduler to answer before giving up.
 CONNECT_TIMEOUT = "20s"
@@ -112,7 +112,7 @@ class LocalBackend:
     def run(self, tasks):
         """Yield each row's result as rows finish; closed early, kill the rows still running."""
         # fork: a worker starts at once with the study's modules loaded; the study's lock is
-        # closed in it (runner._close_inherited_locks)
+        # closed in it (studies.rows._close_inherited_locks)
         context = multiprocessing.get_context("fork")
         queued = list(reversed(tasks))
         idle = [_Worker(context) for _ in range(min(self.jobs, len(tasks)))]

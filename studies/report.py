@@ -1,11 +1,14 @@
-"""The study report: DIR/report.html and its figures (every one also a PNG in DIR/figures/).
+"""The study report: DIR/summary.csv, DIR/report.html and its figures (every one also a PNG in
+DIR/figures/).
 
-Built from the summary records (studies.runner.row_record) and the finished rows' own files
+Built from the summary records (studies.rows.row_record) and the finished rows' own files
 (packing.csv, analysis.json, the analysis figures). Matplotlib with the Agg backend; no state
 kept between calls. The page's markup and style are the Jinja2 template
 studies/templates/report.html.j2; this module computes what it shows.
 """
 
+import csv
+import io
 import math
 import os
 import shutil
@@ -16,7 +19,8 @@ from jinja2 import Environment, PackageLoader
 
 from core import schema
 from core.jsonfile import write_text
-from studies.runner import STATUS_OK, STATUS_INCOMPLETE, format_duration, read_json
+from studies.rows import (STATUS_INCOMPLETE, STATUS_OK, SUMMARY_FITS, SUMMARY_SCENE,
+                          SUMMARY_VALUES, format_duration, read_json)
 
 # The claim the study tests (the model authors'), as the sign of d(dimension)/d(porosity).
 CLAIM = ("as porosity decreases, the pore-contour dimension increases and the surface-profile "
@@ -422,6 +426,27 @@ def _example_figures(out_dir, scene, record):
     return figures
 
 
+def summary_columns():
+    """Column order of summary.csv: name, status, results, run time, then every parameter."""
+    fits = [c for key in SUMMARY_FITS
+            for c in (key, key + "_ci95_lo", key + "_ci95_hi", key + "_note")]
+    return (["description", "line", "status"] + ["porosity"] + fits
+            + list(SUMMARY_VALUES[1:]) + ["deposited"] + list(SUMMARY_SCENE)
+            + ["run_time_s", "cpu_time_s", "message"] + list(schema.PARAMS))
+
+
+def summary_csv(records):
+    """summary.csv text: a header and one line per record (empty cell = no value)."""
+    out = io.StringIO()
+    writer = csv.DictWriter(out, fieldnames=summary_columns(), extrasaction="ignore",
+                            lineterminator="\n")
+    writer.writeheader()
+    for record in records:
+        writer.writerow({k: ("" if v is None else repr(v) if isinstance(v, float) else v)
+                         for k, v in record.items()})
+    return out.getvalue()
+
+
 def write_report(out_dir, records, title="study"):
     """Write DIR/report.html and DIR/figures/*.png from the summary records.
 
@@ -430,7 +455,7 @@ def write_report(out_dir, records, title="study"):
     out_dir : str
         The study directory.
     records : list of dict
-        studies.runner.row_record of every row, in table order.
+        studies.rows.row_record of every row, in table order.
     title : str
         Shown as the page's heading (the table's file name).
 

@@ -22,7 +22,7 @@ from core import schema
 from core.errors import UserError
 from fouling import cli
 from fouling.commands import contact
-from fouling.rundeposit import check_out_dir, deposit_folder_fault, run_deposit
+from core.rundeposit import check_out_dir, deposit_folder_fault, run_deposit
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 TINY = ["--scene", "plate", "--set", "n_particles=2"]

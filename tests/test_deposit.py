@@ -14,7 +14,7 @@ import pytest
 
 from core import yadelaunch
 from fouling import cli
-from fouling.rundeposit import run_deposit
+from core.rundeposit import run_deposit
 
 SMALL = {"n_particles": 40, "max_wall_time": 300.0}
 # The tube settles slowly (adhesive particles creep on the curved wall at a few per cent of the

@@ -217,7 +217,7 @@ def test_analyze_refuses_a_failed_run_in_one_line(failed):
 
 
 def test_a_study_row_stopped_as_unstable_keeps_its_folder_under_failed(tmp_path):
-    from studies.runner import RowTask, execute_row, failed_dir, staging_dir
+    from studies.rows import RowTask, execute_row, failed_dir, staging_dir
     for folder in (failed_dir(tmp_path), staging_dir(tmp_path)):  # as the study makes them
         os.makedirs(folder)
     row = execute_row(RowTask(out_dir=str(tmp_path), description="snaps", line=2,

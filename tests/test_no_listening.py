@@ -18,7 +18,7 @@ import pytest
 import listening
 from core import yadelaunch
 from core.errors import UserError
-from fouling import rundeposit
+from core import rundeposit
 from validation import contact_suite
 
 pytestmark = pytest.mark.skipif(shutil.which("yade") is None, reason="yade not installed")

@@ -12,7 +12,8 @@ import pytest
 
 import study_doubles
 from core.errors import UserError
-from studies.runner import StudyLock, run_study
+from studies.rows import StudyLock
+from studies.runner import run_study
 
 TESTS = os.path.dirname(os.path.abspath(__file__))
 ROWS = 8

@@ -10,7 +10,7 @@ import pytest
 
 from core import yadelaunch
 from core.errors import UserError
-from studies.runner import read_table
+from studies.table import read_table
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 

@@ -1,6 +1,6 @@
 """Run the deposit limits with the project's own deposit scene and measure every deposit.
 
-``run_suite(mode)`` runs each case of ``CASES`` (``fouling.rundeposit.run_deposit``, the plate
+``run_suite(mode)`` runs each case of ``CASES`` (``core.rundeposit.run_deposit``, the plate
 scene with equal spheres) for the mode's seeds and returns, per case, each deposit's
 measurements (``measure_deposit``) and their t-intervals over the seeds. Nothing here imports
 YADE: the scene runs as a subprocess and its packing.csv and scene.json are read back.
@@ -21,7 +21,7 @@ from analysis.profile import profile_dimension
 from analysis.surface import check_target
 from core import schema
 from core.errors import UserError
-from fouling.rundeposit import run_deposit
+from core.rundeposit import run_deposit
 from validation import deposit_limits as dl
 
 # What both cases share: equal spheres on the plate, fed straight down, the rest test of the

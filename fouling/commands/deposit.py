@@ -3,7 +3,7 @@
 import sys
 
 from core import schema, stability
-from fouling.rundeposit import run_deposit
+from core.rundeposit import run_deposit
 
 
 def register(sub):

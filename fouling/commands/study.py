@@ -30,7 +30,7 @@ def register(sub):
 
 
 def run(args):
-    from studies import runner
+    from studies import rows, runner
 
     if args.backend == "local":
         if args.scheduler is not None:
@@ -53,10 +53,10 @@ def run(args):
                                    log=lambda line: print(line, flush=True))
     except runner.StudyStopped as stop:
         print("fouling study: stopped by %s: %d of %d rows finished, kept in %s; the same "
-              "command resumes" % (stop, stop.finished, stop.total, runner.rows_dir(out_dir)),
+              "command resumes" % (stop, stop.finished, stop.total, rows.rows_dir(out_dir)),
               file=sys.stderr, flush=True)
         return 128 + stop.signum
-    failed = sum(r["status"] != runner.STATUS_OK for r in records)
+    failed = sum(r["status"] != rows.STATUS_OK for r in records)
     print("%d of %d rows ok%s; summary: %s" % (
         len(records) - failed, len(records),
         " (the others' status and message are in the summary)" if failed else "",

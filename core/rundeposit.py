@@ -14,6 +14,7 @@ import tempfile
 from collections import deque
 
 from core import schema, stability, yadelaunch
+from core.deposit_files import DEPOSIT_FILES
 from core.errors import UserError
 from core.jsonfile import write_json
 from core.paths import REPO
@@ -24,10 +25,6 @@ LOG_TAIL_LINES = 12
 EXIT_BAD_INPUT, EXIT_INCOMPLETE, EXIT_UNSTABLE = 2, 3, 4
 
 
-# What a deposit folder may hold: the files of a finished, stopped or failed run, and what
-# `fouling analyze` adds (its figures are analysis.analyze.FIGURES). --force replaces only that.
-DEPOSIT_FILES = ("packing.csv", "scene.json", "deposit.vtk", "target.vtk", "yade.log",
-                 "last_state.csv", "analysis.json")
 FORCE_SCOPE = ("--force replaces only a deposit folder this project wrote: a deposit's "
                "scene.json beside its packing, VTK, log and analysis files")
 
@@ -96,16 +93,14 @@ def deposit_folder_fault(path):
     A deposit folder holds a scene.json that is a JSON object written by a deposit: a finished
     or stopped run's (keys "params" and "yade_version") or a failed run's ("complete": false,
     "stop_reason": "unstable", the key "unstable", and no packing.csv); and nothing but
-    DEPOSIT_FILES and the figures of `fouling analyze`, as plain files.
+    core.deposit_files.DEPOSIT_FILES, as plain files.
 
     Returns
     -------
     str or None
         A few words naming the first thing that is not a deposit's.
     """
-    from analysis.analyze import FIGURES  # imported here: numpy and OpenCV are slow to load
-
-    allowed = set(DEPOSIT_FILES) | set(FIGURES)
+    allowed = set(DEPOSIT_FILES)
     with os.scandir(path) as entries:
         for entry in sorted(entries, key=lambda e: e.name):
             if entry.name not in allowed:
