@@ -14,10 +14,10 @@ Two sweeps, each printed as a table and drawn as time against error:
 
 Run (from the repository root)::
 
-    .venv/bin/python benchmarks/analysis_resolution.py [--quick] [--run DIR]
+    .venv/bin/python -m benchmarks.analysis_resolution [--quick] [--run DIR]
 
 ``--quick``: canvases 1024 and 2048, a 3000-sphere deposit, pixels r_min/2.5 to r_min/20.
-Writes docs/performance/analysis-resolution.json and .png (``--out-dir`` to change).
+Writes docs/results/performance/analysis-resolution.json and .png (``--out-dir`` to change).
 """
 
 import argparse
@@ -31,16 +31,13 @@ import time
 
 import numpy as np
 
-ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
-sys.path.insert(0, ROOT)
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-
-from analysis.analyze import analyze_run  # noqa: E402
-from analysis.packing import ballistic_deposit, read_csv, write_csv  # noqa: E402
-from analysis_speed import RADIUS_RANGE_M, TARGETS  # noqa: E402
-from core.jsonfile import write_json  # noqa: E402
-from deposit_levers import save_figure  # noqa: E402
-from fractal_accuracy import exact_sets, set_dimension  # noqa: E402
+from analysis.analyze import analyze_run
+from analysis.packing import ballistic_deposit, read_csv, write_csv
+from benchmarks.analysis_speed import RADIUS_RANGE_M, TARGETS
+from benchmarks.deposit_levers import save_figure
+from benchmarks.fractal_accuracy import exact_sets, set_dimension
+from core.jsonfile import write_json
+from core.paths import REPO
 
 # Pixel sizes as r_min / PX_DIVISOR; the last is the reference. 10 is the analysis's default.
 PX_DIVISORS = (2.5, 5.0, 10.0, 20.0, 40.0)
@@ -178,7 +175,7 @@ def main(argv=None):
                     "synthetic ballistic deposit")
     ap.add_argument("--particles", type=int, default=None,
                     help="spheres of the synthetic deposit (default 20000; 3000 with --quick)")
-    ap.add_argument("--out-dir", default=os.path.join(ROOT, "docs", "performance"))
+    ap.add_argument("--out-dir", default=os.path.join(REPO, "docs", "results", "performance"))
     args = ap.parse_args(argv)
     if args.run and not os.path.isfile(os.path.join(args.run, "packing.csv")):
         sys.exit("--run %s: no packing.csv there; give a run directory (packing.csv and "
@@ -200,7 +197,8 @@ def main(argv=None):
             run = synthetic_run(tmp, n_particles)
             label = "ballistic plate deposit, %d spheres" % n_particles
         pixel_rows = sweep_pixels(run, PX_DIVISORS_QUICK if args.quick else PX_DIVISORS)
-    result = {"command": "benchmarks/analysis_resolution.py " + " ".join(argv or sys.argv[1:]),
+    command = ["python -m benchmarks.analysis_resolution"] + list(argv or sys.argv[1:])
+    result = {"command": " ".join(command),
               "date": start, "machine": "%s, %d cores" % (platform.platform(), os.cpu_count()),
               "deposit": label, "canvases": canvas_rows, "pixels": pixel_rows}
     os.makedirs(args.out_dir, exist_ok=True)

@@ -6,7 +6,7 @@ contact. Each is written as a run directory (packing.csv + scene.json) in a temp
 analysed with the default settings, as `fouling analyze` would; the table gives the wall time of
 each step. Run:
 
-    .venv/bin/python benchmarks/analysis_speed.py [--particles 20000] [--repeat 1]
+    .venv/bin/python -m benchmarks.analysis_speed [--particles 20000] [--repeat 1]
 """
 
 import argparse

@@ -8,9 +8,9 @@ CPU; the shortest checks are the reference. Prints the tables of deposit_levers.
 ``--out`` (JSON) and a plot of CPU per deposited particle against |statistic - reference|
 beside it.
 
-    .venv/bin/python benchmarks/check_length.py --scene plate --set section_length=2.5e-4 \\
+    .venv/bin/python -m benchmarks.check_length --scene plate --set section_length=2.5e-4 \\
         --set plate_width=2.5e-4 --particles 300 --seeds 3 --jobs 2 \\
-        --out docs/performance/check-length.json
+        --out docs/results/performance/check-length.json
 
 ``--quick``: 40 particles, 2 seeds, a few minutes. ``--first-seed 4 --seeds 5`` runs seeds 4-8;
 ``--merge A.json B.json ... --out C.json`` pools the runs of earlier results made with the same
@@ -27,13 +27,9 @@ import json
 import os
 import sys
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, os.path.dirname(HERE))
-sys.path.insert(0, HERE)
-
-from deposit_levers import (machine, run_scenes, summarise, work_directory,  # noqa: E402
-                            write_result, TOLERANCE)
-from core import schema  # noqa: E402
+from benchmarks.deposit_levers import (machine, run_scenes, summarise, work_directory,
+                                       write_result, TOLERANCE)
+from core import schema
 
 
 def scene_name(fraction):
@@ -64,7 +60,7 @@ def main():
     parser.add_argument("--keep", metavar="DIR",
                         help="keep every run's files in DIR (default: a temporary directory)")
     parser.add_argument("--quick", action="store_true")
-    parser.add_argument("--out", default="docs/performance/check-length.json")
+    parser.add_argument("--out", default="docs/results/performance/check-length.json")
     args = parser.parse_args()
     if args.paired:
         if not 0.0 < args.confidence < 1.0:
@@ -97,7 +93,7 @@ def main():
         runs = run_scenes(base, names, range(args.first_seed, args.first_seed + seeds), work,
                           jobs=args.jobs, scenes=scenes)
     result = {
-        "command": " ".join(["benchmarks/check_length.py"] + sys.argv[1:]),
+        "command": " ".join(["python -m benchmarks.check_length"] + sys.argv[1:]),
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         "machine": machine(), "base_params": dict(base, stiffness_scale=schema.resolve(
             base)["stiffness_scale"]), "seeds": seeds, "first_seed": args.first_seed,
@@ -160,7 +156,7 @@ def paired(spec_a, spec_b, labels=("A", "B"), confidence=0.95):
     params = [p["base_params"] for side in sides for p in side[1]]
     common = {k: v for k, v in params[0].items() if all(q.get(k) == v for q in params)}
     return {
-        "command": " ".join(["benchmarks/check_length.py"] + sys.argv[1:]),
+        "command": " ".join(["python -m benchmarks.check_length"] + sys.argv[1:]),
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         "machine": machine(), "paired": {name: side[1] for name, side in zip(labels, sides)},
         "base_params": common, "seeds": len(seeds), "seed_list": seeds,

@@ -14,9 +14,10 @@ rest within ``--max-wall`` seconds is stopped there (stop_reason wall_time_limit
 analysed. A plot puts each scene at its CPU time per deposited particle against its
 |porosity - straightforward|. Run:
 
-    .venv/bin/python benchmarks/deposit_levers.py [--quick] [--particles N] [--seeds 3]
+    .venv/bin/python -m benchmarks.deposit_levers [--quick] [--particles N] [--seeds 3]
         [--stiffness-scale 0.01] [--max-wall S] [--rest-ke-fraction F]
-        [--levers lean lean_freeze] [--analyse-unfinished] [--out docs/performance/levers.json]
+        [--levers lean lean_freeze] [--analyse-unfinished]
+        [--out docs/results/performance/levers.json]
 
 ``--quick``: 15 particles, 40 s wall limit per run (about 3 minutes for 3 seeds). The plot is
 written beside ``--out`` with the extension .png.
@@ -404,7 +405,7 @@ def main():
                         help="runs at a time (each is timed by its own CPU time)")
     parser.add_argument("--keep", metavar="DIR",
                         help="keep every run's files in DIR (default: a temporary directory)")
-    parser.add_argument("--out", default="docs/performance/levers.json")
+    parser.add_argument("--out", default="docs/results/performance/levers.json")
     parser.add_argument("--replot", metavar="JSON",
                         help="no runs: redraw the plot (beside JSON) and print the tables of a "
                         "result file written by this benchmark")
@@ -439,7 +440,7 @@ def main():
     with work_directory(args.keep, "levers-") as work:
         runs = run_scenes(base, names, seed_list, work, args.analyse_unfinished, args.jobs)
     result = {
-        "command": " ".join(["benchmarks/deposit_levers.py"] + sys.argv[1:]),
+        "command": " ".join(["python -m benchmarks.deposit_levers"] + sys.argv[1:]),
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         "machine": machine(), "base_params": base, "seeds": args.seeds, "scenes":
         {name: SCENES[name] for name in names}, "tolerance": TOLERANCE, "runs": runs,

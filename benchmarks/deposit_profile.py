@@ -6,8 +6,8 @@ the process' CPU time, the engines' time, and the Python functions that took the
 of their own (cProfile's tottime; a Boost.Python call such as ``O.step`` is not profiled, so
 YADE's steps show up in the tottime of ``physics.run_check``, which calls them).
 
-    .venv/bin/python benchmarks/deposit_profile.py --set scene=plate --set n_particles=100 \\
-        --max-wall 150 --out docs/performance/profile-plate-100.json
+    .venv/bin/python -m benchmarks.deposit_profile --set scene=plate --set n_particles=100 \\
+        --max-wall 150 --out docs/results/performance/profile-plate-100.json
 
 ``--repo DIR`` profiles another checkout's deposit.py (its yade_scripts/, core/ and fouling/)
 with the same parameters, for side-by-side runs; ``--keep DIR`` leaves the script YADE ran and
@@ -33,11 +33,9 @@ import json
 import os
 import sys
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, os.path.dirname(HERE))
-
-from deposit_levers import machine, work_directory, write_json_atomic  # noqa: E402
-from core import schema, yadelaunch  # noqa: E402
+from benchmarks.deposit_levers import machine, work_directory, write_json_atomic
+from core import schema, yadelaunch
+from core.paths import REPO
 
 TOP_FUNCTIONS = 15
 
@@ -109,7 +107,7 @@ def main():
                         help="a schema parameter (repeatable); vtk is off")
     parser.add_argument("--max-wall", type=float, default=60.0,
                         help="wall-time limit of the run, s (schema max_wall_time)")
-    parser.add_argument("--repo", default=os.path.dirname(HERE),
+    parser.add_argument("--repo", default=REPO,
                         help="checkout whose deposit.py is profiled (default this one)")
     parser.add_argument("--keep", metavar="DIR",
                         help="keep the run's files in DIR (default: a temporary directory)")
@@ -124,7 +122,7 @@ def main():
     with work_directory(args.keep, "profile-") as work:
         record = profile(params, os.path.abspath(args.repo), work)
     engines = sum(record["engines_s"].values())
-    result = {"command": " ".join(["benchmarks/deposit_profile.py"] + sys.argv[1:]),
+    result = {"command": " ".join(["python -m benchmarks.deposit_profile"] + sys.argv[1:]),
               "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
               "machine": machine(), "params": params, "engines_share": engines / record["cpu_s"],
               "steps_per_cpu_s": record["steps"] / record["cpu_s"],

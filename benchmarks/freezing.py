@@ -11,9 +11,9 @@ blocks of n^3 resting spheres with their lowest layers frozen or buried, which i
 saves in a deposit that many particles deep. ``--set NAME=VALUE`` changes the deposits' scene,
 e.g. ``--set stiffness_scale=1 --set section_length=5e-4`` for the studies' tube rows. Run:
 
-    .venv/bin/python benchmarks/freezing.py [--quick] [--particles 400 1000] [--seeds 2]
+    .venv/bin/python -m benchmarks.freezing [--quick] [--particles 400 1000] [--seeds 2]
         [--block-sides 10 16] [--set NAME=VALUE ...] [--keep DIR]
-        [--out docs/performance/freezing.json]
+        [--out docs/results/performance/freezing.json]
         (an empty list skips a part)
 """
 
@@ -21,12 +21,10 @@ import argparse
 import datetime
 import json
 import os
-import sys
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from deposit_levers import (STATISTICS, deposit_record, difference_summary, fmt,  # noqa: E402
-                            machine, save_figure, value_summary, work_directory,
-                            write_json_atomic)
+from benchmarks.deposit_levers import (STATISTICS, deposit_record, difference_summary, fmt,
+                                       machine, save_figure, value_summary, work_directory,
+                                       write_json_atomic)
 
 from core import schema, yadelaunch  # noqa: E402
 from core.errors import UserError  # noqa: E402
@@ -90,7 +88,7 @@ def main():
                         help="change a parameter of the deposits' scene (repeatable)")
     parser.add_argument("--keep", metavar="DIR",
                         help="keep every run's files in DIR (default: a temporary directory)")
-    parser.add_argument("--out", default="docs/performance/freezing.json")
+    parser.add_argument("--out", default="docs/results/performance/freezing.json")
     args = parser.parse_args()
     try:
         scene = dict(SCENE, **dict(schema.parse_assignment(a) for a in args.set))
@@ -134,7 +132,7 @@ def main():
                 "values": {k: {"freeze": value_summary(on, k), "no_freeze": value_summary(off, k)}
                            for k in STATISTICS},
                 "freeze_minus_no_freeze": difference_summary(on, off)})
-    result = {"command": "benchmarks/freezing.py" + (" --quick" if args.quick else "")
+    result = {"command": "python -m benchmarks.freezing" + (" --quick" if args.quick else "")
               + " --particles %s --seeds %d --block-sides %s --block-checks %d"
               % (" ".join(map(str, sizes)), seeds, " ".join(map(str, sides)), args.block_checks)
               + "".join(" --set " + a for a in args.set),

@@ -11,9 +11,9 @@ gives wall and CPU time, steps and steps per CPU second of each, then the deposi
 both packings through the same analysis (``analysis.analyze.analyze_run``; the LIGGGHTS dump
 becomes a packing.csv with a scene.json naming the target). Run:
 
-    .venv/bin/python benchmarks/liggghts_compare.py [--quick] [--particles 100] [--seeds 1 2]
+    .venv/bin/python -m benchmarks.liggghts_compare [--quick] [--particles 100] [--seeds 1 2]
         [--stiffness-scale 1] [--max-sim-time 0.1] [--yade-wall-factor 4]
-        [--set NAME=VALUE ...] [--keep DIR] [--out docs/performance/liggghts.json]
+        [--set NAME=VALUE ...] [--keep DIR] [--out docs/results/performance/liggghts.json]
 """
 
 import argparse
@@ -23,20 +23,17 @@ import os
 import re
 import shutil
 import subprocess
-import sys
 import tempfile
 import time
 
 import numpy as np
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from deposit_levers import (STATISTICS, add_statistics, children_cpu_s,  # noqa: E402
-                            deposit_record, machine, write_json_atomic)
-from liggghts.deck import derived, target_description, write_deck  # noqa: E402
-
-from analysis.packing import read_liggghts_dump  # noqa: E402
-from core import schema  # noqa: E402
-from core.errors import UserError  # noqa: E402
+from analysis.packing import read_liggghts_dump
+from benchmarks.deposit_levers import (STATISTICS, add_statistics, children_cpu_s,
+                                       deposit_record, machine, write_json_atomic)
+from benchmarks.liggghts.deck import derived, target_description, write_deck
+from core import schema
+from core.errors import UserError
 
 # The scene both codes model the same way (docs/performance.md, section 6): a plate facing a
 # flow along gravity, where particles settle under gravity; no adhesion (LIGGGHTS has no DMT),
@@ -187,7 +184,7 @@ def main():
     parser.add_argument("--yade-wall-factor", type=float, default=4.0,
                         help="YADE's wall-time limit as a multiple of LIGGGHTS' CPU time")
     parser.add_argument("--keep", default=None, help="copy the LIGGGHTS run directories here")
-    parser.add_argument("--out", default="docs/performance/liggghts.json")
+    parser.add_argument("--out", default="docs/results/performance/liggghts.json")
     args = parser.parse_args()
     if shutil.which("liggghts") is None:
         raise SystemExit("liggghts is not installed (apt-get install -y liggghts)")
@@ -205,7 +202,7 @@ def main():
         for seed in seeds:
             runs.append(compare_seed(dict(params, seed=seed), work, args.keep,
                                      args.yade_wall_factor))
-    result = {"command": "benchmarks/liggghts_compare.py --particles %d --seeds %s "
+    result = {"command": "python -m benchmarks.liggghts_compare --particles %d --seeds %s "
                          "--stiffness-scale %g --max-sim-time %g --yade-wall-factor %g%s"
                          % (n, " ".join(map(str, seeds)), args.stiffness_scale,
                             args.max_sim_time, args.yade_wall_factor,

@@ -9,7 +9,8 @@ deposits' diameters, 30-60 um, falling straight down and sticking at first conta
 tabulates thickness, profile fit status and R^2, beside the Higuchi D. No YADE; under a minute
 (``--quick``: one width, two sizes, one seed).
 
-    .venv/bin/python benchmarks/profile_fit_extent.py --out docs/performance/profile-fit-extent.json
+    .venv/bin/python -m benchmarks.profile_fit_extent \
+        --out docs/results/performance/profile-fit-extent.json
 """
 
 import argparse
@@ -19,13 +20,9 @@ import os
 import sys
 import tempfile
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, os.path.dirname(HERE))
-sys.path.insert(0, HERE)
-
-from analysis.analyze import analyze_run  # noqa: E402
-from analysis.packing import ballistic_deposit, write_csv  # noqa: E402
-from deposit_levers import machine, write_json_atomic  # noqa: E402
+from analysis.analyze import analyze_run
+from analysis.packing import ballistic_deposit, write_csv
+from benchmarks.deposit_levers import machine, write_json_atomic
 
 RADIUS_RANGE_M = (15e-6, 30e-6)  # the schema's default diameters, 30-60 um
 SECTION_LENGTH_M = 2.5e-4
@@ -65,7 +62,7 @@ def main():
     parser.add_argument("--seeds", type=int, default=2)
     parser.add_argument("--quick", action="store_true",
                         help="one width (3 mm), 1500 and 3000 particles, one seed")
-    parser.add_argument("--out", default="docs/performance/profile-fit-extent.json")
+    parser.add_argument("--out", default="docs/results/performance/profile-fit-extent.json")
     args = parser.parse_args()
     if args.quick:
         args.widths, args.particles, args.seeds = [3e-3], [1500, 3000], 1
@@ -90,7 +87,7 @@ def main():
                         "-" if r["higuchi_dimension"] is None
                         else "%.3f" % r["higuchi_dimension"]), flush=True)
     write_json_atomic(args.out, {
-        "command": " ".join(["benchmarks/profile_fit_extent.py"] + sys.argv[1:]),
+        "command": " ".join(["python -m benchmarks.profile_fit_extent"] + sys.argv[1:]),
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         "machine": machine(), "radius_range_m": RADIUS_RANGE_M,
         "section_length_m": SECTION_LENGTH_M, "records": records})

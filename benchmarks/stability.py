@@ -24,8 +24,8 @@ the smaller sphere; the schema caps that fraction below 1, so the critical step 
 contact (several P-wave steps) cannot be reached through the schema and is bracketed by damping
 instead. Writes the records (JSON) and the stability map (PNG). Run:
 
-    cd benchmarks && ../.venv/bin/python stability.py [--quick] [--out-dir ../docs/performance]
-    (--replot ../docs/performance/stability.json redraws the map from the results)
+    .venv/bin/python -m benchmarks.stability [--quick] [--out-dir docs/results/performance]
+    (--replot docs/results/performance/stability.json redraws the map from the results)
 """
 
 import argparse
@@ -36,7 +36,7 @@ import tempfile
 
 import numpy as np
 
-from deposit_levers import log_axes, machine, save_figure, write_json_atomic
+from benchmarks.deposit_levers import log_axes, machine, save_figure, write_json_atomic
 from core import yadelaunch
 from core.stability import OVERLAP_LIMIT, critical_factor, elastic_overlap_ratio
 from validation.contact_suite import IMPACT_SCRIPT, YADE_TIMEOUT_S
@@ -250,7 +250,7 @@ def derive_rule(records):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="a coarser grid (~2 min)")
-    parser.add_argument("--out-dir", default="docs/performance")
+    parser.add_argument("--out-dir", default="docs/results/performance")
     parser.add_argument("--replot", metavar="JSON", help="redraw the map from a results file "
                         "this benchmark wrote (no runs), into --out-dir")
     args = parser.parse_args()
@@ -273,7 +273,7 @@ def main():
                 rec.get("restitution"), rec.get("restitution_model")), flush=True)
     rule = derive_rule(records)
     suffix = "-quick" if args.quick else ""
-    result = {"command": "benchmarks/stability.py" + (" --quick" if args.quick else ""),
+    result = {"command": "python -m benchmarks.stability" + (" --quick" if args.quick else ""),
               "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
               "machine": machine(), "energy_growth_tol": ENERGY_GROWTH_TOL,
               "overlap_limit": OVERLAP_LIMIT, "rule": rule,

@@ -13,7 +13,7 @@ dt_fraction axis at stiffness_scale 0.01, each against the most accurate setting
 (dt_fraction 0.05, stiffness_scale 1): steps, CPU and wall time, and the difference of
 porosity and coordination number. Writes JSON and a Pareto plot (PNG). Run:
 
-    .venv/bin/python benchmarks/timestep_stiffness.py [--quick] [--out-dir docs/performance]
+    .venv/bin/python -m benchmarks.timestep_stiffness [--quick] [--out-dir docs/results/performance]
 """
 
 import argparse
@@ -23,8 +23,8 @@ import os
 import sys
 import tempfile
 
-from deposit_levers import (deposit_record, difference_summary, log_axes, machine, save_figure,
-                            value_summary, write_json_atomic)
+from benchmarks.deposit_levers import (deposit_record, difference_summary, log_axes, machine,
+                                       save_figure, value_summary, write_json_atomic)
 from core import schema
 from validation import contact_suite
 
@@ -112,7 +112,7 @@ def main():
                         help="wall-time limit of each deposit, s (a run still settling then is "
                         "recorded as stopped, without statistics)")
     parser.add_argument("--particles", type=int, default=None, help="deposit size (20, quick 10)")
-    parser.add_argument("--out-dir", default="docs/performance")
+    parser.add_argument("--out-dir", default="docs/results/performance")
     parser.add_argument("--replot", metavar="JSON",
                         help="no runs: redraw the plot (beside JSON) from a result of this "
                         "benchmark")
@@ -165,7 +165,7 @@ def main():
         d["speedup_vs_reference"] = {key: deposits[0][key] / d[key]
                                      for key in ("wall_time_s", "cpu_time_s", "steps")}
     suffix = "-quick" if args.quick else ""
-    result = {"command": " ".join(["benchmarks/timestep_stiffness.py"] + sys.argv[1:]),
+    result = {"command": " ".join(["python -m benchmarks.timestep_stiffness"] + sys.argv[1:]),
               "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
               "machine": machine(), "impact": IMPACT, "deposit_particles": n, "seeds": seeds,
               "impacts": impacts, "deposits": deposits}

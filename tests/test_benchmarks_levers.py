@@ -5,14 +5,12 @@ files. Pure arithmetic, no YADE."""
 
 import json
 import math
-import sys
 from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
-from deposit_levers import (STATISTICS, difference_summary, summarise, verdict,  # noqa: E402
-                            work_directory)
+from benchmarks.deposit_levers import (STATISTICS, difference_summary, summarise, verdict,
+                                       work_directory)
 
 
 def record(seed, **values):
@@ -75,7 +73,7 @@ def result_file(path, scene, seeds, porosity, reference=None, lean=True):
 
 
 def test_paired_pools_each_side_and_pairs_the_seeds_both_hold(tmp_path):
-    from check_length import paired
+    from benchmarks.check_length import paired
     a = result_file(tmp_path / "a.json", "lean", (1, 2, 3, 4), (0.70, 0.71, 0.69, 0.72))
     b1 = result_file(tmp_path / "b1.json", "straightforward", (1, 2), (0.69, 0.70), lean=False)
     b2 = result_file(tmp_path / "b2.json", "straightforward", (3, 5), (0.68, 0.60), lean=False)
@@ -91,7 +89,7 @@ def test_paired_pools_each_side_and_pairs_the_seeds_both_hold(tmp_path):
 
 
 def test_paired_refuses_a_seed_twice_on_one_side_and_an_unknown_scene(tmp_path):
-    from check_length import paired
+    from benchmarks.check_length import paired
     a = result_file(tmp_path / "a.json", "lean", (1, 2), (0.70, 0.71))
     with pytest.raises(SystemExit, match="seed 1 is in more than one result"):
         paired(a, a + "," + a)
@@ -101,7 +99,7 @@ def test_paired_refuses_a_seed_twice_on_one_side_and_an_unknown_scene(tmp_path):
 
 def test_run_name_takes_what_params_leave_out_from_the_schema():
     # timestep_stiffness.py passes neither lean nor freeze (the KeyError this pins).
-    from deposit_levers import run_name
+    from benchmarks.deposit_levers import run_name
     assert run_name({"scene": "tube", "seed": 2}) == "lean-seed2"
     assert run_name({"seed": 3, "lean": False}) == "straightforward-seed3"
     assert run_name({"seed": 1, "freeze": True}) == "lean-seed1-freeze"

@@ -4,19 +4,15 @@ import math
 import os
 import shutil
 import subprocess
-import sys
 
 import numpy as np
 import pytest
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
-                                "benchmarks"))
-from liggghts import deck  # noqa: E402
-from liggghts_compare import EQUAL_PHYSICS, log_warnings  # noqa: E402
-
-from analysis import surface  # noqa: E402
-from core import schema  # noqa: E402
-from validation.integrator import beta_for_restitution  # noqa: E402
+from analysis import surface
+from benchmarks.liggghts import deck
+from benchmarks.liggghts_compare import EQUAL_PHYSICS, log_warnings
+from core import schema
+from validation.integrator import beta_for_restitution
 
 # What LIGGGHTS can express the model's way (no twisting resistance, restitution above 0.214).
 EXPRESSIBLE = {"twisting_resistance": 0.0, "restitution": 0.3}
@@ -203,7 +199,7 @@ def test_compare_seed_hands_the_yade_run_parameters_it_can_name_a_run_from(tmp_p
     its run from the resolved lean and freeze switches: KeyError 'lean', after the LIGGGHTS
     run had taken its five minutes. Both runs are stood in for here; what is checked is the
     hand-over, which needs neither code."""
-    import liggghts_compare
+    from benchmarks import liggghts_compare
 
     seen = {}
 
@@ -224,7 +220,7 @@ def test_compare_seed_analyses_a_yade_run_stopped_before_rest(tmp_path, monkeypa
     """A YADE run stopped at its wall limit is analysed as it was at the stop, from the one
     directory deposit_record made (compare_seed looked for a 'run-' name deposit_record no
     longer makes, and crashed after both runs)."""
-    import liggghts_compare
+    from benchmarks import liggghts_compare
 
     analysed = []
 

@@ -5,18 +5,15 @@ import json
 import shutil
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 
 pytestmark = pytest.mark.skipif(shutil.which("yade") is None, reason="yade not installed")
 
-BENCHMARK = Path(__file__).resolve().parent.parent / "benchmarks" / "deposit_profile.py"
-
-
 def test_a_growing_deposit_steps_fewer_contacts_on_average_than_it_ends_with(tmp_path):
     out, keep = tmp_path / "profile.json", tmp_path / "kept"
-    done = subprocess.run([sys.executable, str(BENCHMARK), "--set", "scene=plate",
+    done = subprocess.run([sys.executable, "-m", "benchmarks.deposit_profile",
+                           "--set", "scene=plate",
                            "--set", "n_particles=20", "--set", "stiffness_scale=0.01",
                            "--max-wall", "60", "--keep", str(keep), "--out", str(out)],
                           capture_output=True, text=True)

@@ -9,7 +9,7 @@ benchmarks/liggghts/README.md; what it cannot express at all (a restitution belo
 dashpot reaches, twisting resistance) is refused. Needs numpy and scipy (the model's damping
 ratio, validation/integrator.py):
 
-    .venv/bin/python benchmarks/liggghts/deck.py OUT_DIR [NAME=VALUE ...]
+    .venv/bin/python -m benchmarks.liggghts.deck OUT_DIR [NAME=VALUE ...]
 
 writes OUT_DIR/in.deposit, tube.stl or plate.stl, face.stl and deck.json (the parameters and every derived
 value), then ``cd OUT_DIR && liggghts -in in.deposit`` runs it; the last snapshot of
@@ -21,12 +21,9 @@ import math
 import os
 import sys
 
-REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-sys.path.insert(0, REPO)
-
-from core import schema  # noqa: E402
-from core.jsonfile import write_text  # noqa: E402
-from validation.integrator import beta_for_restitution, dimensionless_restitution  # noqa: E402
+from core import schema
+from core.jsonfile import write_text
+from validation.integrator import beta_for_restitution, dimensionless_restitution
 
 # Radii of the discrete size distribution LIGGGHTS inserts (it has no continuous one): this many
 # equally likely sizes at the centres of equal bins of the uniform distribution.
