@@ -1,7 +1,7 @@
 """Refuse deposit settings outside the measured stable, accurate region of the contact physics.
 
 Standard library only (the YADE scripts import it). The limits come from the stability map of
-benchmarks/stability.py (docs/performance.md, docs/performance/stability.json): two-body impacts
+benchmarks/stability.py (docs/performance.md, docs/results/performance/stability.json): two-body impacts
 run through the deposits' physics with the time-step fraction, damping, speed, stiffness, size
 ratio and friction pushed far from the defaults. Two things went wrong there, and only these:
 
@@ -34,7 +34,7 @@ from core.schema import ParamError
 OVERLAP_LIMIT = 0.1
 # The measured onset of wrong restitution (|e - e_model| > 0.02) or instability, in units of
 # dt_fraction (overlap/R)^(1/4) / (sqrt(1+z^2) - z): the smallest value over the failing cases
-# of the map (docs/performance/stability.json "rule").
+# of the map (docs/results/performance/stability.json "rule").
 ONSET = 0.9736740067024215  # e = 0.2 at 100 m/s and dt_fraction 0.99: e 0.179 instead of 0.200
 # (the largest good value below it is 0.935, beta 5.4 at 100 m/s and dt_fraction 0.2; good cases
 # also lie above it, to 3.34: the two lowest failures (e = 0.2 and 0.1, 100 m/s, dt 0.99) are
@@ -42,7 +42,7 @@ ONSET = 0.9736740067024215  # e = 0.2 at 100 m/s and dt_fraction 0.99: e 0.179 i
 # The rule keeps this fraction of the measured onset. Not measured: a particle held by two equal
 # contacts at once has sqrt(2) times the contact frequency, so 1/sqrt(2) ~ 0.7 covers that case.
 SAFETY = 0.7
-# Damping rows of the map (docs/performance/stability.json "damping_rows"), least damped first:
+# Damping rows of the map (docs/results/performance/stability.json "damping_rows"), least damped first:
 # (restitution, model beta from validation.integrator, measured peak overlap / elastic Hertz
 # overlap). Between rows the time-step rule takes the more damped row and the overlap rule the
 # less damped one (the harder case of each); the map measured up to beta = 10, the schema's cap.

@@ -667,9 +667,10 @@ def test_no_pores_is_reported_not_a_number(tmp_path):
 
 
 def test_reference_yade_deposit_reproduces_its_committed_analysis(tmp_path):
-    # docs/deposits/plate1800: the 1800-particle YADE plate deposit of docs/analysis.md; a change
-    # to the analysis that moves its numbers must come with the folder's analysis.json remade
-    ref_dir = os.path.join(os.path.dirname(__file__), "..", "docs", "deposits", "plate1800")
+    # docs/results/deposits/plate1800: the 1800-particle YADE plate deposit of docs/analysis.md;
+    # a change to the analysis that moves its numbers must come with the folder's analysis.json remade
+    ref_dir = os.path.join(os.path.dirname(__file__), "..", "docs", "results", "deposits",
+                           "plate1800")
     with open(os.path.join(ref_dir, "analysis.json")) as fh:
         ref = json.load(fh)
     run = tmp_path / "plate1800"

@@ -1,5 +1,6 @@
 """core.stability: the rule refuses what the measured stability map found wrong or unstable,
-and accepts the defaults (the map: docs/performance/stability.json, benchmarks/stability.py)."""
+and accepts the defaults (the map: docs/results/performance/stability.json,
+benchmarks/stability.py)."""
 
 import json
 import math
@@ -10,7 +11,7 @@ import pytest
 from core import schema, stability
 
 MAP_PATH = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "docs",
-                        "performance", "stability.json")
+                        "results", "performance", "stability.json")
 with open(MAP_PATH) as f:
     MAP = json.load(f)
 
