@@ -35,7 +35,7 @@ from benchmarks.liggghts.deck import derived, target_description, write_deck
 from core import schema
 from core.errors import UserError
 
-# The scene both codes model the same way (docs/performance.md, section 6): a plate facing a
+# The scene both codes model the same way (docs/performance.md, "LIGGGHTS 3.8"): a plate facing a
 # flow along gravity, where particles settle under gravity; no adhesion (LIGGGHTS has no DMT),
 # no twisting resistance (LIGGGHTS has none); restitution 0.3, within the range LIGGGHTS'
 # hertz dashpot can give the model's damping; 0.1 m/s (near the stagnation point) so that the

@@ -1,8 +1,8 @@
 """Benchmark: how large a deposit the surface profile's box-count dimension needs.
 
 The analysis reports the profile's box-count D only from a fit over a decade of sizes whose
-log-log points lie on a line (R^2 >= 0.99, docs/analysis.md); on the DEM deposits compared so
-far (docs/performance.md sections 9, 11) it was refused. This runs the analysis, with its
+log-log points lie on a line (R^2 >= 0.99, docs/analysis.md); on thin DEM deposits it is
+refused (docs/performance.md). This runs the analysis, with its
 defaults, on synthetic ballistic deposits (analysis.packing.ballistic_deposit: spheres of the
 deposits' diameters, 30-60 um, falling straight down and sticking at first contact) on plates of
 ``--widths`` across the flow and a 0.25 mm section, ``--particles`` each, ``--seeds`` seeds, and

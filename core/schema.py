@@ -67,9 +67,9 @@ _PARAMS = [
     _p("freeze", bool, "-", False, "with lean: deposit particles at rest for 20 checks and 3 d_max "
        "under the outermost particle of their column along the flow stop being integrated, and "
        "those touching only such particles drop out of the contact search, until a moving "
-       "particle comes within reach; false = every particle integrated to the end (the default: "
-       "the studies' 200-particle deposits bury nothing, so freezing only adds bookkeeping; a "
-       "resting block's check is 2x cheaper with half of it buried, docs/performance.md section 4)",
+       "particle comes within reach; false = every particle integrated to the end. Pays only in "
+       "deposits many times thicker than 3 d_max (a resting block's check is 2x cheaper with "
+       "half of it buried; thin deposits bury nothing: docs/performance.md)",
        "scene"),
     # --- particles ---
     _p("size_dist", str, "-", "uniform", "diameter distribution between d_min and d_max: uniform, "
@@ -94,8 +94,8 @@ _PARAMS = [
     _p("beta", float, "-", None, "model damping ratio beta of eta_n = 2 beta sqrt(m* k_n sqrt(delta)) "
        "(secant Hertz stiffness); instead of restitution", "particles", lo=0.0, hi=10.0),
     _p("surface_energy", float, "J/m^2", 1.0, "DMT adhesion surface energy gamma, pull-off force "
-       "4 pi gamma R*; 0 = no adhesion (the original model, which captures almost nothing on a "
-       "tube: docs/deposition.md)", "particles", lo=0.0, hi=10.0),
+       "4 pi gamma R*; 0 = no adhesion (then almost nothing sticks to a tube: "
+       "docs/deposition.md)", "particles", lo=0.0, hi=10.0),
     _p("rolling_resistance", float, "-", 0.2, "rolling-resistance coefficient (stands for the "
        "particles' irregular shape): the rolling moment is capped at this times R* |Fn|; "
        "0 = perfect spheres", "particles", lo=0.0, hi=1.0),
@@ -104,7 +104,8 @@ _PARAMS = [
        "R* (|Fn| + F_ad); 0 = point contacts that spin freely (an adhesive pair then twirls "
        "round its contact for milliseconds: docs/deposition.md)", "particles", lo=0.0, hi=1.0),
     _p("stiffness_scale", float, "-", 1.0, "E_simulated / E_real applied to particles and target: "
-       "<1 softens contacts for a larger time step (error measured by the benchmarks)",
+       "<1 softens contacts for a larger time step, and changes capture and porosity "
+       "(docs/performance.md)",
        "particles", lo=1e-4, hi=1.0, lo_open=False),
     # --- target ---
     _p("target_young", float, "Pa", 2.0e11, "Young's modulus of the tube/plate (steel)", "target",
@@ -142,8 +143,7 @@ _PARAMS = [
     _p("feed_after_landing", bool, "-", True, "with lean: the next particle enters only once the "
        "last one fed has touched something or left the domain, as in a dilute flow; false = it "
        "may enter while the last one still flies, behind it (trains of fliers, each too close "
-       "to the next to be moved along its parabola, the lean feed before this switch: "
-       "docs/deposition.md, docs/performance.md section 9)", "flow"),
+       "to the next to be moved along its parabola: docs/deposition.md)", "flow"),
     # --- numerics and stop ---
     _p("dt_fraction", float, "-", 0.2, "time step as a fraction of the P-wave step "
        "r_min / sqrt(E_sim / rho) of the smallest particle", "numerics",
@@ -151,7 +151,7 @@ _PARAMS = [
     _p("check_contact_times", float, "-", 2.0, "a Python check (feed, removal, rest test, the "
        "rolling and twisting caps) follows at most this many Hertz contact times of a mean pair "
        "at the inlet speed (also at most one feed interval and the flight over r_min); the caps "
-       "act only at checks, so the deposit depends on it (benchmarks/check_length.py)",
+       "act only at checks, so the deposit depends on it (docs/performance.md)",
        "numerics", lo=0.0, hi=100.0, lo_open=True),
     _p("rest_ke_fraction", float, "-", 1e-4, "rest criterion: the deposit is at rest when the mean "
        "translational kinetic energy per particle is below this fraction of a mean particle's "

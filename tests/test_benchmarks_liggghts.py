@@ -183,7 +183,7 @@ def test_liggghts_realises_the_models_restitution(tmp_path, pair, restitution):
     e = vz[0] / p["inlet_speed"] if pair == "target" else (vz[1] - vz[0]) / p["inlet_speed"]
     # the dashpot is the model's exactly; what is left is LIGGGHTS' time stepping at ~400 steps
     # per contact (measured -0.2 % at e = 0.3), against the 2 % YADE's leapfrog would lose
-    # uncorrected (docs/performance.md, section 2)
+    # uncorrected (docs/performance.md, "LIGGGHTS 3.8, in a scene both codes model alike")
     assert e == pytest.approx(restitution, rel=5e-3)
 
 
