@@ -1,1 +1,2 @@
-"""Parameter studies: yade-batch tables, the study runner, its backends and its report."""
+"""Parameter studies in layers: the yade-batch table (table), the study folder and one row's run
+(rows), where rows run (backends), summary.csv and report.html (report), the study (runner)."""
