@@ -27,7 +27,6 @@ import time
 import traceback
 from dataclasses import dataclass
 
-from analysis.analyze import analyze_run
 from core.errors import UserError
 from core.jsonfile import write_text
 from core.rundeposit import run_deposit
@@ -260,6 +259,9 @@ def simulate_deposit(params, run_dir, threads):
 
 def analyze_deposit(run_dir):
     """Analyse the deposit in ``run_dir``; writes analysis.json and figures there."""
+    # imported here, not for a circle: the analysis loads OpenCV, scipy and matplotlib (3 s),
+    # which a study with its own analyze and a resumed study with every row finished never need
+    from analysis.analyze import analyze_run
     return analyze_run(run_dir)
 
 
