@@ -53,11 +53,6 @@ PIXEL_OFFSET_MAX = 1.0
 # than a steady range allows.
 S_MIN_PX = 3
 FIT_STOP = 16
-# A run must span MIN_FIT_OCTAVES octaves (a factor 8 in box size) to be read as self-similar:
-# shorter steady runs were the ripple of a few levels between the pixels and the extent (off
-# by 0.05-0.16 on 2-octave runs of dusts and quadratic Koch curves). An image with no steady
-# run that long is refused ("no self-similar range"): it holds too few levels at its size.
-MIN_FIT_OCTAVES = 3
 # A range is steady when every local slope in it (over an octave, s to 2 s: the ladder's
 # uneven steps and most of a lacunary set's ripple average out) is within SLOPE_TOLERANCE of
 # the D fitted over it, and it holds at least MIN_FIT_SIZES sizes (an octave and a half).
@@ -69,12 +64,30 @@ MIN_FIT_SIZES = 5
 # moves ln N by less than 0.01), unless it never falls so low up to extent / FIT_STOP (a
 # region: there the filled interior is the set).
 FILLED_SHARE = 0.01
-# The outline term b t (``fit_outline_law``) is taken where the dilation law's offset is
-# pinned at +1 px and b >= OUTLINE_MIN_EXTENT x extent: straight edges as long as the set's
-# sides (a carpet: b = (4/5) L in the half count; measured 0.7-1.0 L). A smaller b is the term
-# trading with the offset against the count's ripple (0.2-0.25 L on Sierpinski triangles of
-# 8-px cells, where it moved D by +0.02; under 0.07 L on curves and disks).
-OUTLINE_MIN_EXTENT = 0.5
+# The adaptive fit counts every size from 1 to 15 px and then t 2**k px for t = 8 ... 15:
+# 8 sizes an octave (steps of at most 1/8), so that a count can be read at any ratio of sizes
+# by interpolation; each size's half, ceil(s / 2), is a size too (see ``_dilations``), and
+# from 16 px on every size is counted on the pyramid as a box of 8-15 pooled pixels.
+_DENSE = sorted(set(range(1, 16)) | {t << k for t in range(8, 16) for k in range(1, 31)})
+# The scaling law (``fit_scaling_law``) compares the count at t with the count at r t for
+# every ratio r = 2**(j/8) from 2 to 4 (the ratio whose law fits best is taken): an exact
+# self-similar set repeats itself at its own ratio (3 for a carpet, 2.52 for a Koch curve
+# of 75 degrees), and its count's log-periodic ripple then cancels exactly.
+SCALE_RATIOS = 2.0 * 2.0 ** (np.arange(9) / 8.0)
+# delta, px, is searched on this grid (and the ratio's law refitted at each): |delta| <= 1 px
+OFFSET_GRID_PX = np.linspace(-PIXEL_OFFSET_MAX, PIXEL_OFFSET_MAX, 21)
+# The law is fitted with its larger size r t up to extent / LAW_STOP, and again up to
+# extent / CHECK_STOP: the two must agree within LAW_AGREEMENT, else the image is refused (no
+# self-similar range). A set whose count follows the law (self-similar, with its outline and
+# extent terms) gives one D at both stops; one whose count bends otherwise (aliased below a
+# pixel, too few levels) moves. On the tuning renderings 0.01 refused 21 % and kept every
+# accepted one but 4 of 76 within 0.02 (0.005: 38 % refused, max 0.022).
+LAW_STOP = 8
+CHECK_STOP = 4
+LAW_AGREEMENT = 0.01
+# The fitted range must span at least LAW_MIN_OCTAVES octaves from its start to extent /
+# LAW_STOP, so that every ratio has pairs of sizes to compare.
+LAW_MIN_OCTAVES = 2
 
 
 @dataclass(frozen=True)
@@ -252,63 +265,112 @@ def fit_dilation_law(sizes, counts, fit_mask, max_offset_px=PIXEL_OFFSET_MAX):
     return dim, (dim - half, dim + half), r2, delta
 
 
-def fit_outline_law(sizes, counts, fit_mask, max_offset_px=PIXEL_OFFSET_MAX):
-    """Fit of the dilation area as C t**(2 - D) + b t, t = s + delta: the dilation law and an
-    outline term.
+def _ratio_law(sizes, log_area, offset_px, ratio, s_min, s_max, terms):
+    """One fit of the scaling law at a given ratio and pixel offset (``fit_scaling_law``).
 
-    A set made of filled cells (a carpet) has straight edges where its copies meet and along
-    its outer side; boxes straddling them add about (edge length) / s to N, an area b t that
-    a power law reads as a slope falling with s. Least squares of ln(N s**2), C > 0, b >= 0,
-    |delta| <= ``max_offset_px``, started from the dilation law's fit and a few outline shares.
+    Returns (dimension, sse, n, coef, design) or None when fewer than 5 pairs of sizes fit:
+    coef = (alpha, beta, gamma) with the terms not fitted at 0, design the (n, 3) matrix of
+    A(t), t, t**2 over A(r t).
+    """
+    from scipy.optimize import nnls
+
+    use = sizes >= s_min
+    x, log_area = np.log(sizes[use] + offset_px), log_area[use]
+    top = math.log(s_max + offset_px) + 1e-12
+    pair = x + math.log(ratio) <= top
+    n = int(pair.sum())
+    if n < 5:
+        return None
+    inside = x <= top
+    t = np.exp(x[pair])
+    area = np.exp(log_area[pair])
+    area_r = np.exp(np.interp(x[pair] + math.log(ratio), x[inside], log_area[inside]))
+    design = np.column_stack([area, t, t * t]) / area_r[:, None]
+    cols = [0] + [1 + i for i, term in enumerate(("outline", "extent")) if term in terms]
+    sol, rnorm = nnls(design[:, cols], np.ones(n))
+    if sol[0] <= 0:
+        return None
+    coef = np.zeros(3)
+    coef[cols] = sol
+    return 2.0 - math.log(sol[0]) / math.log(ratio), rnorm * rnorm, n, coef, design
+
+
+def fit_scaling_law(sizes, counts, s_min, s_max, outline=True, ratios=SCALE_RATIOS,
+                    offsets_px=OFFSET_GRID_PX):
+    """Fit of the dilation area's scaling: A(r t) = alpha A(t) + beta t + gamma t**2.
+
+    The dilation area A = N s**2 of a self-similar set is, over its self-similar scales,
+    C t**(2 - D) P(ln t) + b t + c t**2 (t = s + delta, see ``fit_dilation_law``), P periodic
+    with the period of the set's own ratio (the ripple of a lacunary set's count), b t the
+    boxes straddling straight edges (the outline of a set of filled cells: a carpet, or the
+    pockets of a curve that touches itself), c t**2 the finite extent (a curve's ends). At a
+    ratio r that is the set's own, P(ln r t) = P(ln t), and the law above holds with
+    alpha = r**(2 - D), beta = b (r - alpha), gamma = c (r**2 - alpha): linear in alpha, beta,
+    gamma, whatever P, b and c. It is fitted by least squares relative to A(r t) (read off the
+    counts by linear interpolation of ln A in ln t), beta, gamma >= 0 (the terms add boxes),
+    over every ratio of ``ratios``, every delta of ``offsets_px`` and each choice of terms
+    (none, extent, and with ``outline`` also outline, outline and extent); the fit of least
+    AIC (n ln(SSE / n) + 2 k, k = alpha, delta and the terms not at 0) is taken.
+
+    Parameters
+    ----------
+    sizes, counts : ndarray, shape (k,)
+        Box sizes (px, ascending) and their mean counts.
+    s_min, s_max : float
+        The smaller size t of a pair is at least ``s_min``, the larger r t at most ``s_max``.
+    outline : bool
+        Whether the outline term may be fitted (only sets of filled cells have one: on curves
+        it trades with the ripple).
 
     Returns
     -------
-    dimension, (lo, hi), r2, offset_px, outline_px : float, tuple, float, float, float
-        D, its 95 % t-interval (linearised least squares, n - 4 degrees of freedom, fewer
-        parameters when delta or b sit on a bound), R^2 of ln N, delta and b (px).
+    dict
+        dimension, ci95 (the linearised least-squares 95 % t-interval of D through alpha),
+        terms (those not at 0), r2 (the share of the variance of ln A(r t) - ln A(t) over t that the law explains;
+        1 when that is constant), offset_px, ratio, outline_px (b), extent_px2 (c), pairs (n).
+
+    Raises
+    ------
+    ValueError
+        When no ratio has 5 pairs of sizes between ``s_min`` and ``s_max``.
     """
-    from scipy import optimize
-
-    s = np.asarray(sizes, dtype=float)[fit_mask]
-    y = np.log(np.asarray(counts, dtype=float)[fit_mask]) + 2.0 * np.log(s)
-    if len(s) < 5:
-        raise ValueError("too few box sizes for the outline law (%d, need at least 5)" % len(s))
-    s_ref = math.exp(float(np.mean(np.log(s))))  # scales: t / s_ref and areas near 1
-    y_ref = float(np.mean(y))
-    lo = -min(max_offset_px, 0.5 * s.min())
-
-    def residual(p):
-        dim, delta, log_c, b = p
-        u = (s + delta) / s_ref
-        return y - y_ref - np.log(math.exp(log_c) * u ** (2.0 - dim) + b * u)
-
-    d0, _, _, delta0 = fit_dilation_law(s, np.exp(y) / s ** 2, np.ones(len(s), bool),
-                                        max_offset_px)
+    s = np.asarray(sizes, dtype=float)
+    log_area = np.log(np.asarray(counts, dtype=float)) + 2.0 * np.log(s)
+    choices = [(), ("extent",)] + ([("outline",), ("outline", "extent")] if outline else [])
     best = None
-    for delta in sorted({delta0, lo, 0.0, max_offset_px}):
-        for share in (0.0, 0.01, 0.1, 0.3):
-            p0 = [d0, min(max(delta, 0.99 * lo), 0.99 * max_offset_px),
-                  math.log(1.0 - share), share]
-            fit = optimize.least_squares(residual, p0, bounds=([0.0, lo, -50.0, 0.0],
-                                                              [2.5, max_offset_px, 50.0, np.inf]),
-                                         xtol=1e-14, ftol=1e-14, gtol=1e-14)
-            if best is None or fit.cost < best.cost:
-                best = fit
-    dim, delta, _, b = (float(v) for v in best.x)
-    resid = best.fun
-    sse = float(resid @ resid)
-    # parameters on a bound are not free in the interval
-    free = [0, 2] + ([1] if lo + 1e-9 < delta < max_offset_px - 1e-9 else []) + (
-        [3] if b > 1e-12 else [])
-    jac = best.jac[:, sorted(free)]
-    dof = len(s) - len(free)
-    cov = np.linalg.pinv(jac.T @ jac) * (sse / dof)
-    half = float(stats.t.ppf(0.975, dof)) * math.sqrt(max(cov[0, 0], 0.0))
-    log_n = y - 2.0 * np.log(s)
-    sst = float(np.sum((log_n - log_n.mean()) ** 2))
-    r2 = 1.0 - sse / sst if sst > 0 else 1.0
-    return dim, (dim - half, dim + half), r2, delta, b * math.exp(y_ref) / s_ref
-
+    for ratio in ratios:
+        for delta in offsets_px:
+            if s_min + delta <= 0:
+                continue
+            for terms in choices:
+                law = _ratio_law(s, log_area, delta, ratio, s_min, s_max, terms)
+                if law is None:
+                    continue
+                dim, sse, n, coef, design = law
+                k = 2 + int(np.count_nonzero(coef[1:]))
+                # an exact law fits to rounding: the floor keeps the criterion finite
+                aic = n * math.log(max(sse / n, 1e-30)) + 2 * k
+                if best is None or aic < best[0]:
+                    best = (aic, dim, sse, n, coef, design, ratio, delta)
+    if best is None:
+        raise ValueError("too few box sizes from %g px to %g px for the scaling law (5 pairs "
+                         "at a ratio of 2 or more)" % (s_min, s_max))
+    _, dim, sse, n, coef, design, ratio, delta = best
+    active = np.flatnonzero(coef)  # alpha always; terms at their bound 0 are not free
+    jac = design[:, active]
+    dof = n - len(active) - 1  # and delta
+    cov = np.linalg.pinv(jac.T @ jac) * (sse / max(dof, 1))
+    alpha = coef[0]
+    sd = math.sqrt(max(cov[0, 0], 0.0)) / (alpha * math.log(ratio))
+    half = float(stats.t.ppf(0.975, max(dof, 1))) * sd
+    fitted = np.log(design @ coef)
+    observed = -np.log(design[:, 0])  # ln A(r t) - ln A(t)
+    sst = float(np.sum((observed - observed.mean()) ** 2))
+    r2 = 1.0 - float(fitted @ fitted) / sst if sst > 0 else 1.0
+    return {"dimension": dim, "ci95": (dim - half, dim + half), "r2": r2, "offset_px": delta,
+            "ratio": ratio, "outline_px": coef[1] / (ratio - alpha),
+            "extent_px2": coef[2] / (ratio * ratio - alpha), "pairs": n,
+            "terms": tuple(term for term, c in zip(("outline", "extent"), coef[1:]) if c > 0)}
 
 def _check_mask(mask):
     mask = np.asarray(mask)
@@ -732,25 +794,29 @@ def box_count_dimension(mask, sizes=None, s_min=None, fit_stop=FIT_STOP, placeme
     n_needed = 4 if max_offset_px > 0 else 3
     rule, range_spread = "", float("nan")
     adaptive = sizes is None and s_min is None
-    if sizes is None:
+    if adaptive:
+        sizes = np.array([s for s in _DENSE if s <= extent / CHECK_STOP], dtype=np.int64)
+        # checked here, before counting; the range itself is chosen from the counts
+        if extent / LAW_STOP < 2.0 ** LAW_MIN_OCTAVES * S_MIN_PX:
+            raise ValueError("the set is too small for box counting: its extent is %d px, and "
+                             "the fit needs %g octaves from %g px to extent/%g (an extent of "
+                             "at least %d px)" % (extent, LAW_MIN_OCTAVES, S_MIN_PX, LAW_STOP,
+                                                  LAW_STOP * S_MIN_PX * 2 ** LAW_MIN_OCTAVES))
+        # the per-placement counts are made at every size the law may read
+        fit_mask = (sizes >= S_MIN_PX) & (sizes <= extent / LAW_STOP)
+    elif sizes is None:
         sizes = default_sizes(extent, 4)
-        if adaptive:
-            # checked here, before counting; the range itself is chosen from the counts
-            fit_mask = fit_range_mask(sizes, extent, S_MIN_PX, fit_stop)
-            n_needed = max(n_needed, MIN_FIT_SIZES)
-        else:
-            fit_mask = fit_range_mask(sizes, extent, s_min, fit_stop)
-            rule = "fixed: %g px to extent/%g" % (s_min, fit_stop)
+        fit_mask = fit_range_mask(sizes, extent, s_min, fit_stop)
+        rule = "fixed: %g px to extent/%g" % (s_min, fit_stop)
     else:
         sizes = np.unique(np.asarray(sizes, dtype=np.int64))
         if sizes.size == 0 or sizes.min() < 1:
             raise ValueError("box sizes must be integers >= 1 px")
         fit_mask = np.ones(len(sizes), dtype=bool)
-    if fit_mask.sum() < n_needed:
+    if not adaptive and fit_mask.sum() < n_needed:
         raise ValueError("the set is too small for box counting: its extent is %d px, and the "
                          "fit needs at least %d box sizes from %g px to extent/%g"
                          % (extent, n_needed, S_MIN_PX if s_min is None else s_min, fit_stop))
-    # the per-placement counts are made at every size that may be fitted
     offset_sizes = set(sizes[fit_mask].tolist())
     if placement == "grid":
         touching, _, touching_at, _ = dilation_counts(mask, sizes, [(0.0, 0.0)],
@@ -766,46 +832,81 @@ def box_count_dimension(mask, sizes=None, s_min=None, fit_stop=FIT_STOP, placeme
         per_placement = (touching_at + full_at) / 2.0 if n_offsets > 1 else None
         method = ("box counting, mean over grid placements, partly covered boxes half, "
                   "%s window" % window)
+    outline = 0.0
     if adaptive:
-        # the fit starts above the set's finest filled cells (none for "grid": not counted)
-        start = (S_MIN_PX if placement == "grid" else
-                 max(S_MIN_PX, finest_detail(sizes, touching, full, extent / fit_stop)))
-        try:
-            fit_mask, range_spread, rule = choose_fit_range(
-                sizes, counts, extent, max_offset_px, s_min=start, fit_stop=fit_stop,
-                min_octaves=MIN_FIT_OCTAVES, refuse_unsteady=True)
-        except ValueError as exc:
-            if start == S_MIN_PX:
-                raise
-            raise ValueError("%s (below %g px boxes fit wholly in the set's finest cells: "
-                             "too few levels of the set at this size)" % (exc, start)) from None
-        if start > S_MIN_PX:
-            rule += "; below %g px boxes fit wholly in the set's finest cells" % start
+        dim, ci, r2, delta, outline, fit_mask, range_spread, rule, law = _adaptive_fit(
+            sizes, counts, touching, None if placement == "grid" else full, extent,
+            max_offset_px)
+        method += (", fitted as A(r t) = alpha A(t) + beta t + gamma t^2, A = N s^2, "
+                   "t = s + delta, r = %.4f" % law["ratio"])
+    else:
+        dim, ci, r2, delta = fit_dilation_law(sizes, counts, fit_mask, max_offset_px)
+        if max_offset_px > 0:
+            method += ", fitted as N s^2 = C (s + delta)^(2 - D)"
+    placement_sd = 0.0
     if per_placement is not None:
         per_placement = per_placement[:, fit_mask]
-    dim, ci, r2, delta = fit_dilation_law(sizes, counts, fit_mask, max_offset_px)
-    outline = 0.0
-    if adaptive and max_offset_px > 0 and delta >= max_offset_px - 1e-9:
-        # the offset pinned at +1 px: no way of making pixels bends ln N so (sets sampled at
-        # pixel centres give delta near -1). A straight outline does: its term is taken when
-        # the edges it stands for are at least OUTLINE_MIN_EXTENT of the set's extent long
-        law = fit_outline_law(sizes, counts, fit_mask, max_offset_px)
-        if law[4] >= OUTLINE_MIN_EXTENT * extent:
-            dim, ci, r2, delta, outline = law
-    if outline > 0:
-        method += ", fitted as N s^2 = C (s + delta)^(2 - D) + b (s + delta) (outline term)"
-    elif max_offset_px > 0:
-        method += ", fitted as N s^2 = C (s + delta)^(2 - D)"
-    placement_sd = 0.0
     if per_placement is not None and np.all(per_placement > 0):
-        # the same law, one placement at a time (delta held at the mean's), all at once
         s_fit = sizes[fit_mask].astype(float)
-        x = np.log(s_fit + delta)
-        y = np.log(per_placement) + 2.0 * np.log(s_fit)
-        xc = x - x.mean()
-        dims = 2.0 - (y - y.mean(axis=1, keepdims=True)) @ xc / (xc @ xc)
-        placement_sd = float(np.std(dims, ddof=1))
+        if adaptive:
+            # the same law (ratio, delta and terms held at the mean's), one placement at a time
+            dims = []
+            for row in per_placement:
+                one = _ratio_law(s_fit, np.log(row) + 2.0 * np.log(s_fit), delta,
+                                 law["ratio"], s_fit.min(), s_fit.max(), law["terms"])
+                if one is not None:
+                    dims.append(one[0])
+            dims = np.array(dims)
+        else:
+            # the same law, one placement at a time (delta held at the mean's), all at once
+            x = np.log(s_fit + delta)
+            y = np.log(per_placement) + 2.0 * np.log(s_fit)
+            xc = x - x.mean()
+            dims = 2.0 - (y - y.mean(axis=1, keepdims=True)) @ xc / (xc @ xc)
+        placement_sd = float(np.std(dims, ddof=1)) if len(dims) > 1 else 0.0
     return FractalFit(dimension=dim, ci95=ci, r2=r2, sizes=np.asarray(sizes), counts=counts,
                       fit_mask=fit_mask, offset_sd=placement_sd, method=method,
                       pixel_offset=delta, range_rule=rule, range_spread=range_spread,
                       outline_px=outline)
+
+
+def _adaptive_fit(sizes, counts, touching, full, extent, max_offset_px):
+    """The default fit of ``box_count_dimension``: the scaling law (``fit_scaling_law``) from
+    the set's finest detail to extent / LAW_STOP, checked against the same law to extent /
+    CHECK_STOP. ``full`` is None when boxes wholly in the set were not counted.
+
+    Returns (dimension, ci95, r2, offset_px, outline_px, fit_mask, moved, rule, law); raises
+    ValueError ("no self-similar range") when the range is too short or the two fits differ
+    by more than LAW_AGREEMENT.
+    """
+    s = sizes.astype(float)
+    # the fit starts above the set's finest filled cells
+    start = S_MIN_PX if full is None else max(S_MIN_PX,
+                                               finest_detail(s, touching, full, extent / FIT_STOP))
+    stop = extent / LAW_STOP
+    filled = "below %g px boxes fit wholly in the set's finest cells" % start
+    if stop < 2.0 ** LAW_MIN_OCTAVES * start * (1.0 - 1e-9):
+        raise ValueError("no self-similar range: %s, and from there to extent/%g (%g px) is "
+                         "less than %g octaves: too few levels of the set at this size"
+                         % (filled, LAW_STOP, stop, LAW_MIN_OCTAVES))
+    # only a set of filled cells has straight edges (and an outline term)
+    outline = start > S_MIN_PX
+    offsets = OFFSET_GRID_PX[np.abs(OFFSET_GRID_PX) <= max_offset_px + 1e-12]
+    law = fit_scaling_law(s, counts, start, stop, outline, offsets_px=offsets)
+    check = fit_scaling_law(s, counts, start, extent / CHECK_STOP, outline, offsets_px=offsets)
+    moved = abs(check["dimension"] - law["dimension"])
+    if moved > LAW_AGREEMENT:
+        raise ValueError("no self-similar range: D moves from %.4f to %.4f (more than %g) "
+                         "when the largest box grows from extent/%g to extent/%g: the counts "
+                         "do not follow one scaling law (too few levels, or aliased below a "
+                         "pixel)" % (law["dimension"], check["dimension"], LAW_AGREEMENT,
+                                     LAW_STOP, CHECK_STOP))
+    fit_mask = (s >= start) & (s <= stop)
+    terms = " and ".join(law["terms"]) or "no"
+    rule = ("chosen from the counts: the scaling law from %g px to extent/%g (%g px), ratio "
+            "%.3f, %s terms; D moves by %.4f to extent/%g" % (
+                start, LAW_STOP, stop, law["ratio"], terms, moved, CHECK_STOP))
+    if start > S_MIN_PX:
+        rule += "; " + filled
+    return (law["dimension"], law["ci95"], law["r2"], law["offset_px"], law["outline_px"],
+            fit_mask, moved, rule, law)

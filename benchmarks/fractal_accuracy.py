@@ -21,7 +21,7 @@ through both profile estimators.
 Then the rendering grid (``rendering_cases``): every set of ``validation.fractals.EXACT_SETS`` at
 1, 2, 4 and 8 px per finest element and one level finer than a pixel, in six rotations and
 offsets, measured by our default fit (its range chosen from the counts) and the naive count;
-max and median |D - exact| and the refusals over the tuned, the held-out and the fresh
+max and median |D - exact| and the refusals over the tuned, the held-out, the fresh and the new
 renderings.
 
 Writes docs/fractal-accuracy.json and docs/fractal-accuracy.png and prints the tables.
@@ -177,10 +177,15 @@ def exact_sets(n):
 PX_PER_ELEMENT = ("sub", 1, 2, 4, 8)
 VARIANTS = {"A": (17.0, (3.3, -7.1)), "B": (-23.0, (5.5, 2.25)),
             "C": (31.7, (-4.45, 6.3)), "D": (-8.9, (1.85, -2.6)),
-            "E": (41.3, (-6.7, 3.85)), "F": (-37.6, (2.95, 7.4))}
+            "E": (41.3, (-6.7, 3.85)), "F": (-37.6, (2.95, 7.4)),
+            "G": (23.9, (-3.15, -5.7)), "H": (-52.3, (6.05, 1.35))}
 HELD_OUT_VARIANTS = ("C", "D")
 FRESH_VARIANTS = ("E", "F")
-PARTS = ("tuned", "held_out", "fresh")
+# The scaling law's fit (analysis.boxcount.fit_scaling_law) was chosen on the renderings of
+# the variants A-F (all three parts above); NEW_VARIANTS, with angles and offsets used nowhere
+# before, were defined before that fit was first run on them and never tuned on ("new").
+NEW_VARIANTS = ("G", "H")
+PARTS = ("tuned", "held_out", "fresh", "new")
 HELD_OUT_SETS = ("carpet of base 4", "Cantor dust", "Koch curve of 75 degrees",
                  "Minkowski island, outline", "Minkowski island, filled", "square")
 
@@ -191,8 +196,9 @@ def rendering_cases():
     cases = []
     for name, (_, kind, _, _) in F.EXACT_SETS.items():
         for variant in VARIANTS:
-            part = ("fresh" if variant in FRESH_VARIANTS else "held_out"
-                    if name in HELD_OUT_SETS or variant in HELD_OUT_VARIANTS else "tuned")
+            part = ("new" if variant in NEW_VARIANTS else "fresh" if variant in FRESH_VARIANTS
+                    else "held_out" if name in HELD_OUT_SETS or variant in HELD_OUT_VARIANTS
+                    else "tuned")
             for p in (("-",) if kind == "smooth" else PX_PER_ELEMENT):
                 cases.append((name, p, variant, part))
     return cases
@@ -372,7 +378,7 @@ def plot_renderings(ax, renderings):
         col = ticks.index("1" if r["px_per_element"] == "-" else str(r["px_per_element"]))
         x = col + 0.12 * (list(VARIANTS).index(r["variant"]) - 0.5 * (len(VARIANTS) - 1))
         ax.scatter(x, np.clip(r["error"], -0.1, 0.1), s=10,
-                   color={"tuned": "C0", "held_out": "C3", "fresh": "C2"}[r["part"]],
+                   color={"tuned": "C0", "held_out": "C3", "fresh": "C2", "new": "C1"}[r["part"]],
                    marker="o" if names.index(r["set"]) % 2 else "s", zorder=3)
     ax.axhspan(-0.02, 0.02, color="0.9", zorder=0)
     ax.axhline(0, color="k", lw=0.8)
@@ -381,9 +387,10 @@ def plot_renderings(ax, renderings):
     ax.set_ylim(-0.105, 0.105)
     ax.set_ylabel("D estimated - D exact (clipped at ±0.1)")
     ax.set_xlabel("pixels per finest element (smooth sets at 1 px)\nblue: tuned, red: held "
-                  "out, green: fresh; band ±0.02")
+                  "out, green: fresh (A-F, the fit chosen on them); orange: new (G, H); "
+                  "band ±0.02")
     s = renderings["summary"]
-    ax.set_title("Every exact set, %d rotations and offsets; tuned / held out / fresh:\n"
+    ax.set_title("Every exact set, %d rotations and offsets; tuned / held out / fresh / new:\n"
                  "max |err| %s, median %s,\nrefused %s"
                  % (len(VARIANTS),
                     " / ".join("%.3f" % s[p]["ours"]["max_abs_error"] for p in PARTS),
@@ -666,11 +673,14 @@ def resolution():
                                                 ", ".join(slopes)), flush=True)
 
 
-def rendering_grid(n):
-    """Every case of ``rendering_cases`` measured in an n x n canvas (printed as it goes), and
-    the summary of each part: (rows, {part: {"ours": ..., "naive_2k": ...}})."""
+def rendering_grid(n, variants=None):
+    """Every case of ``rendering_cases`` (of ``variants``, default all) measured in an n x n
+    canvas (printed as it goes), and the summary of each part: (rows, {part: {"ours": ...,
+    "naive_2k": ...}})."""
     grid = []
     for case in rendering_cases():
+        if variants is not None and case[2] not in variants:
+            continue
         grid.append(measure_case(*case, n))
         r = grid[-1]
         print("%-28s %4s %s %-8s %s" % (r["set"], r["px_per_element"], r["variant"], r["part"],
@@ -678,7 +688,8 @@ def rendering_grid(n):
                                             r["error"], *r["fit_range"]) if "D" in r
                                         else "refused: " + r["refused"]), flush=True)
     summary = {part: {"ours": error_summary(rows), "naive_2k": error_summary(rows, "naive_2k_D")}
-               for part, rows in ((p, [r for r in grid if r["part"] == p]) for p in PARTS)}
+               for part, rows in ((p, [r for r in grid if r["part"] == p]) for p in PARTS)
+               if rows}
     return grid, summary
 
 
@@ -711,6 +722,8 @@ def main(argv=None):
                          "slopes at fixed s/extent)")
     ap.add_argument("--grid", action="store_true",
                     help="only measure and print the rendering grid (writes nothing)")
+    ap.add_argument("--variants", default=None,
+                    help="with --grid: only these variants, e.g. A,E (a quick subset)")
     args = ap.parse_args(argv)
     n = 1024 if args.quick else 4096
     if args.replot:
@@ -728,7 +741,8 @@ def main(argv=None):
         resolution()
         return 0
     if args.grid:
-        print_grid_summary(rendering_grid(n)[1])
+        print_grid_summary(rendering_grid(
+            n, None if args.variants is None else args.variants.split(","))[1])
         return 0
     sets = exact_sets(n)
     # the naive count and porespy see the image we count: the drawn contour for contour rows
@@ -753,7 +767,8 @@ def main(argv=None):
         "renderings": {"px_per_element": list(PX_PER_ELEMENT), "variants": VARIANTS,
                        "held_out_variants": list(HELD_OUT_VARIANTS),
                        "held_out_sets": list(HELD_OUT_SETS),
-                       "fresh_variants": list(FRESH_VARIANTS), "summary": summary,
+                       "fresh_variants": list(FRESH_VARIANTS),
+                       "new_variants": list(NEW_VARIANTS), "summary": summary,
                        "cases": grid},
         "profiles": profile_rows(4096 if args.quick else 16384, 5),
     }
