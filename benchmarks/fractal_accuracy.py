@@ -419,9 +419,15 @@ def measure_set(name, exact, kind, image, counted, ps):
         return {"set": name, "exact": exact, "of": kind, "refused": str(exc),
                 "naive_2k_D": naive_dimension(counted)}
 
+    def count_once():
+        try:
+            box_count_dimension(counted)
+        except ValueError:
+            pass  # refused after counting: the time is still the count's
+
     def count():
         # the box count alone on the image porespy gets (for contour rows: without tracing)
-        return timed(lambda: box_count_dimension(counted), OURS_REPEAT)[1]
+        return timed(count_once, OURS_REPEAT)[1]
 
     count_dt = count()
     row = {"set": name, "exact": exact, "of": kind, "D": fit.dimension,
