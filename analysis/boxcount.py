@@ -268,9 +268,9 @@ def fit_dilation_law(sizes, counts, fit_mask, max_offset_px=PIXEL_OFFSET_MAX):
 def _ratio_law(sizes, log_area, offset_px, ratio, s_min, s_max, terms):
     """One fit of the scaling law at a given ratio and pixel offset (``fit_scaling_law``).
 
-    Returns (dimension, sse, n, coef, design) or None when fewer than 5 pairs of sizes fit:
-    coef = (alpha, beta, gamma) with the terms not fitted at 0, design the (n, 3) matrix of
-    A(t), t, t**2 over A(r t).
+    Returns (dimension, sse, n, coef, design, log_area_r) or None when fewer than 5 pairs of
+    sizes fit: coef = (alpha, beta, gamma) with the terms not fitted at 0, design the (n, 3)
+    matrix of A(t), t, t**2 over A(r t), log_area_r = ln A(r t).
     """
     from scipy.optimize import nnls
 
@@ -284,7 +284,8 @@ def _ratio_law(sizes, log_area, offset_px, ratio, s_min, s_max, terms):
     inside = x <= top
     t = np.exp(x[pair])
     area = np.exp(log_area[pair])
-    area_r = np.exp(np.interp(x[pair] + math.log(ratio), x[inside], log_area[inside]))
+    log_area_r = np.interp(x[pair] + math.log(ratio), x[inside], log_area[inside])
+    area_r = np.exp(log_area_r)
     design = np.column_stack([area, t, t * t]) / area_r[:, None]
     cols = [0] + [1 + i for i, term in enumerate(("outline", "extent")) if term in terms]
     sol, rnorm = nnls(design[:, cols], np.ones(n))
@@ -292,7 +293,7 @@ def _ratio_law(sizes, log_area, offset_px, ratio, s_min, s_max, terms):
         return None
     coef = np.zeros(3)
     coef[cols] = sol
-    return 2.0 - math.log(sol[0]) / math.log(ratio), rnorm * rnorm, n, coef, design
+    return 2.0 - math.log(sol[0]) / math.log(ratio), rnorm * rnorm, n, coef, design, log_area_r
 
 
 def fit_scaling_law(sizes, counts, s_min, s_max, outline=True, ratios=SCALE_RATIOS,
@@ -326,8 +327,8 @@ def fit_scaling_law(sizes, counts, s_min, s_max, outline=True, ratios=SCALE_RATI
     -------
     dict
         dimension, ci95 (the linearised least-squares 95 % t-interval of D through alpha),
-        terms (those not at 0), r2 (the share of the variance of ln A(r t) - ln A(t) over t that the law explains;
-        1 when that is constant), offset_px, ratio, outline_px (b), extent_px2 (c), pairs (n).
+        terms (those not at 0), r2 (of ln A(r t)), offset_px, ratio, outline_px (b),
+        extent_px2 (c), pairs (n).
 
     Raises
     ------
@@ -346,16 +347,16 @@ def fit_scaling_law(sizes, counts, s_min, s_max, outline=True, ratios=SCALE_RATI
                 law = _ratio_law(s, log_area, delta, ratio, s_min, s_max, terms)
                 if law is None:
                     continue
-                dim, sse, n, coef, design = law
+                dim, sse, n, coef, design, log_area_r = law
                 k = 2 + int(np.count_nonzero(coef[1:]))
                 # an exact law fits to rounding: the floor keeps the criterion finite
                 aic = n * math.log(max(sse / n, 1e-30)) + 2 * k
                 if best is None or aic < best[0]:
-                    best = (aic, dim, sse, n, coef, design, ratio, delta)
+                    best = (aic, dim, sse, n, coef, design, log_area_r, ratio, delta)
     if best is None:
         raise ValueError("too few box sizes from %g px to %g px for the scaling law (5 pairs "
                          "at a ratio of 2 or more)" % (s_min, s_max))
-    _, dim, sse, n, coef, design, ratio, delta = best
+    _, dim, sse, n, coef, design, log_area_r, ratio, delta = best
     active = np.flatnonzero(coef)  # alpha always; terms at their bound 0 are not free
     jac = design[:, active]
     dof = n - len(active) - 1  # and delta
@@ -363,10 +364,9 @@ def fit_scaling_law(sizes, counts, s_min, s_max, outline=True, ratios=SCALE_RATI
     alpha = coef[0]
     sd = math.sqrt(max(cov[0, 0], 0.0)) / (alpha * math.log(ratio))
     half = float(stats.t.ppf(0.975, max(dof, 1))) * sd
-    fitted = np.log(design @ coef)
-    observed = -np.log(design[:, 0])  # ln A(r t) - ln A(t)
-    sst = float(np.sum((observed - observed.mean()) ** 2))
-    r2 = 1.0 - float(fitted @ fitted) / sst if sst > 0 else 1.0
+    resid = np.log(design @ coef)  # ln of the law's A(r t) over the counted one
+    sst = float(np.sum((log_area_r - log_area_r.mean()) ** 2))
+    r2 = 1.0 - float(resid @ resid) / sst if sst > 0 else 1.0
     return {"dimension": dim, "ci95": (dim - half, dim + half), "r2": r2, "offset_px": delta,
             "ratio": ratio, "outline_px": coef[1] / (ratio - alpha),
             "extent_px2": coef[2] / (ratio * ratio - alpha), "pairs": n,

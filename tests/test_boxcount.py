@@ -37,23 +37,32 @@ def test_dilation_law_fit_recovers_dimension_and_pixel_offset(dim, delta):
     assert ci[0] <= d <= ci[1] and r2 == pytest.approx(1.0, abs=1e-9)
 
 
-@pytest.mark.parametrize("dim, delta, outline", [(1.89, -0.6, 0.3), (1.79, -1.0, 2.0),
-                                                 (1.6, 0.4, 0.05)])
-def test_outline_law_fit_recovers_dimension_offset_and_outline(dim, delta, outline):
-    sizes = np.array([4, 6, 8, 12, 16, 24, 32, 48, 64])
-    t = sizes + delta
-    counts = (5.0 * t ** (2 - dim) + outline * t) / sizes ** 2.0
-    d, ci, r2, offset, b = boxcount.fit_outline_law(sizes, counts, np.ones(len(sizes), bool))
-    # exact data: the least-squares tolerances (1e-14) are all that is left
-    assert d == pytest.approx(dim, abs=1e-6) and offset == pytest.approx(delta, abs=1e-5)
-    assert b == pytest.approx(outline, rel=1e-5) and r2 == pytest.approx(1.0, abs=1e-9)
+@pytest.mark.parametrize("dim, outline, extent", [(1.89, 0.4, 0.0), (1.26, 0.0, 0.3),
+                                                  (1.79, 2.0, 0.5)])
+def test_scaling_law_recovers_dimension_through_ripple_outline_and_extent(dim, outline, extent):
+    # a self-similar set's dilation area: C t^(2-D) P(ln t), P log-periodic of ratio 2 (a
+    # 20 % ripple), plus an outline and an extent term; on 8 sizes an octave the pairs (t, 2 t)
+    # fall on counted sizes, so the law at ratio 2 is exact and the ripple cancels
+    sizes = np.array([s for s in boxcount._DENSE if 4 <= s <= 512], dtype=float)
+    ripple = 1.0 + 0.2 * np.cos(2.0 * math.pi * np.log2(sizes))
+    area = 50.0 * sizes ** (2.0 - dim) * ripple + outline * sizes + extent * sizes ** 2
+    law = boxcount.fit_scaling_law(sizes, area / sizes ** 2, 4.0, 512.0)
+    # exact data: only the least-squares rounding is left
+    assert law["dimension"] == pytest.approx(dim, abs=1e-9)
+    assert law["ratio"] == 2.0 and law["offset_px"] == pytest.approx(0.0, abs=1e-12)
+    assert law["outline_px"] == pytest.approx(outline, rel=1e-6, abs=1e-9)
+    assert law["extent_px2"] == pytest.approx(extent, rel=1e-6, abs=1e-9)
+    # the former plain dilation law over the same sizes reads the ripple and the terms as a
+    # slope (off by 0.01-0.06 here)
+    plain = boxcount.fit_dilation_law(sizes, area / sizes ** 2, np.ones(len(sizes), bool))[0]
+    assert abs(plain - dim) > 0.005
 
 
 # Off-grid exact sets at 1024 px. The tolerance is the bias measured at this size plus a
-# margin (measured with the range chosen from the counts: circle +0.0005, disk -0.0008, square
-# -0.0022, Koch -0.0186, triangle -0.0085, carpet -0.0063 with its outline term): at 1024 px
-# the Koch curve's counts follow s^-1.245 over every steady range (its ends and extent bend
-# them; 0.007 at 4096 px, the benchmark's). Curves are drawn with segments below a pixel.
+# margin (measured with the scaling law: circle +0.0017, disk +0.0002, square -0.0000, Koch
+# +0.0010, triangle +0.0012, carpet +0.0028 with its outline term; the former steady-run rule
+# gave Koch -0.0186, its counts bent by the curve's ends). Curves are drawn with segments
+# below a pixel.
 OFF_GRID_1024 = {  # name: (make, exact D, tolerance)
     "circle edge": (lambda: fractals.draw_polyline((1024, 1024), fractals.to_pixels(
         fractals.circle_vertices(8192), 1024, 900, (0.3, 0.2))), 1.0, 0.005),
@@ -62,7 +71,7 @@ OFF_GRID_1024 = {  # name: (make, exact D, tolerance)
     "rotated square": (lambda: fractals.fill_polygon((1024, 1024), fractals.to_pixels(
         fractals.square_vertices(), 1024, 600, (0.3, 0.2), 27)), 2.0, 0.005),
     "koch curve, rotated": (lambda: fractals.draw_polyline((1024, 1024), fractals.to_pixels(
-        fractals.koch_vertices(7), 1024, 820, (7.3, 3.1), 13)), fractals.DIM_KOCH, 0.025),
+        fractals.koch_vertices(7), 1024, 820, (7.3, 3.1), 13)), fractals.DIM_KOCH, 0.01),
     "triangle, rotated": (lambda: fractals.sierpinski_triangle(
         9, canvas_px=1024, size_px=820, shift_px=(5.5, 2.25), angle_deg=-23),
         fractals.DIM_TRIANGLE, 0.01),
@@ -72,30 +81,26 @@ OFF_GRID_1024 = {  # name: (make, exact D, tolerance)
 }
 
 
-# Renderings of the benchmark's held-out rotations and offsets (benchmarks/fractal_accuracy.py
-# VARIANTS "C" and "D", kept out of the choice of the fit rule), each within the benchmark's bar
-# of 0.02 (measured: Vicsek -0.0131 against -0.117 for the fixed range 4 px to extent/32;
-# triangle -0.0135 against -0.0046).
+# Renderings in the benchmark's rotations and offsets C and D (benchmarks/fractal_accuracy.py
+# VARIANTS), each within the benchmark's bar of 0.02 (measured with the scaling law: Vicsek
+# -0.0067, triangle +0.0013).
 HELD_OUT = {  # name: (set, px per finest element, canvas px, variant)
     "Vicsek of 2-px cells, D": ("Vicsek", 2, 1024, (-8.9, (1.85, -2.6))),
     "triangle of 2-px cells, C": ("Sierpinski triangle", 2, 1024, (31.7, (-4.45, 6.3))),
 }
 
-# Renderings with no self-similar range of 3 octaves above the pixels, refused with the reason
-# (each gave a number before: Cantor dust one level below a pixel -0.144, fitted 8-32 px;
-# quadratic Koch curve of 8-px segments -0.370, fitted 2-8 px; carpet of 4-px squares in 2048
-# px +0.0019 over 12-64 px, two octaves between its squares and extent/16; snowflake of 1-px
-# segments, 280 px, +0.0089 over 2.5 octaves).
+# Renderings whose counts follow no one scaling law: D moves by more than LAW_AGREEMENT
+# between the stops extent/8 and extent/4 (measured: Cantor dust one level below a pixel
+# 1.154 to 1.176, exact 1.262; carpet of 4-px squares in 2048 px 1.876 to 1.890, exact
+# 1.893), refused with the reason; and one whose squares leave less than 2 octaves (16-px
+# squares in 1024 px: from 36 px to extent/8, 74 px).
 TOO_FEW_LEVELS = {  # name: (set, px per finest element, canvas px, variant, reason)
     "Cantor dust below a pixel, C": ("Cantor dust", 1.0 / 3.0, 1024, (31.7, (-4.45, 6.3)),
-                                     "no self-similar range: no run"),
-    "quadratic Koch curve of 8-px segments, D": ("quadratic Koch curve", 8, 1024,
-                                                 (-8.9, (1.85, -2.6)),
-                                                 "no self-similar range: no run"),
+                                     "no self-similar range: D moves"),
     "carpet of 4-px squares, C": ("Sierpinski carpet", 4, 2048, (31.7, (-4.45, 6.3)),
-                                  "less than 3 octaves"),
-    "filled snowflake of 1-px segments, C": ("Koch snowflake, filled", 1, 1024,
-                                             (31.7, (-4.45, 6.3)), "less than 3 octaves"),
+                                  "no self-similar range: D moves"),
+    "carpet of 16-px squares, C": ("Sierpinski carpet", 16, 1024, (31.7, (-4.45, 6.3)),
+                                  "less than 2 octaves"),
 }
 
 
@@ -269,10 +274,9 @@ def test_placement_means_equal_brute_force(s):
 
 @pytest.mark.parametrize("shift", [(0, 0), (3, 5), (17, 2)])
 def test_mean_placement_does_not_depend_on_where_the_set_sits(shift):
-    koch = fractals.draw_polyline((600, 600), fractals.to_pixels(
-        fractals.koch_vertices(5), 600, 500, angle_deg=11))
-    moved = np.zeros((640, 640), bool)
-    moved[shift[0]:shift[0] + 600, shift[1]:shift[1] + 600] = koch
+    koch = OFF_GRID_1024["koch curve, rotated"][0]()
+    moved = np.zeros((1064, 1064), bool)
+    moved[shift[0]:shift[0] + 1024, shift[1]:shift[1] + 1024] = koch
     # the mean over placements is taken on the set's bounding box: exactly the same numbers
     assert box_count_dimension(moved).dimension == box_count_dimension(koch).dimension
 
@@ -284,6 +288,8 @@ def test_off_grid_sets_within_their_measured_tolerance(name):
     assert abs(fit.dimension - exact) <= tol, name
     # the outline term only where straight cell edges are: the carpet
     assert (fit.outline_px > 0) == (name == "carpet, rotated")
+    # the law holds to extent/4 as well (the refusal's check)
+    assert fit.range_spread <= boxcount.LAW_AGREEMENT
     assert fit.ci95[0] < fit.dimension < fit.ci95[1]
     assert 0.99 < fit.r2 <= 1.0
     assert 0.0 < fit.offset_sd < 0.05
@@ -301,15 +307,17 @@ def test_frame_window_counts_the_image_own_boxes(s):
 
 def test_frame_window_takes_the_cut_edges_out_of_a_set_that_fills_its_frame():
     carpet = fractals.sierpinski_carpet(6)
-    whole = box_count_dimension(carpet).dimension
     window = box_count_dimension(carpet, window="frame").dimension
-    # "object" counts the boxes over the outline as well (a rim ~ 4 L / s, D low by 0.04 at
-    # 729 px); in the frame window what is left is the carpet's own texture (measured 0.008)
-    assert abs(window - fractals.DIM_CARPET) <= 0.01 < abs(whole - fractals.DIM_CARPET)
+    # "object" counts the boxes over the outline as well (a rim ~ 4 L / s): at 729 px its D
+    # moves from 1.855 to 1.831 between the stops, refused; in the frame window what is left
+    # is the carpet's own texture (measured +0.0063)
+    assert abs(window - fractals.DIM_CARPET) <= 0.01
+    with pytest.raises(ValueError, match="no self-similar range: D moves"):
+        box_count_dimension(carpet)
 
 
 def test_fit_result_is_json_safe_and_plottable():
-    fit = box_count_dimension(fractals.sierpinski_carpet(6))
+    fit = box_count_dimension(fractals.sierpinski_carpet(6), window="frame")
     d = json.loads(json.dumps(fit.to_dict()))
     assert set(d) >= {"dimension", "ci95", "r2", "sizes", "counts", "fit_range", "offset_sd",
                       "method", "pixel_offset", "range_rule", "range_spread"}

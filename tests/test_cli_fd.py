@@ -10,10 +10,16 @@ from fouling.cli import main
 from validation import fractals
 
 
+# the rotated, shifted carpet of tests/test_boxcount.py (the grid-aligned 729-px carpet is
+# refused: its straight outer edges bend the count)
+CARPET = fractals.sierpinski_carpet(6, canvas_px=1024, size_px=850, shift_px=(3.3, -7.1),
+                                    angle_deg=17)
+
+
 @pytest.fixture
 def carpet_png(tmp_path):
     path = tmp_path / "carpet.png"
-    cv2.imwrite(str(path), fractals.sierpinski_carpet(6).astype(np.uint8) * 255)
+    cv2.imwrite(str(path), CARPET.astype(np.uint8) * 255)
     return path
 
 
@@ -32,7 +38,7 @@ def test_set_json_has_the_fit(carpet_png, capsys):
     assert set(out) >= {"dimension", "ci95", "r2", "sizes", "counts", "fit_range", "offset_sd"}
     assert out["ci95"][0] < out["dimension"] < out["ci95"][1]
     assert len(out["sizes"]) == len(out["counts"])
-    assert abs(out["dimension"] - fractals.DIM_CARPET) < 0.07  # 729 px: see test_boxcount
+    assert abs(out["dimension"] - fractals.DIM_CARPET) < 0.02  # see test_boxcount: +0.003
 
 
 def test_set_text_is_a_short_summary(carpet_png, capsys):
@@ -71,7 +77,7 @@ def test_text_names_the_fitted_range_and_how_it_was_chosen(carpet_png, capsys):
     assert main(["fd", str(carpet_png), "--json"]) == 0
     fit = json.loads(capsys.readouterr().out)
     assert fit["range_rule"].startswith("chosen from the counts")
-    assert 0.0 <= fit["range_spread"] <= 0.05  # a steady range: within SLOPE_TOLERANCE
+    assert 0.0 <= fit["range_spread"] <= 0.01  # one law to extent/4: within LAW_AGREEMENT
 
 
 def _dimension(path, capsys):
@@ -80,7 +86,7 @@ def _dimension(path, capsys):
 
 
 def test_colour_and_rgba_pngs_give_the_set_of_their_dark_opaque_pixels(tmp_path, capsys):
-    carpet = fractals.sierpinski_carpet(6)
+    carpet = CARPET
     grey = _write(tmp_path, "grey.png", carpet.astype(np.uint8) * 255)
     # the set dark on white, in colour (BGR order) and as RGBA (what ``slice --out`` writes):
     # a set pixel is #6b6b6b (luminance 107 < 128), a background pixel white, all opaque
