@@ -265,35 +265,61 @@ def fit_dilation_law(sizes, counts, fit_mask, max_offset_px=PIXEL_OFFSET_MAX):
     return dim, (dim - half, dim + half), r2, delta
 
 
-def _ratio_law(sizes, log_area, offset_px, ratio, s_min, s_max, terms):
-    """One fit of the scaling law at a given ratio and pixel offset (``fit_scaling_law``).
+_TERMS = ("outline", "extent")
 
-    Returns (dimension, sse, n, coef, design, log_area_r) or None when fewer than 5 pairs of
-    sizes fit: coef = (alpha, beta, gamma) with the terms not fitted at 0, design the (n, 3)
-    matrix of A(t), t, t**2 over A(r t), log_area_r = ln A(r t).
-    """
-    from scipy.optimize import nnls
 
+def _ratio_design(sizes, log_area, offset_px, ratio, s_min, s_max):
+    """The scaling law's regression at one ratio and pixel offset (``fit_scaling_law``): the
+    (n, 3) matrix of A(t), t, t**2 over A(r t) for every pair t >= ``s_min``, r t <= ``s_max``
+    (t = s + delta), and ln A(r t); None when fewer than 5 pairs fit."""
     use = sizes >= s_min
     x, log_area = np.log(sizes[use] + offset_px), log_area[use]
     top = math.log(s_max + offset_px) + 1e-12
     pair = x + math.log(ratio) <= top
-    n = int(pair.sum())
-    if n < 5:
+    if pair.sum() < 5:
         return None
     inside = x <= top
     t = np.exp(x[pair])
-    area = np.exp(log_area[pair])
     log_area_r = np.interp(x[pair] + math.log(ratio), x[inside], log_area[inside])
-    area_r = np.exp(log_area_r)
-    design = np.column_stack([area, t, t * t]) / area_r[:, None]
-    cols = [0] + [1 + i for i, term in enumerate(("outline", "extent")) if term in terms]
-    sol, rnorm = nnls(design[:, cols], np.ones(n))
-    if sol[0] <= 0:
-        return None
-    coef = np.zeros(3)
-    coef[cols] = sol
-    return 2.0 - math.log(sol[0]) / math.log(ratio), rnorm * rnorm, n, coef, design, log_area_r
+    design = np.column_stack([np.exp(log_area[pair]), t, t * t]) / np.exp(log_area_r)[:, None]
+    return design, log_area_r
+
+
+def _solve_laws(designs, valid, terms, non_negative=True):
+    """Least squares of 1 = alpha A(t) / A(r t) [+ beta t / A(r t)] [+ gamma t**2 / A(r t)]
+    with the ``terms`` of ``_TERMS``, for a stack of regressions at once.
+
+    Parameters
+    ----------
+    designs : ndarray, shape (c, n, 3)
+        ``_ratio_design``'s matrices, padded with rows of zeros.
+    valid : ndarray of bool, shape (c, n)
+        The rows that are pairs (not padding).
+
+    Returns
+    -------
+    sse : ndarray, shape (c,)
+    coef : ndarray, shape (c, 3)
+        (alpha, beta, gamma), 0 where not fitted.
+    feasible : ndarray of bool, shape (c,)
+        alpha > 0 and, with ``non_negative``, every term > 0 (a law with a negative term is
+        not fitted: the law with fewer terms is then its non-negative fit).
+    """
+    cols = [0] + [1 + _TERMS.index(term) for term in terms]
+    m = designs[:, :, cols]
+    # normal equations on unit columns (1-3 unknowns, every regression in one call); the
+    # residual is then formed directly, so the SSE keeps its precision
+    norm = np.sqrt(np.einsum("cij,cij->cj", m, m))
+    unit = m / norm[:, None, :]
+    gram = np.einsum("cij,cik->cjk", unit, unit)
+    sol = np.linalg.solve(gram, unit.sum(axis=1)[:, :, None])[:, :, 0] / norm
+    resid = (np.einsum("cij,cj->ci", m, sol) - 1.0) * valid
+    coef = np.zeros((len(m), 3))
+    coef[:, cols] = sol
+    feasible = sol[:, 0] > 0
+    if non_negative:
+        feasible &= np.all(sol[:, 1:] > 0, axis=1)
+    return np.einsum("ci,ci->c", resid, resid), coef, feasible
 
 
 def fit_scaling_law(sizes, counts, s_min, s_max, outline=True, ratios=SCALE_RATIOS,
@@ -338,26 +364,43 @@ def fit_scaling_law(sizes, counts, s_min, s_max, outline=True, ratios=SCALE_RATI
     s = np.asarray(sizes, dtype=float)
     log_area = np.log(np.asarray(counts, dtype=float)) + 2.0 * np.log(s)
     choices = [(), ("extent",)] + ([("outline",), ("outline", "extent")] if outline else [])
-    best = None
+    combos = []  # (ratio, delta, design, ln A(r t)) of every regression with 5 pairs
     for ratio in ratios:
         for delta in offsets_px:
             if s_min + delta <= 0:
                 continue
-            for terms in choices:
-                law = _ratio_law(s, log_area, delta, ratio, s_min, s_max, terms)
-                if law is None:
-                    continue
-                dim, sse, n, coef, design, log_area_r = law
-                k = 2 + int(np.count_nonzero(coef[1:]))
-                # an exact law fits to rounding: the floor keeps the criterion finite
-                aic = n * math.log(max(sse / n, 1e-30)) + 2 * k
-                if best is None or aic < best[0]:
-                    best = (aic, dim, sse, n, coef, design, log_area_r, ratio, delta)
-    if best is None:
+            regression = _ratio_design(s, log_area, delta, ratio, s_min, s_max)
+            if regression is not None:
+                combos.append((ratio, delta) + regression)
+    if not combos:
         raise ValueError("too few box sizes from %g px to %g px for the scaling law (5 pairs "
                          "at a ratio of 2 or more)" % (s_min, s_max))
-    _, dim, sse, n, coef, design, log_area_r, ratio, delta = best
-    active = np.flatnonzero(coef)  # alpha always; terms at their bound 0 are not free
+    rows = max(len(c[2]) for c in combos)
+    designs = np.zeros((len(combos), rows, 3))
+    valid = np.zeros((len(combos), rows), dtype=bool)
+    for i, c in enumerate(combos):
+        designs[i, :len(c[2])] = c[2]
+        valid[i, :len(c[2])] = True
+    n = valid.sum(axis=1)
+    aic = np.full((len(combos), len(choices)), np.inf)
+    coefs = np.zeros((len(combos), len(choices), 3))
+    for j, terms in enumerate(choices):
+        sse, coefs[:, j], feasible = _solve_laws(designs, valid, terms)
+        # an exact law fits to rounding: the floor keeps the criterion finite
+        k = 2 + len(terms)
+        aic[feasible, j] = (n * np.log(np.maximum(sse / n, 1e-30)) + 2 * k)[feasible]
+    if not np.isfinite(aic).any():
+        raise ValueError("no scaling law from %g px to %g px has a positive alpha"
+                         % (s_min, s_max))
+    # the first least AIC in the order ratio, delta, terms
+    i, j = np.unravel_index(int(np.argmin(aic)), aic.shape)
+    ratio, delta, design, log_area_r = combos[i]
+    coef = coefs[i, j]
+    n = len(design)
+    resid = design @ coef - 1.0
+    sse = float(resid @ resid)
+    dim = 2.0 - math.log(coef[0]) / math.log(ratio)
+    active = np.flatnonzero(coef)  # alpha and the terms fitted
     jac = design[:, active]
     dof = n - len(active) - 1  # and delta
     cov = np.linalg.pinv(jac.T @ jac) * (sse / max(dof, 1))
@@ -370,7 +413,8 @@ def fit_scaling_law(sizes, counts, s_min, s_max, outline=True, ratios=SCALE_RATI
     return {"dimension": dim, "ci95": (dim - half, dim + half), "r2": r2, "offset_px": delta,
             "ratio": ratio, "outline_px": coef[1] / (ratio - alpha),
             "extent_px2": coef[2] / (ratio * ratio - alpha), "pairs": n,
-            "terms": tuple(term for term, c in zip(("outline", "extent"), coef[1:]) if c > 0)}
+            "terms": tuple(term for term, c in zip(_TERMS, coef[1:]) if c > 0)}
+
 
 def _check_mask(mask):
     mask = np.asarray(mask)
@@ -849,13 +893,19 @@ def box_count_dimension(mask, sizes=None, s_min=None, fit_stop=FIT_STOP, placeme
     if per_placement is not None and np.all(per_placement > 0):
         s_fit = sizes[fit_mask].astype(float)
         if adaptive:
-            # the same law (ratio, delta and terms held at the mean's), one placement at a time
+            # the same law (ratio, delta and terms held at the mean's, the terms' signs free),
+            # one placement at a time
             dims = []
             for row in per_placement:
-                one = _ratio_law(s_fit, np.log(row) + 2.0 * np.log(s_fit), delta,
-                                 law["ratio"], s_fit.min(), s_fit.max(), law["terms"])
-                if one is not None:
-                    dims.append(one[0])
+                regression = _ratio_design(s_fit, np.log(row) + 2.0 * np.log(s_fit), delta,
+                                           law["ratio"], s_fit.min(), s_fit.max())
+                if regression is None:
+                    continue
+                design = regression[0][None]
+                _, coef, feasible = _solve_laws(design, np.ones(design.shape[:2], bool),
+                                                law["terms"], non_negative=False)
+                if feasible[0]:
+                    dims.append(2.0 - math.log(coef[0, 0]) / math.log(law["ratio"]))
             dims = np.array(dims)
         else:
             # the same law, one placement at a time (delta held at the mean's), all at once

@@ -3,7 +3,8 @@
 Usage (from the repository root, with the project's venv)::
 
     .venv/bin/python benchmarks/fractal_accuracy.py [--quick] [--no-porespy]
-    .venv/bin/python benchmarks/fractal_accuracy.py --ablation | --steiner | --resolution | --grid
+    .venv/bin/python benchmarks/fractal_accuracy.py --ablation | --steiner | --resolution
+    .venv/bin/python benchmarks/fractal_accuracy.py --grid [--variants A,E] | --speed REVISION
     .venv/bin/python benchmarks/fractal_accuracy.py --replot
 
 Every exact set of validation/fractals.py is drawn at 4096 px (1024 px with ``--quick``), on the
@@ -713,6 +714,40 @@ def print_grid_summary(summary):
                  v["median_abs_error"]))
 
 
+SPEED_SETS = ("Sierpinski carpet, off grid", "carpet of base 4, off grid (new, unseen)",
+              "Koch curve, off grid", "Minkowski island, outline drawn (new)", "filled disk")
+
+
+def speed(n, revision):
+    """Side by side: ``box_count_dimension`` with its defaults (counting and fit, as ``fouling
+    fd`` runs it) of this tree and of analysis/boxcount.py at git ``revision``, on a few exact
+    sets in an n x n canvas, each timed as the best of OURS_REPEAT calls, the two versions
+    alternating call by call so that both see the machine's load of the moment. Prints a
+    markdown table; writes nothing."""
+    import types
+
+    source = subprocess.run(["git", "-C", ROOT, "show", "%s:analysis/boxcount.py" % revision],
+                            check=True, capture_output=True, text=True).stdout
+    before = types.ModuleType("boxcount_before")
+    exec(compile(source, "boxcount@%s" % revision, "exec"), before.__dict__)
+    print("| set (%d px canvas) | this tree: s | %s: s | ratio |" % (n, revision))
+    print("|---|---|---|---|")
+    for name, _, _, image in exact_sets(n):
+        if name not in SPEED_SETS:
+            continue
+        best = {"now": float("inf"), "before": float("inf")}
+        for _ in range(OURS_REPEAT):
+            for key, fn in (("now", box_count_dimension), ("before", before.box_count_dimension)):
+                t = time.perf_counter()
+                try:
+                    fn(image)
+                except ValueError:
+                    pass  # a refusal comes after the counting: the time is still the count's
+                best[key] = min(best[key], time.perf_counter() - t)
+        print("| %s | %.3f | %.3f | %.2f |" % (name, best["now"], best["before"],
+                                               best["now"] / best["before"]), flush=True)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="1024-px sets, 4096-sample profiles")
@@ -728,6 +763,9 @@ def main(argv=None):
                          "slopes at fixed s/extent)")
     ap.add_argument("--grid", action="store_true",
                     help="only measure and print the rendering grid (writes nothing)")
+    ap.add_argument("--speed", metavar="REVISION", default=None,
+                    help="only time the default box count against analysis/boxcount.py at a "
+                         "git revision, side by side (writes nothing)")
     ap.add_argument("--variants", default=None,
                     help="with --grid: only these variants, e.g. A,E (a quick subset)")
     args = ap.parse_args(argv)
@@ -745,6 +783,9 @@ def main(argv=None):
         return 0
     if args.resolution:
         resolution()
+        return 0
+    if args.speed:
+        speed(n, args.speed)
         return 0
     if args.grid:
         print_grid_summary(rendering_grid(
