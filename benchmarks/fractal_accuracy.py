@@ -391,13 +391,16 @@ def plot_renderings(ax, renderings):
                   "out, green: fresh (A-F, the fit chosen on them); orange: new (G, H); "
                   "band ±0.02")
     s = renderings["summary"]
-    ax.set_title("Every exact set, %d rotations and offsets; tuned / held out / fresh / new:\n"
+    parts = [p for p in PARTS if p in s]
+    ax.set_title("Every exact set, variants %s; %s:\n"
                  "max |err| %s, median %s,\nrefused %s"
-                 % (len(VARIANTS),
-                    " / ".join("%.3f" % s[p]["ours"]["max_abs_error"] for p in PARTS),
-                    " / ".join("%.4f" % s[p]["ours"]["median_abs_error"] for p in PARTS),
-                    " / ".join("%d" % (s[p]["ours"]["cases"] - s[p]["ours"]["fitted"])
-                               for p in PARTS)), fontsize=9)
+                 % (", ".join(renderings.get("variants_measured", VARIANTS)),
+                    " / ".join(p.replace("_", " ") for p in parts),
+                    " / ".join("%.3f" % s[p]["ours"]["max_abs_error"] for p in parts),
+                    " / ".join("%.4f" % s[p]["ours"]["median_abs_error"] for p in parts),
+                    " / ".join("%d of %d" % (s[p]["ours"]["cases"] - s[p]["ours"]["fitted"],
+                                             s[p]["ours"]["cases"]) for p in parts)),
+                 fontsize=9)
 
 
 def set_dimension(kind, image):
@@ -767,7 +770,8 @@ def main(argv=None):
                     help="only time the default box count against analysis/boxcount.py at a "
                          "git revision, side by side (writes nothing)")
     ap.add_argument("--variants", default=None,
-                    help="with --grid: only these variants, e.g. A,E (a quick subset)")
+                    help="only these variants of the rendering grid, e.g. A,E (a quick subset; "
+                         "with or without --grid)")
     args = ap.parse_args(argv)
     n = 1024 if args.quick else 4096
     if args.replot:
@@ -787,9 +791,9 @@ def main(argv=None):
     if args.speed:
         speed(n, args.speed)
         return 0
+    variants = None if args.variants is None else args.variants.split(",")
     if args.grid:
-        print_grid_summary(rendering_grid(
-            n, None if args.variants is None else args.variants.split(","))[1])
+        print_grid_summary(rendering_grid(n, variants)[1])
         return 0
     sets = exact_sets(n)
     # the naive count and porespy see the image we count: the drawn contour for contour rows
@@ -803,15 +807,17 @@ def main(argv=None):
             measured.append(measure_set(name, exact, kind, image, counted[name], ps))
         if ps is not None:
             ps.close()
-    grid, summary = rendering_grid(n)
+    grid, summary = rendering_grid(n, variants)
     results = {
-        "command": "benchmarks/fractal_accuracy.py" + (" --quick" if args.quick else ""),
+        "command": "benchmarks/fractal_accuracy.py" + (" --quick" if args.quick else "") + (
+            " --variants " + args.variants if args.variants else ""),
         "machine": "%s, %d cores, %s" % (platform.platform(), os.cpu_count(),
                                         platform.python_version()),
         "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
         "canvas_px": n,
         "sets": measured,
         "renderings": {"px_per_element": list(PX_PER_ELEMENT), "variants": VARIANTS,
+                       "variants_measured": variants or list(VARIANTS),
                        "held_out_variants": list(HELD_OUT_VARIANTS),
                        "held_out_sets": list(HELD_OUT_SETS),
                        "fresh_variants": list(FRESH_VARIANTS),
