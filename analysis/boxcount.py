@@ -16,15 +16,16 @@ pass is a handful of word shifts, ORs and popcounts.
 Boxes wholly inside the set are counted the same way on the background's dilation, and the
 default count weighs partly covered boxes by one half (see ``box_count_dimension``).
 
-The fit (``fit_dilation_law``) is least squares of the dilation area N s**2 against
-C (s + delta)**(2 - D): the mean count is an area over s**2, and how the pixels were made
-(drawn through, sampled at pixel centres, traced) shifts that area's box size by a constant
-delta of at most a pixel, which a plain power law would read as a slope bias (2 - D) delta / s.
-The fit range is chosen from the image (``choose_fit_range``): the widest range of sizes, from
-3 px to extent / 16 and at least 3 octaves long, over which the local slopes of that law stay
-within 0.03 of the fitted D. Below it the set looks like its finest elements (straight
-segments, filled cells: slopes near 1 or 2) or its pixels; above it the finite extent bends
-the count. An image with no such range is refused: it holds too few levels at its size.
+The mean count is an area over s**2, and how the pixels were made (drawn through, sampled at
+pixel centres, traced) shifts that area's box size by a constant delta of at most a pixel,
+which a plain power law would read as a slope bias (2 - D) delta / s. The default fit
+(``fit_scaling_law``) compares the dilation area at t = s + delta with that at r t, for ratios
+r from 2 to 4: at a self-similar set's own ratio its count's log-periodic ripple cancels, and
+the outline (b t) and extent (c t**2) terms of a bounded set enter linearly. It runs from the
+set's finest detail (at least 3 px) to extent / 8, and the image is refused when the same fit
+to extent / 4 moves D by more than 0.01 (no self-similar range: too few levels at its size, or
+aliased below a pixel). Fixed ranges and given sizes are fitted by the dilation law
+(``fit_dilation_law``: least squares of N s**2 against C (s + delta)**(2 - D)).
 """
 
 import math
@@ -44,13 +45,12 @@ PYRAMID_MIN_BOX = 8
 # A digital set's s-px dilation is the drawn set's dilation by s + delta, |delta| <= 1 px: how
 # the pixels were made (drawn through, sampled at centres, traced) moves it by at most a pixel.
 PIXEL_OFFSET_MAX = 1.0
-# The fit range is chosen from the image (``choose_fit_range``) between S_MIN_PX and
-# extent / FIT_STOP. 1- and 2-px boxes see the pixels: how a line or a cell below a pixel was
-# sampled (runs from 2 px: 2-8 px on a Cantor dust one level below a pixel, D off by -0.40, and
-# on a quadratic Koch curve of 8-px segments, -0.36). A bounded set's count carries terms of its
-# finite extent (the ends of a curve, the corners of a region: about (s / extent)**D of
-# N, 3 % at extent/16 for D = 1.26, 6 % at extent/8): beyond extent/16 they bend ln N more
-# than a steady range allows.
+# No fit starts below S_MIN_PX. 1- and 2-px boxes see the pixels: how a line or a cell below a
+# pixel was sampled (runs from 2 px: 2-8 px on a Cantor dust one level below a pixel, D off by
+# -0.40, and on a quadratic Koch curve of 8-px segments, -0.36). FIT_STOP: the finest detail is
+# looked for up to extent / FIT_STOP, and ``choose_fit_range`` (the profiles' lags) stops
+# there; a bounded set's count carries terms of its finite extent (the ends of a curve, the
+# corners of a region: about (s / extent)**D of N, 3 % at extent/16 for D = 1.26).
 S_MIN_PX = 3
 FIT_STOP = 16
 # A range is steady when every local slope in it (over an octave, s to 2 s: the ladder's
@@ -80,8 +80,9 @@ OFFSET_GRID_PX = np.linspace(-PIXEL_OFFSET_MAX, PIXEL_OFFSET_MAX, 21)
 # extent / CHECK_STOP: the two must agree within LAW_AGREEMENT, else the image is refused (no
 # self-similar range). A set whose count follows the law (self-similar, with its outline and
 # extent terms) gives one D at both stops; one whose count bends otherwise (aliased below a
-# pixel, too few levels) moves. On the tuning renderings 0.01 refused 21 % and kept every
-# accepted one but 4 of 76 within 0.02 (0.005: 38 % refused, max 0.022).
+# pixel, too few levels) moves. On the tuning renderings (the benchmark's variants A and E)
+# 0.01 refused 31 of 136 and kept 100 of the 105 accepted within 0.02; 0.005 refused 38 % of a
+# first 96 (max error 0.022 over the rest).
 LAW_STOP = 8
 CHECK_STOP = 4
 LAW_AGREEMENT = 0.01
@@ -119,10 +120,11 @@ class FractalFit:
     range_rule : str
         How the fitted sizes were chosen ("" when given by the caller).
     range_spread : float
-        Largest deviation of a local slope from D within the fitted range (see
-        ``choose_fit_range``); nan when not measured.
+        Images (the default fit): how far D moves when the largest box grows from extent / 8
+        to extent / 4 (``box_count_dimension``). Profiles: the largest deviation of a local
+        slope from D within the fitted lags (``choose_fit_range``). nan when not measured.
     outline_px : float
-        b, px, of the outline term when the fit has one (``fit_outline_law``), else 0.
+        b, px, of the outline term when the fit has one (``fit_scaling_law``), else 0.
     """
 
     dimension: float
@@ -793,14 +795,18 @@ def box_count_dimension(mask, sizes=None, s_min=None, fit_stop=FIT_STOP, placeme
     mask : ndarray, shape (h, w)
         The set (bool, or numeric: nonzero is the set). Must hold set and background pixels.
     sizes : sequence of int, optional
-        Box sizes, px. Default: 1, 2, 3, 4, 6, 8, 12, ... up to a quarter of the set's extent,
-        fitted over the range ``choose_fit_range`` finds in the counts (between ``S_MIN_PX``
-        and extent / ``fit_stop``). Given sizes are all fitted.
+        Box sizes, px. Default: every size to 15 px and t 2**k (t = 8 ... 15) up to a quarter
+        of the set's extent (the larger side of its bounding box), fitted by the scaling law
+        (``fit_scaling_law``) from the set's finest detail (at least ``S_MIN_PX``) to extent /
+        ``LAW_STOP``, refused ("no self-similar range") when the same law to extent /
+        ``CHECK_STOP`` gives a D more than ``LAW_AGREEMENT`` away. Given sizes are all fitted
+        by the dilation law.
     s_min : float, optional
-        A fixed fit range instead: the default sizes from ``s_min`` px to extent / fit_stop.
+        A fixed fit range instead: the ladder 1, 2, 3, 4, 6, 8, 12, ... from ``s_min`` px to
+        extent / fit_stop, fitted by the dilation law.
     fit_stop : float
-        The largest fitted size is at most extent / fit_stop, extent = the larger side of the
-        set's bounding box (default ``FIT_STOP`` = 16, see there).
+        With ``s_min``: the largest fitted size is at most extent / fit_stop (default
+        ``FIT_STOP`` = 16).
     placement : {"mean", "grid"}
         "mean" (default): N(s) averaged over all s**2 grid placements, with boxes that lie
         wholly inside the set counting as well as touching it and boxes only partly in it
