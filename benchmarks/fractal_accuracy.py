@@ -388,7 +388,7 @@ def plot_renderings(ax, renderings):
     ax.set_ylim(-0.105, 0.105)
     ax.set_ylabel("D estimated - D exact (clipped at ±0.1)")
     ax.set_xlabel("pixels per finest element (smooth sets at 1 px)\nblue: tuned, red: held "
-                  "out, green: fresh (A-F, the fit chosen on them); orange: new (G, H); "
+                  "out, green: fresh (A-F: the fit chosen on them)\norange: new (G, H); "
                   "band ±0.02")
     s = renderings["summary"]
     parts = [p for p in PARTS if p in s]
