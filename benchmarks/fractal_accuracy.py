@@ -3,7 +3,8 @@
 Usage (from the repository root, with the project's venv)::
 
     .venv/bin/python benchmarks/fractal_accuracy.py [--quick] [--no-porespy]
-    .venv/bin/python benchmarks/fractal_accuracy.py --ablation | --steiner | --resolution | --grid
+    .venv/bin/python benchmarks/fractal_accuracy.py --ablation | --steiner | --resolution
+    .venv/bin/python benchmarks/fractal_accuracy.py --grid [--variants A,E] | --speed REVISION
     .venv/bin/python benchmarks/fractal_accuracy.py --replot
 
 Every exact set of validation/fractals.py is drawn at 4096 px (1024 px with ``--quick``), on the
@@ -21,7 +22,7 @@ through both profile estimators.
 Then the rendering grid (``rendering_cases``): every set of ``validation.fractals.EXACT_SETS`` at
 1, 2, 4 and 8 px per finest element and one level finer than a pixel, in six rotations and
 offsets, measured by our default fit (its range chosen from the counts) and the naive count;
-max and median |D - exact| and the refusals over the tuned, the held-out and the fresh
+max and median |D - exact| and the refusals over the tuned, the held-out, the fresh and the new
 renderings.
 
 Writes docs/fractal-accuracy.json and docs/fractal-accuracy.png and prints the tables.
@@ -177,10 +178,15 @@ def exact_sets(n):
 PX_PER_ELEMENT = ("sub", 1, 2, 4, 8)
 VARIANTS = {"A": (17.0, (3.3, -7.1)), "B": (-23.0, (5.5, 2.25)),
             "C": (31.7, (-4.45, 6.3)), "D": (-8.9, (1.85, -2.6)),
-            "E": (41.3, (-6.7, 3.85)), "F": (-37.6, (2.95, 7.4))}
+            "E": (41.3, (-6.7, 3.85)), "F": (-37.6, (2.95, 7.4)),
+            "G": (23.9, (-3.15, -5.7)), "H": (-52.3, (6.05, 1.35))}
 HELD_OUT_VARIANTS = ("C", "D")
 FRESH_VARIANTS = ("E", "F")
-PARTS = ("tuned", "held_out", "fresh")
+# The scaling law's fit (analysis.boxcount.fit_scaling_law) was chosen on the renderings of
+# the variants A-F (all three parts above); NEW_VARIANTS, with angles and offsets used nowhere
+# before, were defined before that fit was first run on them and never tuned on ("new").
+NEW_VARIANTS = ("G", "H")
+PARTS = ("tuned", "held_out", "fresh", "new")
 HELD_OUT_SETS = ("carpet of base 4", "Cantor dust", "Koch curve of 75 degrees",
                  "Minkowski island, outline", "Minkowski island, filled", "square")
 
@@ -191,8 +197,9 @@ def rendering_cases():
     cases = []
     for name, (_, kind, _, _) in F.EXACT_SETS.items():
         for variant in VARIANTS:
-            part = ("fresh" if variant in FRESH_VARIANTS else "held_out"
-                    if name in HELD_OUT_SETS or variant in HELD_OUT_VARIANTS else "tuned")
+            part = ("new" if variant in NEW_VARIANTS else "fresh" if variant in FRESH_VARIANTS
+                    else "held_out" if name in HELD_OUT_SETS or variant in HELD_OUT_VARIANTS
+                    else "tuned")
             for p in (("-",) if kind == "smooth" else PX_PER_ELEMENT):
                 cases.append((name, p, variant, part))
     return cases
@@ -372,7 +379,7 @@ def plot_renderings(ax, renderings):
         col = ticks.index("1" if r["px_per_element"] == "-" else str(r["px_per_element"]))
         x = col + 0.12 * (list(VARIANTS).index(r["variant"]) - 0.5 * (len(VARIANTS) - 1))
         ax.scatter(x, np.clip(r["error"], -0.1, 0.1), s=10,
-                   color={"tuned": "C0", "held_out": "C3", "fresh": "C2"}[r["part"]],
+                   color={"tuned": "C0", "held_out": "C3", "fresh": "C2", "new": "C1"}[r["part"]],
                    marker="o" if names.index(r["set"]) % 2 else "s", zorder=3)
     ax.axhspan(-0.02, 0.02, color="0.9", zorder=0)
     ax.axhline(0, color="k", lw=0.8)
@@ -381,15 +388,19 @@ def plot_renderings(ax, renderings):
     ax.set_ylim(-0.105, 0.105)
     ax.set_ylabel("D estimated - D exact (clipped at ±0.1)")
     ax.set_xlabel("pixels per finest element (smooth sets at 1 px)\nblue: tuned, red: held "
-                  "out, green: fresh; band ±0.02")
+                  "out, green: fresh (A-F: the fit chosen on them)\norange: new (G, H); "
+                  "band ±0.02")
     s = renderings["summary"]
-    ax.set_title("Every exact set, %d rotations and offsets; tuned / held out / fresh:\n"
+    parts = [p for p in PARTS if p in s]
+    ax.set_title("Every exact set, variants %s; %s:\n"
                  "max |err| %s, median %s,\nrefused %s"
-                 % (len(VARIANTS),
-                    " / ".join("%.3f" % s[p]["ours"]["max_abs_error"] for p in PARTS),
-                    " / ".join("%.4f" % s[p]["ours"]["median_abs_error"] for p in PARTS),
-                    " / ".join("%d" % (s[p]["ours"]["cases"] - s[p]["ours"]["fitted"])
-                               for p in PARTS)), fontsize=9)
+                 % (", ".join(renderings.get("variants_measured", VARIANTS)),
+                    " / ".join(p.replace("_", " ") for p in parts),
+                    " / ".join("%.3f" % s[p]["ours"]["max_abs_error"] for p in parts),
+                    " / ".join("%.4f" % s[p]["ours"]["median_abs_error"] for p in parts),
+                    " / ".join("%d of %d" % (s[p]["ours"]["cases"] - s[p]["ours"]["fitted"],
+                                             s[p]["ours"]["cases"]) for p in parts)),
+                 fontsize=9)
 
 
 def set_dimension(kind, image):
@@ -412,9 +423,15 @@ def measure_set(name, exact, kind, image, counted, ps):
         return {"set": name, "exact": exact, "of": kind, "refused": str(exc),
                 "naive_2k_D": naive_dimension(counted)}
 
+    def count_once():
+        try:
+            box_count_dimension(counted)
+        except ValueError:
+            pass  # refused after counting: the time is still the count's
+
     def count():
         # the box count alone on the image porespy gets (for contour rows: without tracing)
-        return timed(lambda: box_count_dimension(counted), OURS_REPEAT)[1]
+        return timed(count_once, OURS_REPEAT)[1]
 
     count_dt = count()
     row = {"set": name, "exact": exact, "of": kind, "D": fit.dimension,
@@ -666,11 +683,14 @@ def resolution():
                                                 ", ".join(slopes)), flush=True)
 
 
-def rendering_grid(n):
-    """Every case of ``rendering_cases`` measured in an n x n canvas (printed as it goes), and
-    the summary of each part: (rows, {part: {"ours": ..., "naive_2k": ...}})."""
+def rendering_grid(n, variants=None):
+    """Every case of ``rendering_cases`` (of ``variants``, default all) measured in an n x n
+    canvas (printed as it goes), and the summary of each part: (rows, {part: {"ours": ...,
+    "naive_2k": ...}})."""
     grid = []
     for case in rendering_cases():
+        if variants is not None and case[2] not in variants:
+            continue
         grid.append(measure_case(*case, n))
         r = grid[-1]
         print("%-28s %4s %s %-8s %s" % (r["set"], r["px_per_element"], r["variant"], r["part"],
@@ -678,7 +698,8 @@ def rendering_grid(n):
                                             r["error"], *r["fit_range"]) if "D" in r
                                         else "refused: " + r["refused"]), flush=True)
     summary = {part: {"ours": error_summary(rows), "naive_2k": error_summary(rows, "naive_2k_D")}
-               for part, rows in ((p, [r for r in grid if r["part"] == p]) for p in PARTS)}
+               for part, rows in ((p, [r for r in grid if r["part"] == p]) for p in PARTS)
+               if rows}
     return grid, summary
 
 
@@ -696,6 +717,40 @@ def print_grid_summary(summary):
                  v["median_abs_error"]))
 
 
+SPEED_SETS = ("Sierpinski carpet, off grid", "carpet of base 4, off grid (new, unseen)",
+              "Koch curve, off grid", "Minkowski island, outline drawn (new)", "filled disk")
+
+
+def speed(n, revision):
+    """Side by side: ``box_count_dimension`` with its defaults (counting and fit, as ``fouling
+    fd`` runs it) of this tree and of analysis/boxcount.py at git ``revision``, on a few exact
+    sets in an n x n canvas, each timed as the best of OURS_REPEAT calls, the two versions
+    alternating call by call so that both see the machine's load of the moment. Prints a
+    markdown table; writes nothing."""
+    import types
+
+    source = subprocess.run(["git", "-C", ROOT, "show", "%s:analysis/boxcount.py" % revision],
+                            check=True, capture_output=True, text=True).stdout
+    before = types.ModuleType("boxcount_before")
+    exec(compile(source, "boxcount@%s" % revision, "exec"), before.__dict__)
+    print("| set (%d px canvas) | this tree: s | %s: s | ratio |" % (n, revision))
+    print("|---|---|---|---|")
+    for name, _, _, image in exact_sets(n):
+        if name not in SPEED_SETS:
+            continue
+        best = {"now": float("inf"), "before": float("inf")}
+        for _ in range(OURS_REPEAT):
+            for key, fn in (("now", box_count_dimension), ("before", before.box_count_dimension)):
+                t = time.perf_counter()
+                try:
+                    fn(image)
+                except ValueError:
+                    pass  # a refusal comes after the counting: the time is still the count's
+                best[key] = min(best[key], time.perf_counter() - t)
+        print("| %s | %.3f | %.3f | %.2f |" % (name, best["now"], best["before"],
+                                               best["now"] / best["before"]), flush=True)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="1024-px sets, 4096-sample profiles")
@@ -711,6 +766,12 @@ def main(argv=None):
                          "slopes at fixed s/extent)")
     ap.add_argument("--grid", action="store_true",
                     help="only measure and print the rendering grid (writes nothing)")
+    ap.add_argument("--speed", metavar="REVISION", default=None,
+                    help="only time the default box count against analysis/boxcount.py at a "
+                         "git revision, side by side (writes nothing)")
+    ap.add_argument("--variants", default=None,
+                    help="only these variants of the rendering grid, e.g. A,E (a quick subset; "
+                         "with or without --grid)")
     args = ap.parse_args(argv)
     n = 1024 if args.quick else 4096
     if args.replot:
@@ -727,8 +788,12 @@ def main(argv=None):
     if args.resolution:
         resolution()
         return 0
+    if args.speed:
+        speed(n, args.speed)
+        return 0
+    variants = None if args.variants is None else args.variants.split(",")
     if args.grid:
-        print_grid_summary(rendering_grid(n)[1])
+        print_grid_summary(rendering_grid(n, variants)[1])
         return 0
     sets = exact_sets(n)
     # the naive count and porespy see the image we count: the drawn contour for contour rows
@@ -742,18 +807,21 @@ def main(argv=None):
             measured.append(measure_set(name, exact, kind, image, counted[name], ps))
         if ps is not None:
             ps.close()
-    grid, summary = rendering_grid(n)
+    grid, summary = rendering_grid(n, variants)
     results = {
-        "command": "benchmarks/fractal_accuracy.py" + (" --quick" if args.quick else ""),
+        "command": "benchmarks/fractal_accuracy.py" + (" --quick" if args.quick else "") + (
+            " --variants " + args.variants if args.variants else ""),
         "machine": "%s, %d cores, %s" % (platform.platform(), os.cpu_count(),
                                         platform.python_version()),
         "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
         "canvas_px": n,
         "sets": measured,
         "renderings": {"px_per_element": list(PX_PER_ELEMENT), "variants": VARIANTS,
+                       "variants_measured": variants or list(VARIANTS),
                        "held_out_variants": list(HELD_OUT_VARIANTS),
                        "held_out_sets": list(HELD_OUT_SETS),
-                       "fresh_variants": list(FRESH_VARIANTS), "summary": summary,
+                       "fresh_variants": list(FRESH_VARIANTS),
+                       "new_variants": list(NEW_VARIANTS), "summary": summary,
                        "cases": grid},
         "profiles": profile_rows(4096 if args.quick else 16384, 5),
     }
