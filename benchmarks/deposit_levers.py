@@ -129,7 +129,7 @@ def deposit_record(params, work_dir, analyse_unfinished=False, label=None):
               "fed": scene["counts"]["fed"], "deposited": scene["counts"]["deposited"],
               "capture_efficiency": scene["capture_efficiency"],
               "max_overlap_over_radius": scene["contacts"]["max_overlap_over_radius"],
-              "freezing": scene.get("freezing"), "cpu_time_s": scene["yade_cpu_s"]}
+              "active_zone": scene.get("active_zone"), "cpu_time_s": scene["yade_cpu_s"]}
     record["wall_s_per_deposited"] = (record["wall_time_s"] / record["deposited"]
                                       if record["deposited"] else None)
     record["cpu_s_per_deposited"] = (record["cpu_time_s"] / record["deposited"]

@@ -64,12 +64,10 @@ _PARAMS = [
        "their first possible contact, rebounding/missing particles are removed as they leave; "
        "false = particles fed from the far inlet plane, every step of the flight integrated",
        "scene"),
-    _p("freeze", bool, "-", False, "with lean: deposit particles at rest for 20 checks and 3 d_max "
-       "under the outermost particle of their column along the flow stop being integrated, and "
-       "those touching only such particles drop out of the contact search, until a moving "
-       "particle comes within reach; false = every particle integrated to the end (the default: "
-       "the studies' 200-particle deposits bury nothing, so freezing only adds bookkeeping; a "
-       "resting block's check is 2x cheaper with half of it buried, docs/performance.md section 4)",
+    _p("freeze", bool, "-", False, "with lean: the active zone. A grain that has stayed in place "
+       "and slow for a few checks is frozen (not integrated), and a frozen grain out of reach of "
+       "every moving one leaves the simulation until one comes near, so a check costs what the "
+       "moving grains cost, not what the deposit holds; false = every grain integrated to the end",
        "scene"),
     # --- particles ---
     _p("size_dist", str, "-", "uniform", "diameter distribution between d_min and d_max: uniform, "

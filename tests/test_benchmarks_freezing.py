@@ -1,10 +1,11 @@
-"""The YADE behaviour freezing (yade_scripts/deposit.py, freeze=true) is built on.
+"""The YADE behaviour the active zone (yade_scripts/active_zone.py, freeze=true) is built on.
 
 Two touching spheres on YADE 2023.02a, with the deposit's contact law: a non-dynamic sphere stays
 put under a contact force, but YADE still computes the contact between two non-dynamic spheres,
-and a contact erased between overlapping spheres is made again the next step; so a buried
-particle is taken out of the contact search by shrinking its radius (core.burial's
-BURIED_RADIUS_FRACTION).
+and a contact erased between overlapping spheres is made again the next step; a sphere shrunk
+to a point leaves the contact search but not the integrator's and collider's loops over bodies
+(measured: each such body still costs 40-70 ns a step). So the active zone takes a resting grain out of
+YADE altogether (erased, kept in core.store) rather than making it non-dynamic or shrinking it.
 Once the collider has sorted with it shrunk, a radius given back stays out of the contact
 search, even with the spheres overlapping, until the collider sorts again, which nothing
 triggers while no body moves (setting its doSort alone does not either); so Scene.resort
@@ -17,8 +18,10 @@ import shutil
 
 import pytest
 
-from core import burial
 from core import yadelaunch
+
+# the shrink factor tried: small enough that no AABB of a point-sized sphere reaches a neighbour
+SHRUNK_RADIUS_FRACTION = 1e-6
 
 pytestmark = pytest.mark.skipif(shutil.which("yade") is None, reason="yade not installed")
 
@@ -82,7 +85,7 @@ json.dump(out, open(sys.argv[1], "w"))
 def outcome(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("freezing")
     script, out = tmp / "contacts.py", tmp / "out.json"
-    script.write_text(SCRIPT % {"fraction": repr(burial.BURIED_RADIUS_FRACTION)})
+    script.write_text(SCRIPT % {"fraction": repr(SHRUNK_RADIUS_FRACTION)})
     done = yadelaunch.run(script, [out], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
     return json.loads(out.read_text())

@@ -186,7 +186,6 @@ update = d.upkeep.update
 def compared(pos, vel, rad):
     cached = d.grains.positions()
     bodies = [O.bodies[i] for i in d.grains.ids]
-    assert not d.freezer.buried  # freeze is off here, so YADE holds every true radius
     direct = (np.array([tuple(b.state.pos) for b in bodies]).reshape(-1, 3),
               np.array([tuple(b.state.vel) for b in bodies]).reshape(-1, 3),
               np.array([b.shape.radius for b in bodies]))

@@ -2,7 +2,7 @@
 layout.
 
 Each case is a short deposit (seconds) through one path of the scene: the straightforward feed
-(lean=false), freezing and burying, the facet tube, rebounds without adhesion (removals and
+(lean=false), the active zone (grains frozen, stored out of YADE, woken), the facet tube, rebounds without adhesion (removals and
 flights fast-forwarded), and a run stopped as unstable (its failed folder). Each pins the sha256
 of its particle file (packing.csv, or last_state.csv of the failed run) and of its scene.json
 less the wall time, the one field that is not a function of the parameters. Contacts are softened
@@ -27,9 +27,9 @@ SOFT = {"stiffness_scale": 0.01, "vtk": False}
 CASES = {
     "straightforward_plate": (dict(SOFT, scene="plate", lean=False, n_particles=20,
                                    max_sim_time=1e-3), "packing.csv"),
-    # a 0.2 mm square plate: 120 grains pile up more than 3 d_max deep in its columns
-    "frozen_plate": (dict(SOFT, scene="plate", plate_width=2e-4, section_length=2e-4,
-                          freeze=True, n_particles=120, max_sim_time=5e-3), "packing.csv"),
+    # a 0.2 mm square plate: 120 grains pile up, rest, leave YADE and are woken by arrivals
+    "active_zone_plate": (dict(SOFT, scene="plate", plate_width=2e-4, section_length=2e-4,
+                               freeze=True, n_particles=120, max_sim_time=5e-3), "packing.csv"),
     "facet_tube": ({"scene": "tube", "tube_surface": "facets", "n_particles": 20,
                     "max_sim_time": 1e-3, "vtk": False}, "packing.csv"),
     # without adhesion most grains rebound off the tube and leave: it runs to the feed limit
@@ -43,15 +43,15 @@ CASES = {
 # name: sha256 of the particle file, of scene.json less wall_time_s
 SHA256 = {
     "straightforward_plate": ("8aba741f221887c27e95f579f46d28c7e2c048f886e84458474c1660e3649dc2",
-                              "f469727048a8f70956351fc9d560d48d4d9a18439548bb411605b993c9fe6ab0"),
-    "frozen_plate": ("20b61fb9e050f58f4a1282caa4d62b29b8c2c985193540efcff25a62e0fae8c8",
-                     "120bdf3bc1ad8ee8f4d5051d8b8ebc3bfe493e9d3b80fa4c0dcd47645342706a"),
+                              "5449f82d3a3d8673848ea76a4490f1a5a777ffa678d78edc85a47243b9bc7e5b"),
+    "active_zone_plate": ("ea9b987c2ecbf44182e3ae865c78953361e852f54fdfd2214a0a159769404b3e",
+                          "86101e74437cd9b57ff2edeb2f54f4a62f132d71a4eb9c3ffa39c60901af6a4d"),
     "facet_tube": ("765989fcdbbe0c909664799270626dbb0e138773f60415212484b073cebab829",
-                   "34e7231e9b8815f464bde97aa90d4b36cce5c9c8882e2ae002e9c5d0adc91403"),
+                   "12b370903c38d258212f77d3b4c9ae89769c6398b71c0f9d1972d86c03d12d5e"),
     "rebounding_tube": ("fd18d574d347125198f7c7dbf7a884f5b07f20d52dd61fbc4232e9598aa0ce8c",
-                        "ca726a07fdfda6e40ef774bf43d1968b92d62fc36caf61cb7495649ef59e8257"),
+                        "e9445e378683b4cac742cef5d5eb38168e62b09f62c9bdc59ae7ccbf9a936cf4"),
     "unstable_plate": ("e33972b3fe6c6e0c163c6a152b5db16b57902c7de5332c88d77ce860d5fd8ffe",
-                       "62909be01accf2eef6d59bfe8d20b5ab07ee67cadc66f6a1417213379a9ce612"),
+                       "ead3796da24ff3cfc9dff3b7dec256c4daa81c590e1889140378d8efdb425539"),
 }
 EXIT_CODES = {"rest": 0, "sim_time_limit": 3, "feed_limit": 3, "unstable": 4}
 
@@ -83,12 +83,12 @@ def test_each_path_gives_the_pinned_bytes(run):
 
 def test_each_case_takes_the_path_it_pins(run):
     name, _, scene = run
-    counts, freezing = scene["counts"], scene["freezing"]
+    counts, zone = scene["counts"], scene["active_zone"]
     if name == "straightforward_plate":
         # no flight is cast: every grain flies from the inlet plane
         assert counts["fast_forwarded"] == counts["skipped_missing"] == 0 < counts["inserted"]
-    elif name == "frozen_plate":
-        assert min(freezing[k] for k in ("frozen", "thawed", "buried", "unburied")) > 0
+    elif name == "active_zone_plate":
+        assert min(zone[k] for k in ("frozen", "woken", "stored", "restored")) > 0
     elif name == "rebounding_tube":
         assert min(counts[k] for k in ("removed_rebound", "removed_missed",
                                        "fast_forwarded")) > 0

@@ -1,5 +1,5 @@
 """The deposit's YADE-free tests on arrays (core/): gaps, the domain, the reach, flight times, the
-wall crossings, whom freezing buries, the rest tests. Plain numpy, exact geometry: the values
+wall crossings, the rest tests. Plain numpy, exact geometry: the values
 below are exact in binary floating point unless a comment says otherwise."""
 
 import math
@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from core import burial, domain, rest, walls
+from core import domain, rest, walls
 
 
 def test_smallest_gaps_are_surface_gaps_negative_for_an_overlap_and_inf_without_others():
@@ -115,20 +115,6 @@ def test_the_target_clearance_is_the_distance_to_its_cylinder_or_plane():
     assert walls.clearance(np.array([0.0, 3.0, 4.0]), {"type": "tube", "radius": 2.0}, None) == 3.0
     plate = (np.array([0.0, 0.0, 1.0]), np.array([0.0, 0.0, 1.0]))
     assert walls.clearance(np.array([9.0, 9.0, 3.5]), {"type": "plate"}, plate) == 2.5
-
-
-def test_a_candidate_is_deep_three_cells_below_the_top_of_its_own_column():
-    # one column of five particles one cell apart along the flow, one particle alone beside it
-    lateral = np.array([[0.5, 0.5]] * 5 + [[1.5, 0.5]])
-    s = np.array([0.0, 1.0, 2.0, 3.0, 4.0, -5.0])
-    candidates = [0, 1, 2, 5]
-    deep = burial.deep_in_column(lateral, s, candidates, s[candidates], 1.0)
-    # s + 3 <= 4 for the first two (the second exactly at the depth); the lone one is its top
-    assert deep.tolist() == [True, True, False, False]
-
-
-def test_the_unbury_travel_is_the_factor_times_a_checks_travel_at_the_speed_limit():
-    assert burial.unbury_travel(3.0, 4, 0.5) == burial.UNBURY_TRAVEL_FACTOR * 6.0
 
 
 def test_moving_is_strictly_faster_than_the_fraction_of_the_inlet_speed():

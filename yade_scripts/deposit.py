@@ -20,8 +20,9 @@ what shows why, no packing: scene.json with complete=false, stop_reason=unstable
 offending particles under "unstable", and last_state.csv, every particle at the failing check).
 
 A deposit alternates checks of a few contact times (``Deposit.run``): the feed (feeding.py),
-buried particles woken before anything can reach them (freezer.py), the engines, the stability
-test (stops.py), the domain's upkeep (upkeep.py), freezing, and the stop tests (stops.py). The
+the active zone's wake-up of what moving grains can reach (active_zone.py), the engines, the
+stability test (stops.py), the domain's upkeep (upkeep.py), the active zone's freezing and
+storing of resting grains, and the stop tests (stops.py). The
 scene is scene.py, the particles' bookkeeping grains.py, the files output.py; their arithmetic on
 arrays is in core/, which needs no YADE.
 """
@@ -39,10 +40,10 @@ from yade import O, ForceResetter, InteractionLoop, NewtonIntegrator, utils  # n
 
 import output  # noqa: E402
 import physics  # noqa: E402
+from active_zone import ActiveZone  # noqa: E402
 from core import burial, contact, feed, rest  # noqa: E402
 from feeding import LeanFeed, StraightFeed  # noqa: E402
 from core import schema, stability  # noqa: E402
-from freezer import Freezer  # noqa: E402
 from grains import Grains  # noqa: E402
 from scene import Scene  # noqa: E402
 from stops import (StopTests, Unstable, check_overlaps, check_stable,  # noqa: E402
@@ -94,8 +95,8 @@ class Deposit:
     """One deposit run: the scene and its engines, and the parts a check calls in order.
 
     Attributes: ``p`` (the parameters), ``scene`` (scene.Scene), ``grains`` (grains.Grains),
-    ``feed`` (feeding.LeanFeed or StraightFeed), ``upkeep`` (upkeep.Upkeep), ``freezer``
-    (freezer.Freezer), ``stops`` (stops.StopTests, made when the run starts), ``counts``
+    ``feed`` (feeding.LeanFeed or StraightFeed), ``upkeep`` (upkeep.Upkeep), ``zone``
+    (active_zone.ActiveZone, or None without ``lean`` and ``freeze``), ``stops`` (stops.StopTests, made when the run starts), ``counts``
     (scene.json's counts), ``chunk_steps`` (steps per check), ``ke_in`` (one inlet particle's
     kinetic energy, J), ``speed_limit`` (the fastest a particle may move, m/s: rest.speed_limit).
     """
@@ -116,13 +117,15 @@ class Deposit:
         self.ke_in = 0.5 * feed.mean_particle_mass(p) * p["inlet_speed"] ** 2
         self.counts = {"fed": 0, "inserted": 0, "skipped_missing": 0, "removed_rebound": 0,
                        "removed_missed": 0, "fast_forwarded": 0, "feed_waits": 0}
-        self.grains = Grains(scene.particle_mat)
-        self.feed = (LeanFeed if p["lean"] else StraightFeed)(p, scene, self.grains, self.counts)
-        self.upkeep = Upkeep(p, scene, self.grains, self.counts, self.chunk_steps)
         self.speed_limit = rest.speed_limit(p["inlet_speed"], p["gravity"],
                                             scene.inlet.far_distance)
-        self.freezer = Freezer(p, scene, self.grains,
-                               burial.unbury_travel(self.speed_limit, self.chunk_steps, O.dt))
+        travel = burial.unbury_travel(self.speed_limit, self.chunk_steps, O.dt)
+        # the store's cells hold every grain within a query's reach (core.store.GrainStore)
+        self.grains = Grains(scene.particle_mat, store_cell_m=2.0 * scene.r_max + travel)
+        self.feed = (LeanFeed if p["lean"] else StraightFeed)(p, scene, self.grains, self.counts)
+        self.upkeep = Upkeep(p, scene, self.grains, self.counts, self.chunk_steps)
+        self.zone = (ActiveZone(p, scene, self.grains, travel, self.chunk_steps * O.dt)
+                     if p["lean"] and p["freeze"] else None)
         self.stops = None
 
     def kinetic_energy(self, vel):
@@ -132,18 +135,18 @@ class Deposit:
     def run(self):
         """Feed, step, check and keep the domain until a stop test says so; returns why it
         stopped, the wall time (s) and the contact statistics."""
-        p, g, freezer = self.p, self.grains, self.freezer
-        freezing = p["lean"] and p["freeze"]
+        p, g, zone = self.p, self.grains, self.zone
         self.started = last_print = time.time()
         self.stops = StopTests(p, self.ke_in, self.scene.r_min, self.started)
         pos, vel, rad = g.positions()
         stop, chunk = None, 0
         kinetic = self.kinetic_energy(vel)
         while stop is None:
-            self.feed(pos, rad, quiet=kinetic < FEED_KE_FRACTION * self.ke_in)
-            if freezer.buried:  # pos, rad: the state since the last check, and the particles fed
-                fed, _, fed_rad = g.positions(start=len(rad))
-                freezer.unbury_reachable(np.vstack([pos, fed]), np.append(rad, fed_rad))
+            self.feed(*g.obstacles(pos, rad), quiet=kinetic < FEED_KE_FRACTION * self.ke_in)
+            if zone:  # the state at the last check, and the particles fed since
+                fed, fed_vel, fed_rad = g.positions(start=len(rad))
+                zone.before_check(np.vstack([pos, fed]), np.vstack([vel, fed_vel]),
+                                  np.append(rad, fed_rad))
             fresh = [i for i in g.ids
                      if O.iter - g.born[i] < physics.FRESH_CHECKS * self.chunk_steps]
             physics.run_check(p, self.chunk_steps, fresh)
@@ -154,23 +157,23 @@ class Deposit:
             # where the next check's moves start: a jump along a parabola (the upkeep) is cast
             # against the target, not checked as a move
             g.last_centre = dict(zip(g.ids, pos))
-            if freezing:
-                freezer.freeze_buried(pos, vel, rad)
+            if zone:
+                pos, vel, rad = zone.after_check(pos, vel, rad)
             chunk += 1
             kinetic = self.kinetic_energy(vel)
-            stop = self.stops(chunk, g.ids, pos, kinetic, self.counts["fed"])
+            stop = self.stops(chunk, g.ids, pos, kinetic, g.count(), self.counts["fed"])
             now = time.time()
             if now - last_print >= PROGRESS_EVERY_S:
                 last_print = now
                 self.progress(now - self.started, kinetic)
-        if freezer.frozen:
-            freezer.thaw_all()
+        if zone:
+            zone.finish()
         stats, deepest = contact_statistics(g.ids)
         check_overlaps(stats, deepest)
         return stop, time.time() - self.started, stats
 
     def progress(self, wall, kinetic):
-        done = len(self.grains.ids)
+        done = self.grains.count()
         if done >= self.p["n_particles"]:  # settling: how far the rest test is
             bound = self.p["rest_ke_fraction"] * self.ke_in * done
             state = "settling, kinetic energy %.2g x the rest bound" % (kinetic / bound)
@@ -202,7 +205,7 @@ def main():
     output.write(deposit, out, stop, wall, stats)
     deposit.progress(wall, deposit.kinetic_energy(deposit.grains.positions()[1]))
     print("[deposit] stop: %s; %d deposited of %d fed; wrote %s"
-          % (stop, len(deposit.grains.ids), deposit.counts["fed"], out), flush=True)
+          % (stop, deposit.grains.count(), deposit.counts["fed"], out), flush=True)
     sys.exit(0 if stop == "rest" else EXIT_INCOMPLETE)
 
 

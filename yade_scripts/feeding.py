@@ -61,7 +61,7 @@ class StraightFeed(Feed):
         (n, 3), ``radii`` (n,) m: the particles there; ``quiet`` is the lean feed's)."""
         inlet = self.scene.inlet
         due = O.time >= self.next_feed_time
-        while due and len(self.grains.ids) < self.p["n_particles"]:
+        while due and self.grains.count() < self.p["n_particles"]:
             state, radius, p0 = self.draw()
             pos, vel = inlet.state_at(p0, 0.0)
             if not self.insert(state, pos, vel, radius, centres, radii):
@@ -85,7 +85,7 @@ class LeanFeed(Feed):
         if self.grains.flight is not None:
             self.counts["feed_waits"] += 1
             return
-        while len(self.grains.ids) < p["n_particles"]:
+        while self.grains.count() < p["n_particles"]:
             state, radius, p0 = self.draw()
             t = self.scene.safe_flight_time(p0, inlet.speed * inlet.flow, radius, centres, radii)
             if t == math.inf:  # flies past everything: never integrated

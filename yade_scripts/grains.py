@@ -1,12 +1,15 @@
-"""The particles in a deposit's domain: their body ids and what every check reads of them.
+"""The particles in a deposit's domain: their body ids, what every check reads of them, and the
+store of those the active zone took out of YADE.
 
-Every check reads every particle, so the per-body work is kept small: each body's State is
-looked up once, at insertion, radii are kept here (a radius changes in the scene only while its
-particle is buried), and each minieigen vector is read by its three indices (``rows``).
+Every check reads every particle in YADE, so the per-body work is kept small: each body's State
+is looked up once, at insertion, radii are kept here, and each minieigen vector is read by its
+three indices (``rows``).
 """
 
 import numpy as np
 from yade import O, utils
+
+from core.store import GrainStore
 
 
 def rows(vectors):
@@ -17,39 +20,47 @@ def rows(vectors):
 
 
 class Grains:
-    """The spheres in the domain, in insertion order, made of ``material``.
+    """The spheres in the domain, in insertion order, made of ``material``; ``store_cell_m``: the
+    grid cell of the store (core.store.GrainStore), m.
 
-    Attributes: ``ids`` (body ids), per body id ``born`` (iteration it entered at), ``mass``
-    (kg), ``states`` (its live State), ``radius`` (true radius, m) and ``last_centre`` ((3,) m,
-    at the last check or its entry); ``flight``: the last particle fed while it has touched
-    nothing, as (body id, simulated time s, velocity (3,) m/s then), or None (the feed waits on
-    it with ``feed_after_landing``).
+    Attributes: ``ids`` (body ids of the spheres in YADE), per body id ``born`` (iteration it
+    entered at), ``mass`` (kg), ``states`` (its live State), ``radius`` (m) and ``last_centre``
+    ((3,) m, at the last check or its entry); ``stored``: the spheres out of YADE (keys: the
+    body ids they had and get back; records: the iteration each entered at); ``flight``: the last particle fed while it
+    has touched nothing, as (body id, simulated time s, velocity (3,) m/s then), or None (the feed
+    waits on it with ``feed_after_landing``).
     """
 
-    def __init__(self, material):
+    def __init__(self, material, store_cell_m=1.0):
         self.material = material
         self.ids = []
         self.born, self.mass, self.states, self.radius, self.last_centre = {}, {}, {}, {}, {}
         self.flight = None
+        self.stored = GrainStore(store_cell_m)
 
-    def add(self, pos, vel, radius, ang_vel=(0.0, 0.0, 0.0)):
+    def count(self):
+        """Spheres in the domain, in YADE and stored."""
+        return len(self.ids) + len(self.stored)
+
+    def add(self, pos, vel, radius, ang_vel=(0.0, 0.0, 0.0), body_id=None):
         """Insert a sphere of ``radius`` (m) at ``pos`` (3,) m with velocity ``vel`` (3,) m/s and
-        spin ``ang_vel`` (3,) rad/s."""
+        spin ``ang_vel`` (3,) rad/s; at the free body id ``body_id`` if given, else at the end.
+        Returns the body."""
         body = utils.sphere(tuple(pos), radius, material=self.material)
         body.state.vel = tuple(vel)
         body.state.angVel = tuple(ang_vel)
-        self.ids.append(O.bodies.append(body))
+        self.ids.append(O.bodies.append(body) if body_id is None
+                        else O.bodies.insertAtId(body, body_id))
         self.born[self.ids[-1]] = O.iter
         self.mass[self.ids[-1]] = body.state.mass
         self.states[self.ids[-1]] = body.state
         self.radius[self.ids[-1]] = radius
         self.last_centre[self.ids[-1]] = np.array(pos, dtype=float)
+        return body
 
     def positions(self, start=0):
-        """Centres (n, 3), velocities (n, 3), radii (n,) of the spheres in the domain (of
-        ``ids[start:]``); a buried particle's true radius, not its shrunk one (the flight
-        casts and overlap tests must see it: measured, a particle fast-forwarded past a shrunk
-        one landed 1.4 radii inside it)."""
+        """Centres (n, 3), velocities (n, 3), radii (n,) of the spheres in YADE (of
+        ``ids[start:]``)."""
         states = [self.states[i] for i in self.ids[start:]]
         pos = rows([s.pos for s in states])
         vel = rows([s.vel for s in states])
@@ -59,3 +70,45 @@ class Grains:
     def masses(self):
         """Masses (n,) kg in ``ids`` order."""
         return np.array([self.mass[i] for i in self.ids])
+
+    def spins(self, ids):
+        """Angular velocities (n, 3) rad/s of the spheres ``ids``."""
+        return rows([self.states[i].angVel for i in ids])
+
+    def obstacles(self, pos, rad):
+        """Every sphere's centre (n + s, 3) and radius (n + s,) m: those in YADE, at ``pos`` (n, 3)
+        with ``rad`` (n,), then the stored ones (the flight casts and overlap tests must see
+        them all)."""
+        if not len(self.stored):
+            return pos, rad
+        centres, radii = self.stored.arrays()
+        return np.vstack([pos, centres]), np.append(rad, radii)
+
+    def store(self, body_ids):
+        """Take the spheres ``body_ids`` out of YADE into ``stored`` (their contacts go with
+        them); each keeps its body id, free in YADE until it comes back."""
+        gone = set(body_ids)
+        for i in body_ids:
+            self.stored.add(i, self.states[i].pos, self.radius[i], self.born[i])
+            O.bodies.erase(i)
+            for table in (self.born, self.mass, self.states, self.radius, self.last_centre):
+                table.pop(i, None)
+        self.ids = [i for i in self.ids if i not in gone]
+
+    def restore(self, key, dynamic):
+        """Bring stored sphere ``key`` back into YADE at rest, under its body id, ``dynamic`` or
+        not; returns the body id."""
+        centre, radius, born = self.stored.pop(key)
+        body = self.add(centre, (0.0, 0.0, 0.0), radius, body_id=key)
+        body.dynamic = dynamic
+        self.born[self.ids[-1]] = born
+        return self.ids[-1]
+
+    def every_state(self):
+        """Every sphere's id, centre (n + s, 3) m, velocity (n + s, 3) m/s and radius (n + s,) m,
+        those in YADE then the stored ones (at rest), for the record of a run that failed."""
+        pos, vel, rad = self.positions()
+        centres, radii = self.stored.arrays()
+        ids = list(self.ids) + sorted(self.stored.grains)
+        return (ids, np.vstack([pos, centres]), np.vstack([vel, np.zeros_like(centres)]),
+                np.append(rad, radii))

@@ -38,9 +38,9 @@ def write_failed(deposit, out, exc, wall):
     with ``complete`` false, ``stop_reason`` "unstable" and ``unstable`` (the message, the time
     and the offending particles' body ids, centres, velocities and radii). No packing.csv: the
     folder is not a deposit."""
-    ids = deposit.grains.ids
-    pos, vel, rad = deposit.grains.positions()
-    scene = scene_record(deposit, "unstable", wall, contact_statistics(ids)[0], len(ids))
+    ids, pos, vel, rad = deposit.grains.every_state()
+    scene = scene_record(deposit, "unstable", wall, contact_statistics(deposit.grains.ids)[0],
+                         len(ids))
     index = {i: k for k, i in enumerate(ids)}
     scene["unstable"] = {
         "message": str(exc), "time_s": O.time,
@@ -80,8 +80,10 @@ def scene_record(deposit, stop, wall, stats, deposited):
                   "inserted_per_s": (deposit.counts["inserted"] / fed.last_insert_time
                                      if fed.last_insert_time > 0.0 else None)},
         "contacts": stats,
-        "freezing": dict(deposit.freezer.counts, depth_m=burial.FREEZE_DEPTH_DMAX * p["d_max"],
-                         rest_checks=burial.FREEZE_REST_CHECKS),
+        "active_zone": (dict(deposit.zone.counts, rest_checks=burial.FREEZE_REST_CHECKS,
+                             wake_factor=burial.WAKE_FACTOR,
+                             unbury_travel_m=deposit.zone.unbury_travel)
+                        if deposit.zone else None),
         "ke_in_J": deposit.ke_in,
         "kinetic_energy_J": utils.kineticEnergy(),
         "translational_kinetic_energy_J": rest.translational_energy(

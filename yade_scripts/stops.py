@@ -90,12 +90,12 @@ class StopTests:
         self.rest_by = None
         self.snapshot = None  # (ids, centres) at the last displacement window's start
 
-    def __call__(self, chunk, ids, pos, kinetic, fed):
+    def __call__(self, chunk, ids, pos, kinetic, n_grains, fed):
         """Why the run stops after check number ``chunk`` (the body ids ``ids`` at ``pos`` (n, 3)
-        m, of translational kinetic energy ``kinetic`` J, ``fed`` particles fed so far), or
-        None."""
-        p, full = self.p, len(ids) >= self.p["n_particles"]
-        if full and rest.at_rest_by_energy(kinetic, self.ke_in, len(ids), p["rest_ke_fraction"]):
+        m, of translational kinetic energy ``kinetic`` J; ``n_grains`` in the domain, those
+        the active zone stored included, at rest; ``fed`` particles fed so far), or None."""
+        p, full = self.p, n_grains >= self.p["n_particles"]
+        if full and rest.at_rest_by_energy(kinetic, self.ke_in, n_grains, p["rest_ke_fraction"]):
             self.rest_by = "kinetic_energy"
             return "rest"
         if full and chunk % rest.REST_WINDOW_CHUNKS == 0:

@@ -55,6 +55,8 @@ class Upkeep:
         # (measured: two particles of a stream moved against each other's old places landed
         # 20 um into each other, and the contact threw them off at 700 m/s)
         placed, alive = pos.copy(), np.ones(len(g.ids), dtype=bool)
+        # the grains the active zone stored are obstacles too, where they rest
+        still_centres, still_radii = g.stored.arrays()
         moved = []
         # real contacts per body id, counted in one C++ loop instead of walking each body's
         # interactions from Python; a body erased below had none, so the others' counts hold
@@ -62,8 +64,11 @@ class Upkeep:
         if g.flight is not None and self.has_touched(g.flight, vel, contacts):
             g.flight = None
         young = O.iter - 2 * self.chunk_steps
+        # a frozen grain (active zone) rests: it may have no contact left in YADE when what it
+        # rests on is stored, and is no free particle
         free = [k for k in np.flatnonzero(outside | (moving if self.p["lean"] else False))
-                if not contacts[g.ids[k]] and g.born[g.ids[k]] <= young]
+                if not contacts[g.ids[k]] and g.born[g.ids[k]] <= young
+                and O.bodies[g.ids[k]].dynamic]
         # which free particles lie within a flight cast's reach of something, all in one go:
         # their safe flight is 0 (nothing to do) while no particle has been moved or removed
         near = scene.within_reach(np.array(free, dtype=int), pos, rad)
@@ -78,14 +83,16 @@ class Upkeep:
                 continue
             others = alive.copy()
             others[k] = False
-            t = scene.safe_flight_time(pos[k], vel[k], rad[k], placed[others], rad[others])
+            centres = np.vstack([placed[others], still_centres])
+            radii = np.append(rad[others], still_radii)
+            t = scene.safe_flight_time(pos[k], vel[k], rad[k], centres, radii)
             if t == math.inf:
                 self.remove(k, vel[k])
                 keep[k] = alive[k] = False
                 changed = True
             elif t > 2.0 * self.chunk_steps * O.dt:
                 new_pos = pos[k] + vel[k] * t + 0.5 * inlet.gravity * t * t
-                if feed.overlaps(new_pos, rad[k], placed[others], rad[others]):
+                if feed.overlaps(new_pos, rad[k], centres, radii):
                     continue
                 placed[k] = new_pos
                 new_vel = vel[k] + inlet.gravity * t
@@ -96,7 +103,8 @@ class Upkeep:
                 self.counts["fast_forwarded"] += 1
                 changed = True
         for group in self.free_clusters(moving, keep, contacts):
-            self.fly_cluster(group, pos, vel, rad, keep, placed, alive)
+            self.fly_cluster(group, pos, vel, rad, keep, placed, alive,
+                             (still_centres, still_radii))
         if not keep.all():
             g.ids = [i for i, k in zip(g.ids, keep) if k]
             pos, vel, rad = pos[keep], vel[keep], rad[keep]
@@ -152,12 +160,13 @@ class Upkeep:
                 clusters.append(group)
         return clusters
 
-    def fly_cluster(self, group, pos, vel, rad, keep, placed, alive):
+    def fly_cluster(self, group, pos, vel, rad, keep, placed, alive, stored):
         """Remove a free cluster that left the domain or will touch nothing again; with ``lean``,
         move it rigidly along its centre of mass's parabola to just before its bounding sphere
         can touch anything (its spin is not advanced over the jump: the one approximation of the
         lean scene, for the rare rebounding cluster). The obstacles are the particles still
-        there (``alive``) at their places after this update (``placed``)."""
+        there (``alive``) at their places after this update (``placed``), and the ``stored``
+        grains (centres (s, 3), radii (s,) m)."""
         g, scene = self.grains, self.scene
         masses = np.array([g.mass[g.ids[k]] for k in group])
         centre = masses @ pos[group] / masses.sum()
@@ -165,15 +174,17 @@ class Upkeep:
         bound = float(np.max(np.linalg.norm(pos[group] - centre, axis=1) + rad[group]))
         others = alive.copy()
         others[group] = False
+        centres = np.vstack([placed[others], stored[0]])
+        radii = np.append(rad[others], stored[1])
         t = 0.0
         leaves = bool(scene.outside(centre[None, :])[0])
         # the parabola cast assumes its sphere starts clear of everything: a bounding sphere
         # that already overlaps a neighbour or the target is integrated as it is
-        if not leaves and (feed.overlaps(centre, bound, placed[others], rad[others])
+        if not leaves and (feed.overlaps(centre, bound, centres, radii)
                            or scene.target_clearance(centre) < bound):
             return
         if not leaves and self.p["lean"]:
-            t = scene.safe_flight_time(centre, velocity, bound, placed[others], rad[others])
+            t = scene.safe_flight_time(centre, velocity, bound, centres, radii)
             leaves = t == math.inf
         if leaves:
             for k in group:

@@ -1,0 +1,105 @@
+"""Grains asleep out of the simulation: their centres and radii on a uniform grid.
+
+The active zone (yade_scripts/active_zone.py) takes resting grains far from every moving one out
+of YADE altogether, so that neither the integrator, the collider nor the contact loop visits
+them, and keeps them here until a moving grain can come near. The queries a check asks (which
+stored grains lie near these points) look only at the grid cells around the points, so they cost
+what the points cost, not what the store holds. Pure numpy; SI units.
+"""
+
+import math
+
+import numpy as np
+
+# The 27 cells around a cell, itself included: (27, 3) offsets.
+NEIGHBOUR_OFFSETS = np.array([(i, j, k) for i in (-1, 0, 1) for j in (-1, 0, 1) for k in (-1, 0, 1)])
+
+
+class GrainStore:
+    """Stored grains keyed by an integer, each a centre (3,) m, a radius m and a record (any
+    object the caller needs to bring the grain back, e.g. the iteration it entered at).
+
+    ``cell_m``: side of the grid's cubic cells, at least the largest query reach (twice the
+    largest radius plus the largest surface gap asked for), so that every stored grain within
+    a query's reach lies in the 27 cells around the query point.
+    """
+
+    def __init__(self, cell_m):
+        if not cell_m > 0.0:
+            raise ValueError("cell_m must be > 0, got %r" % cell_m)
+        self.cell_m = float(cell_m)
+        self.grains = {}  # key -> (centre (3,), radius, record)
+        self.cells = {}  # cell (i, j, k) -> set of keys
+        self._arrays = None  # cached (keys, centres, radii) for the obstacle casts
+
+    def __len__(self):
+        return len(self.grains)
+
+    def __contains__(self, key):
+        return key in self.grains
+
+    def cell(self, point):
+        """The grid cell (i, j, k) of a point (3,) m."""
+        return tuple(int(math.floor(c / self.cell_m)) for c in point)
+
+    def add(self, key, centre, radius, record=None):
+        """Store grain ``key`` at ``centre`` (3,) m with ``radius`` m and its ``record``."""
+        if key in self.grains:
+            raise KeyError("grain %r is stored already" % (key,))
+        centre = np.array(centre, dtype=float)
+        self.grains[key] = (centre, float(radius), record)
+        self.cells.setdefault(self.cell(centre), set()).add(key)
+        self._arrays = None
+
+    def pop(self, key):
+        """Take grain ``key`` out of the store; returns its (centre (3,), radius, record)."""
+        centre, radius, record = self.grains.pop(key)
+        cell = self.cell(centre)
+        self.cells[cell].discard(key)
+        if not self.cells[cell]:
+            del self.cells[cell]
+        self._arrays = None
+        return centre, radius, record
+
+    def near(self, points):
+        """Keys (sorted) of the stored grains in the 27 cells around each of ``points`` (n, 3)
+        m: every stored grain within ``cell_m`` of a point is among them."""
+        points = np.asarray(points, dtype=float).reshape(-1, 3)
+        if not len(points) or not self.cells:
+            return []
+        cells = np.unique(np.floor(points / self.cell_m).astype(np.int64), axis=0)
+        around = np.unique((cells[:, None, :] + NEIGHBOUR_OFFSETS[None, :, :]).reshape(-1, 3),
+                           axis=0)
+        seen = set()
+        for cell in map(tuple, around.tolist()):
+            keys = self.cells.get(cell)
+            if keys:
+                seen.update(keys)
+        return sorted(seen)
+
+    def arrays(self, keys=None):
+        """Centres (m, 3) and radii (m,) of the grains ``keys`` (all, in key order, if None)."""
+        if keys is None:
+            if self._arrays is None:
+                every = sorted(self.grains)
+                self._arrays = (every,) + self.arrays(every)
+            return self._arrays[1], self._arrays[2]
+        centres = np.array([self.grains[k][0] for k in keys], dtype=float).reshape(-1, 3)
+        radii = np.array([self.grains[k][1] for k in keys], dtype=float)
+        return centres, radii
+
+
+def pair_gaps(centres, radii, others, other_radii):
+    """Surface gaps (n, m) m between spheres ``centres`` (n, 3), ``radii`` (n,) and ``others``
+    (m, 3), ``other_radii`` (m,); negative for an overlap."""
+    distance = np.linalg.norm(centres[:, None, :] - others[None, :, :], axis=2)
+    return distance - radii[:, None] - other_radii[None, :]
+
+
+def within_reach(centres, radii, movers, mover_radii, reach_m):
+    """Bool array (n,): the spheres ``centres`` (n, 3), ``radii`` (n,) m whose surface gap to
+    some mover ``movers`` (m, 3), ``mover_radii`` (m,) m is below that mover's ``reach_m`` (m,)
+    m. A sphere touching or overlapping a mover is within any reach >= 0."""
+    if len(radii) == 0 or len(mover_radii) == 0:
+        return np.zeros(len(radii), dtype=bool)
+    return np.any(pair_gaps(centres, radii, movers, mover_radii) < reach_m[None, :], axis=1)

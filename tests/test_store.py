@@ -1,0 +1,85 @@
+"""core.store and core.burial on arrays: the grid finds every stored grain within reach, and the
+active zone's rules (rest, wake reach, unbury travel) are what their docstrings say. Exact
+arithmetic on small configurations."""
+
+import numpy as np
+import pytest
+
+from core import burial
+from core.store import GrainStore, pair_gaps, within_reach
+
+
+def brute_near(points, centres, radius_sum_plus_reach):
+    """Indices of the centres within ``radius_sum_plus_reach`` of some point, by brute force."""
+    d = np.linalg.norm(centres[:, None, :] - points[None, :, :], axis=2)
+    return set(np.flatnonzero((d < radius_sum_plus_reach).any(axis=1)).tolist())
+
+
+def test_near_holds_every_grain_within_a_cell_of_the_points_on_random_sets():
+    rng = np.random.default_rng(7)
+    cell = 1.0
+    centres = rng.uniform(-5.0, 5.0, size=(400, 3))
+    store = GrainStore(cell)
+    for key, c in enumerate(centres):
+        store.add(key, c, 0.1)
+    for _ in range(20):
+        points = rng.uniform(-5.0, 5.0, size=(3, 3))
+        near = set(store.near(points))
+        # every grain closer than one cell side is found (the guarantee); the candidates are
+        # the 27 cells, so some farther ones come too, but none beyond 2 sqrt(3) cells
+        assert brute_near(points, centres, cell) <= near
+        assert near <= brute_near(points, centres, 2.0 * np.sqrt(3.0) * cell + 1e-12)
+
+
+def test_pop_takes_a_grain_out_of_its_cell_and_arrays_follow():
+    store = GrainStore(0.5)
+    store.add(3, (0.1, 0.2, 0.3), 0.05, record=17)
+    store.add(5, (2.0, 2.0, 2.0), 0.07)
+    centres, radii = store.arrays()
+    assert centres.tolist() == [[0.1, 0.2, 0.3], [2.0, 2.0, 2.0]] and radii.tolist() == [0.05, 0.07]
+    centre, radius, record = store.pop(3)
+    assert centre.tolist() == [0.1, 0.2, 0.3] and radius == 0.05 and record == 17
+    assert 3 not in store and len(store) == 1
+    assert store.near(np.array([[0.1, 0.2, 0.3]])) == []
+    assert store.arrays()[1].tolist() == [0.07]
+    with pytest.raises(KeyError):
+        store.add(5, (0.0, 0.0, 0.0), 0.01)
+
+
+def test_within_reach_uses_each_movers_own_reach_and_counts_a_touch():
+    centres = np.array([[0.0, 0.0, 0.0], [10.0, 0.0, 0.0], [20.0, 0.0, 0.0]])
+    radii = np.ones(3)
+    movers = np.array([[3.5, 0.0, 0.0], [21.5, 0.0, 0.0]])  # gaps 1.5 to grain 0, 0.5 (overlap
+    mover_radii = np.ones(2)                                 # -0.5) to grain 2
+    gaps = pair_gaps(centres, radii, movers, mover_radii)
+    assert gaps[0, 0] == 1.5 and gaps[2, 1] == -0.5
+    assert within_reach(centres, radii, movers, mover_radii, np.array([2.0, 0.0])).tolist() == \
+        [True, False, True]
+    assert within_reach(centres, radii, movers, mover_radii, np.array([1.0, 0.0])).tolist() == \
+        [False, False, True]
+    assert within_reach(centres, radii, movers[:0], mover_radii[:0], np.zeros(0)).tolist() == \
+        [False, False, False]
+
+
+def test_a_grain_is_slow_only_when_speed_and_surface_spin_are_both_at_most_the_wake_speed():
+    v_in = 2.0
+    limit = burial.WAKE_FRACTION * v_in
+    vel = np.array([[0.5 * limit, 0, 0], [2.0 * limit, 0, 0], [0, 0, 0]])
+    spin = np.array([[0, 0, 0], [0, 0, 0], [0, 0, 3.0 * limit / 1e-5]])  # surface 3 x limit
+    assert burial.slow(vel, spin, np.full(3, 1e-5), v_in).tolist() == [True, False, False]
+
+
+def test_a_rest_streak_goes_on_in_place_and_begins_again_where_the_grain_drifted_or_moved():
+    anchors = np.zeros((4, 3))
+    pos = np.array([[0.5, 0, 0], [2.0, 0, 0], [0.5, 0, 0], [0, 0, 0]])
+    resting = np.array([True, True, False, True])
+    checks, new_anchors = burial.rest_streaks([4, 4, 4, 0], anchors, pos, resting, drift_m=1.0)
+    # in place: 5; drifted 2 > 1: begins again here, at 1; not resting: 0; a new streak: 1
+    assert checks.tolist() == [5, 1, 0, 1]
+    assert new_anchors.tolist() == [[0, 0, 0], [2.0, 0, 0], [0.5, 0, 0], [0, 0, 0]]
+
+
+def test_the_wake_reach_and_unbury_travel_are_their_factors_times_a_checks_travel():
+    assert burial.wake_reach(np.array([[3.0, 4.0, 0.0]]), 0.5).tolist() == \
+        [burial.WAKE_FACTOR * 2.5]
+    assert burial.unbury_travel(3.0, 4, 0.5) == burial.UNBURY_TRAVEL_FACTOR * 6.0
