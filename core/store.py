@@ -28,9 +28,13 @@ class GrainStore:
         if not cell_m > 0.0:
             raise ValueError("cell_m must be > 0, got %r" % cell_m)
         self.cell_m = float(cell_m)
-        self.grains = {}  # key -> (centre (3,), radius, record)
+        self.grains = {}  # key -> (centre (3,), radius, record, slot)
         self.cells = {}  # cell (i, j, k) -> set of keys
-        self._arrays = None  # cached (keys, centres, radii) for the obstacle casts
+        # every grain's centre and radius in a slot of these arrays, for the obstacle casts;
+        # a slot freed by pop is taken by the next add
+        self.centres, self.radii = np.zeros((0, 3)), np.zeros(0)
+        self.used = np.zeros(0, dtype=bool)
+        self.free_slots = []
 
     def __len__(self):
         return len(self.grains)
@@ -47,18 +51,26 @@ class GrainStore:
         if key in self.grains:
             raise KeyError("grain %r is stored already" % (key,))
         centre = np.array(centre, dtype=float)
-        self.grains[key] = (centre, float(radius), record)
+        if not self.free_slots:
+            grown = max(16, 2 * len(self.used))
+            self.free_slots = list(range(grown - 1, len(self.used) - 1, -1))
+            self.centres = np.vstack([self.centres, np.zeros((grown - len(self.used), 3))])
+            self.radii = np.append(self.radii, np.zeros(grown - len(self.used)))
+            self.used = np.append(self.used, np.zeros(grown - len(self.used), dtype=bool))
+        slot = self.free_slots.pop()
+        self.centres[slot], self.radii[slot], self.used[slot] = centre, radius, True
+        self.grains[key] = (centre, float(radius), record, slot)
         self.cells.setdefault(self.cell(centre), set()).add(key)
-        self._arrays = None
 
     def pop(self, key):
         """Take grain ``key`` out of the store; returns its (centre (3,), radius, record)."""
-        centre, radius, record = self.grains.pop(key)
+        centre, radius, record, slot = self.grains.pop(key)
         cell = self.cell(centre)
         self.cells[cell].discard(key)
         if not self.cells[cell]:
             del self.cells[cell]
-        self._arrays = None
+        self.used[slot] = False
+        self.free_slots.append(slot)
         return centre, radius, record
 
     def near(self, points):
@@ -78,15 +90,19 @@ class GrainStore:
         return sorted(seen)
 
     def arrays(self, keys=None):
-        """Centres (m, 3) and radii (m,) of the grains ``keys`` (all, in key order, if None)."""
+        """Centres (m, 3) and radii (m,) of the grains ``keys``; if None, of every grain, in the
+        order of ``keys_in_slots``."""
         if keys is None:
-            if self._arrays is None:
-                every = sorted(self.grains)
-                self._arrays = (every,) + self.arrays(every)
-            return self._arrays[1], self._arrays[2]
+            return self.centres[self.used], self.radii[self.used]
         centres = np.array([self.grains[k][0] for k in keys], dtype=float).reshape(-1, 3)
         radii = np.array([self.grains[k][1] for k in keys], dtype=float)
         return centres, radii
+
+
+def keys_in_slots(store):
+    """The keys of ``store``'s grains in the order ``store.arrays()`` gives them."""
+    slots = {entry[3]: key for key, entry in store.grains.items()}
+    return [slots[s] for s in sorted(slots)]
 
 
 def pair_gaps(centres, radii, others, other_radii):

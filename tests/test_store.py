@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from core import burial
-from core.store import GrainStore, pair_gaps, within_reach
+from core.store import GrainStore, keys_in_slots, pair_gaps, within_reach
 
 
 def brute_near(points, centres, radius_sum_plus_reach):
@@ -41,7 +41,9 @@ def test_pop_takes_a_grain_out_of_its_cell_and_arrays_follow():
     assert centre.tolist() == [0.1, 0.2, 0.3] and radius == 0.05 and record == 17
     assert 3 not in store and len(store) == 1
     assert store.near(np.array([[0.1, 0.2, 0.3]])) == []
-    assert store.arrays()[1].tolist() == [0.07]
+    assert store.arrays()[1].tolist() == [0.07] and keys_in_slots(store) == [5]
+    store.add(9, (1.0, 1.0, 1.0), 0.03)  # takes the freed slot
+    assert keys_in_slots(store) == [9, 5] and store.arrays()[1].tolist() == [0.03, 0.07]
     with pytest.raises(KeyError):
         store.add(5, (0.0, 0.0, 0.0), 0.01)
 
@@ -83,3 +85,22 @@ def test_the_wake_reach_and_unbury_travel_are_their_factors_times_a_checks_trave
     assert burial.wake_reach(np.array([[3.0, 4.0, 0.0]]), 0.5).tolist() == \
         [burial.WAKE_FACTOR * 2.5]
     assert burial.unbury_travel(3.0, 4, 0.5) == burial.UNBURY_TRAVEL_FACTOR * 6.0
+
+
+def test_the_arrays_follow_any_sequence_of_adds_and_pops():
+    rng = np.random.default_rng(3)
+    store, expected = GrainStore(1.0), {}
+    for step in range(400):
+        if expected and rng.random() < 0.4:
+            key = int(rng.choice(sorted(expected)))
+            store.pop(key)
+            del expected[key]
+        else:
+            key, centre = step, rng.uniform(-3.0, 3.0, 3)
+            store.add(key, centre, 0.01 * step)
+            expected[key] = (centre, 0.01 * step)
+    centres, radii = store.arrays()
+    keys = keys_in_slots(store)
+    assert sorted(keys) == sorted(expected)
+    assert np.array_equal(centres, np.array([expected[k][0] for k in keys]))
+    assert np.array_equal(radii, np.array([expected[k][1] for k in keys]))

@@ -9,7 +9,7 @@ three indices (``rows``).
 import numpy as np
 from yade import O, utils
 
-from core.store import GrainStore
+from core.store import GrainStore, keys_in_slots
 
 
 def rows(vectors):
@@ -109,6 +109,6 @@ class Grains:
         those in YADE then the stored ones (at rest), for the record of a run that failed."""
         pos, vel, rad = self.positions()
         centres, radii = self.stored.arrays()
-        ids = list(self.ids) + sorted(self.stored.grains)
+        ids = list(self.ids) + keys_in_slots(self.stored)
         return (ids, np.vstack([pos, centres]), np.vstack([vel, np.zeros_like(centres)]),
                 np.append(rad, radii))
