@@ -90,6 +90,14 @@ def grow(params, every, work, name):
         return json.load(f)
 
 
+def marginal_curve(log):
+    """(sizes, CPU s per particle) at every log row past the first window: the marginal cost
+    along the whole run, as marginal_costs computes it at the marked sizes."""
+    sizes = [row[0] for row in log if row[0] >= WINDOW * log[0][0]] if log else []
+    costs = marginal_costs(log, sizes)
+    return [s for s in sizes if costs[s]], [costs[s] for s in sizes if costs[s]]
+
+
 def marginal_costs(log, sizes):
     """CPU s per particle at each size of ``sizes``: the least-squares slope of CPU over the
     particles in the domain for the log rows in (N / WINDOW, N]; None where fewer than 2 rows
@@ -118,14 +126,16 @@ def plot_scaling(result, path):
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots(figsize=(6.4, 4.4))
     for mode, style in (("active_zone", "o-"), ("full", "s--")):
-        costs = {int(k): v for k, v in result["modes"][mode]["marginal_cpu_s"].items() if v}
+        record = result["modes"][mode]
+        costs = {int(k): v for k, v in record["marginal_cpu_s"].items() if v}
+        line = ax.plot(*marginal_curve(record["log"]), "-", lw=0.7, alpha=0.6)[0]
         if costs:
-            b = result["modes"][mode]["exponent"]
-            ax.plot(list(costs), list(costs.values()), style,
+            b = record["exponent"]
+            ax.plot(list(costs), list(costs.values()), style, color=line.get_color(),
                     label="%s (b = %s)" % (mode.replace("_", " "),
                                            "-" if b is None else "%.2f" % b))
     log_axes(ax, "particles in the deposit N", "CPU per deposited particle at N (s)",
-             "marginal cost per particle: active zone against full integration")
+             "marginal cost per particle (line: along the run; marks: the sizes fitted)")
     ax.legend(fontsize=8)
     save_figure(fig, path)
 
