@@ -53,6 +53,7 @@ SCRIPT = r"""
 import json, sys, time
 sys.path[:0] = [%(scripts)r, %(repo)r]
 import deposit
+from yade import O
 from core import schema
 params = schema.resolve(json.loads(%(params)r))
 every = %(every)d
@@ -63,7 +64,10 @@ def logged_insert(*args):
     entered = insert(*args)
     n = d.counts["inserted"]
     if entered and n %% every == 0:
-        log.append((d.grains.count(), n, time.process_time()))
+        in_yade = len(d.grains.ids)
+        dynamic = in_yade - (len(d.zone.frozen) if d.zone else 0)
+        log.append((d.grains.count(), n, time.process_time(), in_yade, dynamic,
+                    O.interactions.countReal()))
         json.dump({"log": log, "done": False}, open(sys.argv[1], "w"))
     return entered
 d.feed.insert = logged_insert
@@ -76,7 +80,8 @@ json.dump({"log": log, "done": True, "stop": stop, "cpu_s": time.process_time(),
 
 def grow(params, every, work, name):
     """Run one growing deposit of ``params``; return its record: ``log`` rows (particles in the
-    domain, particles inserted, CPU s of the YADE process) every ``every`` insertions."""
+    domain, particles inserted, CPU s of the YADE process, particles in YADE, dynamic ones,
+    real contacts) every ``every`` insertions."""
     # not the mode's bare name: the script's folder comes first on sys.path
     script, out = os.path.join(work, "grow_%s.py" % name), os.path.join(work, name + ".json")
     with open(script, "w") as f:
