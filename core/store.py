@@ -7,12 +7,15 @@ stored grains lie near these points) look only at the grid cells around the poin
 what the points cost, not what the store holds. Pure numpy; SI units.
 """
 
-import math
-
 import numpy as np
 
-# The 27 cells around a cell, itself included: (27, 3) offsets.
-NEIGHBOUR_OFFSETS = np.array([(i, j, k) for i in (-1, 0, 1) for j in (-1, 0, 1) for k in (-1, 0, 1)])
+# A cell (i, j, k) is the integer ((i + CELL_OFFSET) * CELL_SPAN + j + CELL_OFFSET) * CELL_SPAN
+# + k + CELL_OFFSET: |i|, |j|, |k| up to 2^20 cells (tens of metres at grain-sized cells).
+CELL_SPAN, CELL_OFFSET = 2 ** 21, 2 ** 20
+# The 27 cells around a cell, itself included, as differences of that integer.
+NEIGHBOURS = np.array([(di * CELL_SPAN + dj) * CELL_SPAN + dk
+                       for di in (-1, 0, 1) for dj in (-1, 0, 1) for dk in (-1, 0, 1)],
+                      dtype=np.int64)
 
 
 class GrainStore:
@@ -29,7 +32,7 @@ class GrainStore:
             raise ValueError("cell_m must be > 0, got %r" % cell_m)
         self.cell_m = float(cell_m)
         self.grains = {}  # key -> (centre (3,), radius, record, slot)
-        self.cells = {}  # cell (i, j, k) -> set of keys
+        self.cells = {}  # cell (an integer, see CELL_SPAN) -> set of keys
         # every grain's centre and radius in a slot of these arrays, for the obstacle casts;
         # a slot freed by pop is taken by the next add
         self.centres, self.radii = np.zeros((0, 3)), np.zeros(0)
@@ -42,9 +45,15 @@ class GrainStore:
     def __contains__(self, key):
         return key in self.grains
 
+    def cells_of(self, points):
+        """The grid cells (n,) int64 of ``points`` (n, 3) m (see CELL_SPAN)."""
+        ijk = np.floor(np.asarray(points, dtype=float).reshape(-1, 3) / self.cell_m)
+        ijk = ijk.astype(np.int64) + CELL_OFFSET
+        return (ijk[:, 0] * CELL_SPAN + ijk[:, 1]) * CELL_SPAN + ijk[:, 2]
+
     def cell(self, point):
-        """The grid cell (i, j, k) of a point (3,) m."""
-        return tuple(int(math.floor(c / self.cell_m)) for c in point)
+        """The grid cell (an int) of a point (3,) m."""
+        return int(self.cells_of(point)[0])
 
     def add(self, key, centre, radius, record=None):
         """Store grain ``key`` at ``centre`` (3,) m with ``radius`` m and its ``record``."""
@@ -76,15 +85,13 @@ class GrainStore:
     def near(self, points):
         """Keys (sorted) of the stored grains in the 27 cells around each of ``points`` (n, 3)
         m: every stored grain within ``cell_m`` of a point is among them."""
-        points = np.asarray(points, dtype=float).reshape(-1, 3)
-        if not len(points) or not self.cells:
+        if not self.cells or not len(points):
             return []
-        cells = np.unique(np.floor(points / self.cell_m).astype(np.int64), axis=0)
-        around = np.unique((cells[:, None, :] + NEIGHBOUR_OFFSETS[None, :, :]).reshape(-1, 3),
-                           axis=0)
+        cells = np.unique(self.cells_of(points))
+        occupied = self.cells
         seen = set()
-        for cell in map(tuple, around.tolist()):
-            keys = self.cells.get(cell)
+        for cell in set((cells[:, None] + NEIGHBOURS[None, :]).ravel().tolist()):
+            keys = occupied.get(cell)
             if keys:
                 seen.update(keys)
         return sorted(seen)
@@ -94,9 +101,8 @@ class GrainStore:
         order of ``keys_in_slots``."""
         if keys is None:
             return self.centres[self.used], self.radii[self.used]
-        centres = np.array([self.grains[k][0] for k in keys], dtype=float).reshape(-1, 3)
-        radii = np.array([self.grains[k][1] for k in keys], dtype=float)
-        return centres, radii
+        slots = np.array([self.grains[k][3] for k in keys], dtype=np.int64)
+        return self.centres[slots].reshape(-1, 3), self.radii[slots]
 
 
 def keys_in_slots(store):

@@ -17,9 +17,10 @@ them), not with the deposit. ``finish`` brings every grain back, dynamic, for th
 """
 
 import numpy as np
-from yade import O, utils
+from yade import O
 
 from core import burial, rest
+from grains import rows
 from core.store import pair_gaps, within_reach
 from stops import Unstable
 
@@ -55,62 +56,61 @@ class ActiveZone:
         (n,) m: the grains in YADE, in ids order (the state at the last check and the grains fed
         since).
 
-        Raises Unstable if a stored grain overlaps a dynamic one (before any is woken: a woken
-        grain rested in contact with its stored neighbours): a grain reached it unseen (it has no contacts, so a grain
-        inside it feels nothing until it comes back, and then a force that can throw both off).
+        Raises Unstable if a stored grain overlaps a dynamic one (tested before any is woken: a
+        woken grain rested in contact with its stored neighbours): a grain reached it unseen (it
+        has no contacts, so a grain inside it feels nothing until it comes back, and then a
+        force that can throw both off).
         """
         g, store = self.grains, self.grains.stored
         ids = list(g.ids)
         dynamic, frozen = self.dynamic_indices()
-        if len(store):
-            self.check_unseen(pos[dynamic], rad[dynamic])
-        movers = dynamic[~burial.slow(vel[dynamic], g.spins([ids[k] for k in dynamic]),
-                                      rad[dynamic], self.scene.inlet.speed)]
-        reach = burial.wake_reach(vel[movers], self.check_time_s)
-        for k in frozen[within_reach(pos[frozen], rad[frozen], pos[movers], rad[movers], reach)]:
+        movers = ~burial.slow(vel[dynamic], g.spins([ids[k] for k in dynamic]), rad[dynamic],
+                              self.scene.inlet.speed)
+        reach = burial.wake_reach(vel[dynamic[movers]], self.check_time_s)
+        woken = frozen[within_reach(pos[frozen], rad[frozen], pos[dynamic[movers]],
+                                    rad[dynamic[movers]], reach)]
+        for k in woken:
             self.set_dynamic(ids[k], True)
-        if len(store) and len(movers):
-            keys = store.near(pos[movers])
-            centres, radii = store.arrays(keys)
-            for key in np.asarray(keys)[within_reach(centres, radii, pos[movers], rad[movers],
-                                                     reach)]:
-                g.restore(int(key), dynamic=True)
-                self.counts["woken"] += 1
-        if len(store):
-            self.restore_reachable()
-        self.counts["most_in_yade"] = max(self.counts["most_in_yade"], len(g.ids))
-
-    def check_unseen(self, pos, rad):
-        """Raise Unstable if a stored grain overlaps one of the dynamic grains at ``pos`` (n, 3)
-        m of radii ``rad`` (n,) m (see before_check)."""
-        store = self.grains.stored
-        keys = store.near(pos)
-        if not keys:
-            return
+        if not len(store):
+            return self.note_size()
+        # the stored grains near the dynamic ones, their gaps to them (stored, dynamic) found
+        # once: the overlap test, the wake-up and the return all read them
+        keys = store.near(pos[dynamic])
         centres, radii = store.arrays(keys)
-        inside = pair_gaps(centres, radii, pos, rad).min(axis=1)
-        if inside.min() < 0.0:
-            k = int(np.argmin(inside))
+        gaps = pair_gaps(centres, radii, pos[dynamic], rad[dynamic])
+        if len(keys) and gaps.min() < 0.0:
+            k = int(np.argmin(gaps.min(axis=1)))
             raise Unstable("stored grain %d overlaps a moving one by %.3g of its radius at "
                            "t=%.4g s: a grain reached it unseen"
-                           % (keys[k], -inside[k] / radii[k], O.time), [keys[k]])
-
-    def restore_reachable(self):
-        """Bring back, frozen, the stored grains within unbury_travel of a dynamic grain."""
-        g, store = self.grains, self.grains.stored
-        pos, _, rad = g.positions()
-        dynamic, _ = self.dynamic_indices()
-        keys = store.near(pos[dynamic])
-        if not keys:
-            return
-        centres, radii = store.arrays(keys)
-        gaps = pair_gaps(centres, radii, pos[dynamic], rad[dynamic]).min(axis=1)
-        near = np.flatnonzero(gaps < self.unbury_travel)
-        for k in near:
+                           % (keys[k], -gaps[k].min() / radii[k], O.time), [keys[k]])
+        wake = (gaps[:, movers] < reach[None, :]).any(axis=1)
+        back = ~wake & (gaps.min(axis=1, initial=np.inf) < self.unbury_travel)
+        restored = [g.restore(keys[k], dynamic=True) for k in np.flatnonzero(wake)]
+        self.counts["woken"] += len(restored)
+        for k in np.flatnonzero(back):
             self.frozen.add(g.restore(keys[k], dynamic=False))
-            self.counts["restored"] += 1
-        if len(near):
+        self.counts["restored"] += int(back.sum())
+        sort_again = bool(wake.any() or back.any())
+        # the grains woken now may have stored neighbours beyond the dynamic ones' cells
+        fresh = [ids[k] for k in woken] + restored
+        if fresh and len(store):
+            centres_now = rows([g.states[i].pos for i in fresh])
+            radii_now = np.array([g.radius[i] for i in fresh])
+            keys = store.near(centres_now)
+            centres, radii = store.arrays(keys)
+            near = np.flatnonzero(pair_gaps(centres, radii, centres_now, radii_now)
+                                  .min(axis=1, initial=np.inf) < self.unbury_travel)
+            for k in near:
+                self.frozen.add(g.restore(keys[k], dynamic=False))
+            self.counts["restored"] += len(near)
+            sort_again |= len(near) > 0
+        if sort_again:
             self.scene.resort()
+        self.note_size()
+
+    def note_size(self):
+        """Count the grains in YADE now towards the run's largest."""
+        self.counts["most_in_yade"] = max(self.counts["most_in_yade"], len(self.grains.ids))
 
     def after_check(self, pos, vel, rad):
         """Freeze the grains that rested for FREEZE_REST_CHECKS checks (touching something, in
@@ -123,7 +123,7 @@ class ActiveZone:
         ids = g.ids
         dynamic, _ = self.dynamic_indices()
         dynamic_ids = [ids[k] for k in dynamic]
-        contacts = utils.numIntrsOfEachBody()
+        contacts = g.real_contacts(dynamic_ids)
         resting = burial.slow(vel[dynamic], g.spins(dynamic_ids), rad[dynamic],
                               self.scene.inlet.speed) & \
             np.array([contacts[i] > 0 for i in dynamic_ids], dtype=bool)

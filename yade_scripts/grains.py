@@ -19,6 +19,11 @@ def rows(vectors):
     return np.array([(v[0], v[1], v[2]) for v in vectors], dtype=float).reshape(-1, 3)
 
 
+# Grains.real_contacts walks each body's interactions below 1 in this many body ids (the costs
+# of the two ways: ~2 us a body against ~60 ns a body id, YADE 2023.02a).
+BULK_CONTACTS_RATIO = 30
+
+
 class Grains:
     """The spheres in the domain, in insertion order, made of ``material``; ``store_cell_m``: the
     grid cell of the store (core.store.GrainStore), m.
@@ -70,6 +75,17 @@ class Grains:
     def masses(self):
         """Masses (n,) kg in ``ids`` order."""
         return np.array([self.mass[i] for i in self.ids])
+
+    def real_contacts(self, body_ids):
+        """Real contacts of each of ``body_ids``: {body id: count}. For many of the bodies in
+        YADE one C++ loop over every body id counts them (utils.numIntrsOfEachBody, ~60 ns a
+        body id, erased ones included); for a few, each one's interactions are walked (~2 us a
+        body): the active zone keeps most ids erased, where the loop would cost what the
+        whole deposit does."""
+        if len(body_ids) * BULK_CONTACTS_RATIO > len(O.bodies):
+            every = utils.numIntrsOfEachBody()
+            return {i: every[i] for i in body_ids}
+        return {i: sum(1 for c in O.bodies[i].intrs() if c.isReal) for i in body_ids}
 
     def spins(self, ids):
         """Angular velocities (n, 3) rad/s of the spheres ``ids``."""

@@ -10,7 +10,7 @@ upstream it is open (gravity brings a rebounding particle back unless it drifts 
 import math
 
 import numpy as np
-from yade import O, utils
+from yade import O
 
 from core import feed, rest
 
@@ -58,9 +58,10 @@ class Upkeep:
         # the grains the active zone stored are obstacles too, where they rest
         still_centres, still_radii = g.stored.arrays()
         moved = []
-        # real contacts per body id, counted in one C++ loop instead of walking each body's
-        # interactions from Python; a body erased below had none, so the others' counts hold
-        contacts = utils.numIntrsOfEachBody()
+        # real contacts of the moving, outside and flying particles; a body erased below had
+        # none, so the others' counts hold
+        asked = [g.ids[k] for k in np.flatnonzero(outside | moving)]
+        contacts = g.real_contacts(asked + ([g.flight[0]] if g.flight is not None else []))
         if g.flight is not None and self.has_touched(g.flight, vel, contacts):
             g.flight = None
         young = O.iter - 2 * self.chunk_steps
@@ -133,8 +134,9 @@ class Upkeep:
     def free_clusters(self, moving, keep, contacts):
         """Groups of two or more moving particles (indices into ids) that touch only each
         other: clusters that rebounded and fly, which the single-particle rules of ``update``
-        never see because their particles are in contact. ``contacts``: real contacts per body
-        id (``utils.numIntrsOfEachBody``); a particle with none is no cluster's member."""
+        never see because their particles are in contact. ``contacts``: real contacts of
+        the moving particles by body id (Grains.real_contacts); a particle with none is no
+        cluster's member."""
         ids = self.grains.ids
         index = {i: k for k, i in enumerate(ids)}
         seen, clusters = set(), []
