@@ -151,10 +151,16 @@ def scaling(args, base):
     result = {"command": " ".join(["python -m benchmarks.active_zone"] + sys.argv[1:]),
               "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
               "machine": machine(), "params": base, "window": WINDOW, "modes": {}}
+    reused = {}
+    for path in args.reuse:
+        mode, _, file = path.rpartition(":")
+        with open(file) as f:
+            reused[mode] = json.load(f)
     with work_directory(args.keep, "active-zone-") as work:
         for mode, settings in MODES.items():
             params = schema.resolve(dict(base, n_particles=limits[mode], **settings))
-            record = grow(params, args.every, work, mode)
+            record = reused.get(mode) or grow(params, args.every, work, mode)
+            record["params"] = params
             costs = marginal_costs(record["log"], sizes)
             record.update(marginal_cpu_s=costs, exponent=power_law(costs))
             result["modes"][mode] = record
@@ -208,6 +214,10 @@ def main():
     parser.add_argument("--off-max", type=int, default=2000,
                         help="scaling: the full integration's deposit size (it costs ~N^2)")
     parser.add_argument("--every", type=int, default=50, help="scaling: log every N insertions")
+    parser.add_argument("--reuse", nargs="*", default=[], metavar="MODE:JSON",
+                        help="scaling: take a mode's growing run from the raw log JSON a run of "
+                        "this benchmark keeps (--keep DIR/MODE.json; one stopped early counts "
+                        "up to where it got) instead of running it")
     parser.add_argument("--particles", type=int, default=600, help="paired: deposit size")
     parser.add_argument("--seeds", type=int, default=8, help="paired: seeds 1..N")
     parser.add_argument("--jobs", type=int, default=1, help="paired: runs at a time")
