@@ -34,9 +34,9 @@ import sys
 
 import numpy as np
 
-from benchmarks.deposit_levers import (STATISTICS, difference_summary, fmt, log_axes, machine,
-                                       run_scenes, save_figure, value_summary, verdict,
-                                       work_directory, write_json_atomic)
+from benchmarks.deposit_levers import (STATISTICS, difference_summary, fmt, folder_record,
+                                       log_axes, machine, run_scenes, save_figure, value_summary,
+                                       verdict, work_directory, write_json_atomic)
 from core import schema, yadelaunch
 from core.paths import REPO
 
@@ -184,9 +184,12 @@ def scaling(args, base):
 def paired(args, base):
     base = dict(base, n_particles=args.particles)
     scenes = {mode: dict(settings) for mode, settings in MODES.items()}
-    with work_directory(args.keep, "active-zone-paired-") as work:
-        runs = run_scenes(base, list(MODES), range(1, args.seeds + 1), work, jobs=args.jobs,
-                          scenes=scenes)
+    if args.from_kept:
+        runs = kept_runs(args.from_kept, args.seeds)
+    else:
+        with work_directory(args.keep, "active-zone-paired-") as work:
+            runs = run_scenes(base, list(MODES), range(1, args.seeds + 1), work, jobs=args.jobs,
+                              scenes=scenes)
     diffs = difference_summary(runs["active_zone"], runs["full"], STATISTICS)
     judged = {}
     for key in STATISTICS:
@@ -205,6 +208,18 @@ def paired(args, base):
     print("CPU full / active zone per seed: %s" % ", ".join("%.2f" % s for s in speedups))
 
 
+def kept_runs(folder, seeds):
+    """{mode: [record per seed]} of the seeds 1..``seeds`` whose runs of both modes finished in
+    ``folder`` (a paired run's --keep folder, <mode>-seed<N>), analysed now."""
+    runs = {mode: [] for mode in MODES}
+    for seed in range(1, seeds + 1):
+        folders = [os.path.join(folder, "%s-seed%d" % (mode, seed)) for mode in MODES]
+        if all(os.path.isfile(os.path.join(f, "scene.json")) for f in folders):
+            for mode, f in zip(MODES, folders):
+                runs[mode].append(dict(folder_record(f), seed=seed))
+    return runs
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("part", choices=("scaling", "paired"))
@@ -221,6 +236,9 @@ def main():
     parser.add_argument("--particles", type=int, default=600, help="paired: deposit size")
     parser.add_argument("--seeds", type=int, default=8, help="paired: seeds 1..N")
     parser.add_argument("--jobs", type=int, default=1, help="paired: runs at a time")
+    parser.add_argument("--from-kept", metavar="DIR",
+                        help="paired: judge the seeds whose runs of both modes finished in DIR "
+                        "(a paired run's --keep folder) instead of running")
     parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                         help="a schema parameter on top of the scene (repeatable)")
     parser.add_argument("--keep", metavar="DIR", help="keep the runs' files in DIR")

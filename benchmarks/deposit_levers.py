@@ -118,12 +118,17 @@ def deposit_record(params, work_dir, analyse_unfinished=False, label=None):
     """
     out = os.path.join(work_dir, run_name(params, label))
     try:
-        scene = run_deposit(params, out, force=True)
+        run_deposit(params, out, force=True)
     except UserError as exc:
         if exc.exit_code != 3:
             raise
-        with open(os.path.join(out, "scene.json")) as f:
-            scene = json.load(f)
+    return folder_record(out, analyse_unfinished)
+
+
+def folder_record(out, analyse_unfinished=False):
+    """The record deposit_record makes of the finished deposit folder ``out``."""
+    with open(os.path.join(out, "scene.json")) as f:
+        scene = json.load(f)
     record = {"stop_reason": scene["stop_reason"], "rest_by": scene.get("rest_by"),
               "wall_time_s": scene["wall_time_s"],
               "sim_time_s": scene["sim_time_s"], "steps": scene["steps"], "dt_s": scene["dt"],
