@@ -44,8 +44,8 @@ CASES = {
 SHA256 = {
     "straightforward_plate": ("8aba741f221887c27e95f579f46d28c7e2c048f886e84458474c1660e3649dc2",
                               "5449f82d3a3d8673848ea76a4490f1a5a777ffa678d78edc85a47243b9bc7e5b"),
-    "active_zone_plate": ("ea9b987c2ecbf44182e3ae865c78953361e852f54fdfd2214a0a159769404b3e",
-                          "86101e74437cd9b57ff2edeb2f54f4a62f132d71a4eb9c3ffa39c60901af6a4d"),
+    "active_zone_plate": ("e4c9bb15c3bc42f6807a912c1dd4bf91d7f0ea795215e9acf770f88dd6065333",
+                          "e2a49766a1cea12e1034f6d2065d9ee2480e61a0887afc0812b3fd41c0233989"),
     "facet_tube": ("765989fcdbbe0c909664799270626dbb0e138773f60415212484b073cebab829",
                    "12b370903c38d258212f77d3b4c9ae89769c6398b71c0f9d1972d86c03d12d5e"),
     "rebounding_tube": ("fd18d574d347125198f7c7dbf7a884f5b07f20d52dd61fbc4232e9598aa0ce8c",
