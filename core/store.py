@@ -1,0 +1,127 @@
+"""Grains asleep out of the simulation: their centres and radii on a uniform grid.
+
+The active zone (yade_scripts/active_zone.py) takes resting grains far from every moving one out
+of YADE altogether, so that neither the integrator, the collider nor the contact loop visits
+them, and keeps them here until a moving grain can come near. The queries a check asks (which
+stored grains lie near these points) look only at the grid cells around the points, so they cost
+what the points cost, not what the store holds. Pure numpy; SI units.
+"""
+
+import numpy as np
+
+# A cell (i, j, k) is the integer ((i + CELL_OFFSET) * CELL_SPAN + j + CELL_OFFSET) * CELL_SPAN
+# + k + CELL_OFFSET: |i|, |j|, |k| up to 2^20 cells (tens of metres at grain-sized cells).
+CELL_SPAN, CELL_OFFSET = 2 ** 21, 2 ** 20
+# The 27 cells around a cell, itself included, as differences of that integer.
+NEIGHBOURS = np.array([(di * CELL_SPAN + dj) * CELL_SPAN + dk
+                       for di in (-1, 0, 1) for dj in (-1, 0, 1) for dk in (-1, 0, 1)],
+                      dtype=np.int64)
+
+
+class GrainStore:
+    """Stored grains keyed by an integer, each a centre (3,) m, a radius m and a record (any
+    object the caller needs to bring the grain back, e.g. the iteration it entered at).
+
+    ``cell_m``: side of the grid's cubic cells, at least the largest query reach (twice the
+    largest radius plus the largest surface gap asked for), so that every stored grain within
+    a query's reach lies in the 27 cells around the query point.
+    """
+
+    def __init__(self, cell_m):
+        if not cell_m > 0.0:
+            raise ValueError("cell_m must be > 0, got %r" % cell_m)
+        self.cell_m = float(cell_m)
+        self.grains = {}  # key -> (centre (3,), radius, record, slot)
+        self.cells = {}  # cell (an integer, see CELL_SPAN) -> set of keys
+        # every grain's centre and radius in a slot of these arrays, for the obstacle casts;
+        # a slot freed by pop is taken by the next add
+        self.centres, self.radii = np.zeros((0, 3)), np.zeros(0)
+        self.used = np.zeros(0, dtype=bool)
+        self.free_slots = []
+
+    def __len__(self):
+        return len(self.grains)
+
+    def __contains__(self, key):
+        return key in self.grains
+
+    def cells_of(self, points):
+        """The grid cells (n,) int64 of ``points`` (n, 3) m (see CELL_SPAN)."""
+        ijk = np.floor(np.asarray(points, dtype=float).reshape(-1, 3) / self.cell_m)
+        ijk = ijk.astype(np.int64) + CELL_OFFSET
+        return (ijk[:, 0] * CELL_SPAN + ijk[:, 1]) * CELL_SPAN + ijk[:, 2]
+
+    def cell(self, point):
+        """The grid cell (an int) of a point (3,) m."""
+        return int(self.cells_of(point)[0])
+
+    def add(self, key, centre, radius, record=None):
+        """Store grain ``key`` at ``centre`` (3,) m with ``radius`` m and its ``record``."""
+        if key in self.grains:
+            raise KeyError("grain %r is stored already" % (key,))
+        centre = np.array(centre, dtype=float)
+        if not self.free_slots:
+            grown = max(16, 2 * len(self.used))
+            self.free_slots = list(range(grown - 1, len(self.used) - 1, -1))
+            self.centres = np.vstack([self.centres, np.zeros((grown - len(self.used), 3))])
+            self.radii = np.append(self.radii, np.zeros(grown - len(self.used)))
+            self.used = np.append(self.used, np.zeros(grown - len(self.used), dtype=bool))
+        slot = self.free_slots.pop()
+        self.centres[slot], self.radii[slot], self.used[slot] = centre, radius, True
+        self.grains[key] = (centre, float(radius), record, slot)
+        self.cells.setdefault(self.cell(centre), set()).add(key)
+
+    def pop(self, key):
+        """Take grain ``key`` out of the store; returns its (centre (3,), radius, record)."""
+        centre, radius, record, slot = self.grains.pop(key)
+        cell = self.cell(centre)
+        self.cells[cell].discard(key)
+        if not self.cells[cell]:
+            del self.cells[cell]
+        self.used[slot] = False
+        self.free_slots.append(slot)
+        return centre, radius, record
+
+    def near(self, points):
+        """Keys (sorted) of the stored grains in the 27 cells around each of ``points`` (n, 3)
+        m: every stored grain within ``cell_m`` of a point is among them."""
+        if not self.cells or not len(points):
+            return []
+        cells = np.unique(self.cells_of(points))
+        occupied = self.cells
+        seen = set()
+        for cell in set((cells[:, None] + NEIGHBOURS[None, :]).ravel().tolist()):
+            keys = occupied.get(cell)
+            if keys:
+                seen.update(keys)
+        return sorted(seen)
+
+    def arrays(self, keys=None):
+        """Centres (m, 3) and radii (m,) of the grains ``keys``; if None, of every grain, in the
+        order of ``keys_in_slots``."""
+        if keys is None:
+            return self.centres[self.used], self.radii[self.used]
+        slots = np.array([self.grains[k][3] for k in keys], dtype=np.int64)
+        return self.centres[slots].reshape(-1, 3), self.radii[slots]
+
+
+def keys_in_slots(store):
+    """The keys of ``store``'s grains in the order ``store.arrays()`` gives them."""
+    slots = {entry[3]: key for key, entry in store.grains.items()}
+    return [slots[s] for s in sorted(slots)]
+
+
+def pair_gaps(centres, radii, others, other_radii):
+    """Surface gaps (n, m) m between spheres ``centres`` (n, 3), ``radii`` (n,) and ``others``
+    (m, 3), ``other_radii`` (m,); negative for an overlap."""
+    distance = np.linalg.norm(centres[:, None, :] - others[None, :, :], axis=2)
+    return distance - radii[:, None] - other_radii[None, :]
+
+
+def within_reach(centres, radii, movers, mover_radii, reach_m):
+    """Bool array (n,): the spheres ``centres`` (n, 3), ``radii`` (n,) m whose surface gap to
+    some mover ``movers`` (m, 3), ``mover_radii`` (m,) m is below that mover's ``reach_m`` (m,)
+    m. A sphere touching or overlapping a mover is within any reach >= 0."""
+    if len(radii) == 0 or len(mover_radii) == 0:
+        return np.zeros(len(radii), dtype=bool)
+    return np.any(pair_gaps(centres, radii, movers, mover_radii) < reach_m[None, :], axis=1)
