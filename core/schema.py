@@ -57,7 +57,12 @@ _PARAMS = [
     _p("scene", str, "-", "tube", "target the particles are fed onto: a horizontal tube "
        "(axis along x) or a plate facing the flow", "scene", choices=("tube", "plate")),
     _p("n_particles", int, "-", 1000, "particles to deposit (the feed runs until this many rest "
-       "on the target)", "scene", lo=1, hi=10_000_000),
+       "on the target, or target_thickness is reached)", "scene", lo=1, hi=10_000_000),
+    _p("target_thickness", float, "m", None, "stop feeding once the deposit is this thick: the "
+       "mean height of its upper surface above the target over the central region (a plate "
+       "less 3 d_max from its ends and edges, a tube's arc within 20 deg of the stagnation "
+       "line; core/thickness.py); n_particles stays the cap; unset = feed n_particles",
+       "scene", lo=0.0, hi=0.1, lo_open=True),
     _p("seed", int, "-", 1, "seed of the particle feed (sizes, positions); the same seed gives a "
        "byte-identical packing", "scene", lo=0, hi=2**31 - 1),
     _p("lean", bool, "-", True, "skip work the physics does not need: particles enter just before "

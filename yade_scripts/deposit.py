@@ -157,6 +157,8 @@ class Deposit:
             if freezing:
                 freezer.freeze_buried(pos, vel, rad)
             chunk += 1
+            if self.stops.thickness_reached(chunk, self.scene, pos, rad):
+                self.feed.closed = True
             kinetic = self.kinetic_energy(vel)
             stop = self.stops(chunk, g.ids, pos, kinetic, self.counts["fed"])
             now = time.time()

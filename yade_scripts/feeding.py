@@ -23,7 +23,8 @@ class Feed:
 
     ``p``: the parameters; ``scene``: scene.Scene; ``grains``: grains.Grains; ``counts``: the
     run's counts (fed, inserted, skipped_missing, feed_waits), updated in place.
-    Attributes: ``next_feed_time`` and ``last_insert_time`` (simulated s).
+    Attributes: ``next_feed_time`` and ``last_insert_time`` (simulated s); ``closed``: no more
+    particles enter (set once the deposit is target_thickness thick).
     """
 
     def __init__(self, p, scene, grains, counts):
@@ -31,6 +32,11 @@ class Feed:
         self.rng = random.Random(p["seed"])
         self.next_feed_time = 0.0
         self.last_insert_time = 0.0
+        self.closed = False
+
+    def open(self):
+        """Whether particles still enter: fewer than n_particles present, and not closed."""
+        return not self.closed and len(self.grains.ids) < self.p["n_particles"]
 
     def draw(self):
         """The next particle's draw: the generator's state before it, its radius (m) and its
@@ -61,7 +67,7 @@ class StraightFeed(Feed):
         (n, 3), ``radii`` (n,) m: the particles there; ``quiet`` is the lean feed's)."""
         inlet = self.scene.inlet
         due = O.time >= self.next_feed_time
-        while due and len(self.grains.ids) < self.p["n_particles"]:
+        while due and self.open():
             state, radius, p0 = self.draw()
             pos, vel = inlet.state_at(p0, 0.0)
             if not self.insert(state, pos, vel, radius, centres, radii):
@@ -85,7 +91,7 @@ class LeanFeed(Feed):
         if self.grains.flight is not None:
             self.counts["feed_waits"] += 1
             return
-        while len(self.grains.ids) < p["n_particles"]:
+        while self.open():
             state, radius, p0 = self.draw()
             t = self.scene.safe_flight_time(p0, inlet.speed * inlet.flow, radius, centres, radii)
             if t == math.inf:  # flies past everything: never integrated

@@ -80,6 +80,7 @@ def scene_record(deposit, stop, wall, stats, deposited):
                   "inserted_per_s": (deposit.counts["inserted"] / fed.last_insert_time
                                      if fed.last_insert_time > 0.0 else None)},
         "contacts": stats,
+        "thickness": None if stop == "unstable" else thickness_record(deposit),
         "freezing": dict(deposit.freezer.counts, depth_m=burial.FREEZE_DEPTH_DMAX * p["d_max"],
                          rest_checks=burial.FREEZE_REST_CHECKS),
         "ke_in_J": deposit.ke_in,
@@ -88,6 +89,18 @@ def scene_record(deposit, stop, wall, stats, deposited):
             deposit.grains.masses(), deposit.grains.positions()[1]),
         "coordinates": "x tube axis, z up, gravity -z; SI units",
     }
+
+
+def thickness_record(deposit):
+    """scene.json's "thickness": the deposit's at the stop (``deposit_m``), the target and
+    whether it was reached, and what the test measured when it closed the feed, m."""
+    stops = deposit.stops
+    pos, _, rad = deposit.grains.positions()
+    return {"deposit_m": stops.thickness(deposit.scene, pos, rad),
+            "target_m": deposit.p["target_thickness"], "reached": stops.thick,
+            "at_feed_stop_m": stops.thickness_m if stops.thick else None,
+            "definition": "mean height of the upper surface above the target over its central "
+                          "region (core/thickness.py)"}
 
 
 def publish(out, scene, write_files):

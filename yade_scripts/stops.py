@@ -1,17 +1,22 @@
 """When a deposit stops: at rest (kinetic energy, or no centre moving over a window of checks),
 at a limit (feed, simulated time, wall time), or as numerically unstable (``Unstable``, raised
-by ``check_stable`` and the largest-overlap test)."""
+by ``check_stable`` and the largest-overlap test). The feed itself stops at n_particles or once
+the deposit is ``target_thickness`` thick (``StopTests.thickness_reached``)."""
 
 import time
 
 import numpy as np
 from yade import O
 
-from core import rest
+from core import rest, thickness
 
 # A contact overlap beyond this fraction of the sphere radius means the integration blew up
 # (Hertz overlaps at 100 m/s and E/1000 stay below ~0.15 r).
 UNSTABLE_OVERLAP = 0.3
+# The thickness test runs every this many checks: its rays cost a few times one check's Python
+# work, and the lean feed lets in one grain per quiet spell of several checks, so testing later
+# by this many checks lets in a few grains more into a deposit of thousands.
+THICKNESS_EVERY_CHUNKS = 10
 
 
 class Unstable(Exception):
@@ -83,18 +88,36 @@ class StopTests:
     displacement (every REST_WINDOW_CHUNKS checks), the feed limit, the simulated-time and the
     wall-time limits. ``p``: the parameters; ``ke_in``: one inlet particle's kinetic energy, J;
     ``r_min``: m; ``started``: the run's start (time.time(), s). ``rest_by`` says which rest test
-    ended the run (None before)."""
+    ended the run (None before); ``thick``: the deposit reached target_thickness (the feed has
+    stopped), ``thickness_m`` what the thickness test last measured (None before)."""
 
     def __init__(self, p, ke_in, r_min, started):
         self.p, self.ke_in, self.r_min, self.started = p, ke_in, r_min, started
         self.rest_by = None
         self.snapshot = None  # (ids, centres) at the last displacement window's start
+        self.thick, self.thickness_m = False, None
+
+    def thickness(self, scene, pos, rad):
+        """The deposit's thickness (m, core/thickness.py) with the spheres at ``pos`` (n, 3) m
+        of radii ``rad`` (n,) m on the target of ``scene`` (scene.Scene)."""
+        return thickness.deposit_thickness(scene.target, pos, rad, self.p["d_max"],
+                                           upstream=-scene.inlet.flow)
+
+    def thickness_reached(self, chunk, scene, pos, rad):
+        """Whether the feed is to stop because the deposit is target_thickness thick, tested
+        every THICKNESS_EVERY_CHUNKS checks (``chunk``: the check's number); once reached,
+        it stays so (the feed does not resume if the deposit settles thinner)."""
+        target = self.p["target_thickness"]
+        if target is not None and not self.thick and chunk % THICKNESS_EVERY_CHUNKS == 0:
+            self.thickness_m = self.thickness(scene, pos, rad)
+            self.thick = self.thickness_m >= target
+        return self.thick
 
     def __call__(self, chunk, ids, pos, kinetic, fed):
         """Why the run stops after check number ``chunk`` (the body ids ``ids`` at ``pos`` (n, 3)
         m, of translational kinetic energy ``kinetic`` J, ``fed`` particles fed so far), or
         None."""
-        p, full = self.p, len(ids) >= self.p["n_particles"]
+        p, full = self.p, self.thick or len(ids) >= self.p["n_particles"]
         if full and rest.at_rest_by_energy(kinetic, self.ke_in, len(ids), p["rest_ke_fraction"]):
             self.rest_by = "kinetic_energy"
             return "rest"
