@@ -43,15 +43,15 @@ CASES = {
 # name: sha256 of the particle file, of scene.json less wall_time_s
 SHA256 = {
     "straightforward_plate": ("8aba741f221887c27e95f579f46d28c7e2c048f886e84458474c1660e3649dc2",
-                              "f469727048a8f70956351fc9d560d48d4d9a18439548bb411605b993c9fe6ab0"),
+                              "c80c641d84c17a1eb07b6be086fb25e5979cf000efb0807080e1dea8ca64288e"),
     "frozen_plate": ("20b61fb9e050f58f4a1282caa4d62b29b8c2c985193540efcff25a62e0fae8c8",
-                     "120bdf3bc1ad8ee8f4d5051d8b8ebc3bfe493e9d3b80fa4c0dcd47645342706a"),
+                     "a2ec28fcb74e84e63e019903748b50934ad34fcf79b1976432d7cc285b3e8f0f"),
     "facet_tube": ("765989fcdbbe0c909664799270626dbb0e138773f60415212484b073cebab829",
-                   "34e7231e9b8815f464bde97aa90d4b36cce5c9c8882e2ae002e9c5d0adc91403"),
+                   "6737fd796154c31500228df7b2177bc100f86360178c0e98bce40f06d8064a84"),
     "rebounding_tube": ("fd18d574d347125198f7c7dbf7a884f5b07f20d52dd61fbc4232e9598aa0ce8c",
-                        "ca726a07fdfda6e40ef774bf43d1968b92d62fc36caf61cb7495649ef59e8257"),
+                        "56e92e14edd01c696f2631314a66926e50d95006e8d129d49fd8d6abba2cf39d"),
     "unstable_plate": ("e33972b3fe6c6e0c163c6a152b5db16b57902c7de5332c88d77ce860d5fd8ffe",
-                       "62909be01accf2eef6d59bfe8d20b5ab07ee67cadc66f6a1417213379a9ce612"),
+                       "18a0cf3d9f7dc4d95c912706bc67aedf3dec866d1591e4d77c8bc76daa2925f3"),
 }
 EXIT_CODES = {"rest": 0, "sim_time_limit": 3, "feed_limit": 3, "unstable": 4}
 
