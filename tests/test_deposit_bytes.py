@@ -43,15 +43,15 @@ CASES = {
 # name: sha256 of the particle file, of scene.json less wall_time_s
 SHA256 = {
     "straightforward_plate": ("8aba741f221887c27e95f579f46d28c7e2c048f886e84458474c1660e3649dc2",
-                              "5449f82d3a3d8673848ea76a4490f1a5a777ffa678d78edc85a47243b9bc7e5b"),
+                              "7194f8fc04a6a041b7606806b3333420f412b8ccbdebcfd915599195c230e580"),
     "active_zone_plate": ("e4c9bb15c3bc42f6807a912c1dd4bf91d7f0ea795215e9acf770f88dd6065333",
-                          "e2a49766a1cea12e1034f6d2065d9ee2480e61a0887afc0812b3fd41c0233989"),
+                          "e7a25b4321f9f253fee136ac10b0e53cc9aebffbc811bddc97aee090c152c70b"),
     "facet_tube": ("765989fcdbbe0c909664799270626dbb0e138773f60415212484b073cebab829",
-                   "12b370903c38d258212f77d3b4c9ae89769c6398b71c0f9d1972d86c03d12d5e"),
+                   "e5e9ee7a48d82cc20cca8c65f6d253af6bf98132e8f0e932d494e0ae3a1efae1"),
     "rebounding_tube": ("fd18d574d347125198f7c7dbf7a884f5b07f20d52dd61fbc4232e9598aa0ce8c",
-                        "e9445e378683b4cac742cef5d5eb38168e62b09f62c9bdc59ae7ccbf9a936cf4"),
+                        "23fa4053d1cee46170be557dd8dfe7bed2ffff6cf18cd2f05b4df66de49032a6"),
     "unstable_plate": ("e33972b3fe6c6e0c163c6a152b5db16b57902c7de5332c88d77ce860d5fd8ffe",
-                       "ead3796da24ff3cfc9dff3b7dec256c4daa81c590e1889140378d8efdb425539"),
+                       "5a1a652bfc91da26408a0bafb512b0b0573539dfbdfd555f9a40afbfe8c40015"),
 }
 EXIT_CODES = {"rest": 0, "sim_time_limit": 3, "feed_limit": 3, "unstable": 4}
 

@@ -160,6 +160,8 @@ class Deposit:
             if zone:
                 pos, vel, rad = zone.after_check(pos, vel, rad)
             chunk += 1
+            if self.stops.thickness_reached(chunk, self.scene, *g.obstacles(pos, rad)):
+                self.feed.closed = True
             kinetic = self.kinetic_energy(vel)
             stop = self.stops(chunk, g.ids, pos, kinetic, g.count(), self.counts["fed"])
             now = time.time()
