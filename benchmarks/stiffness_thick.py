@@ -1,0 +1,330 @@
+"""Benchmark: stiffness_scale 1, 0.1 and 0.01 on thick deposits, same seeds, CPU against error.
+
+The time step grows as stiffness_scale^-1/2 (core/contact.py), so a softer contact costs fewer
+steps; this measures what softening changes in deposits many grains thick. Each seed is
+deposited at every stiffness_scale (everything else the same: the schema's defaults, the target
+given below), and each run gives the CPU time of its YADE process, its steps, the capture
+efficiency and the analysis' statistics (analysis/analyze.py: porosity, mean coordination
+number, pore-contour and surface-profile dimensions, box count and Higuchi, or the analysis'
+reason for refusing one). For each softer scale: the paired difference from stiffness 1, seed by
+seed, as mean and Student-t 95 % interval over the n seeds where both runs give the value, its
+verdict against the target (porosity 0.01, coordination 0.1, each dimension 0.02), and the
+per-seed CPU ratio (stiffness 1 / softer) of the same runs. The chosen scale is the softest
+whose every targeted difference is "within" (its whole interval inside the target). A run that
+does not come to rest within ``--max-wall`` seconds is not analysed, and its seed drops out of
+the pairs that need its values. Results are written after each seed, so an interrupted run
+keeps every finished seed. Run:
+
+    .venv/bin/python benchmarks/stiffness_thick.py [--quick] [--scene plate|tube]
+        [--particles N] [--seeds 5] [--first-seed 1] [--jobs 2] [--max-wall S]
+        [--set NAME=VALUE] [--keep DIR] [--out docs/performance/stiffness_thick.json]
+    .venv/bin/python benchmarks/stiffness_thick.py --replot JSON
+
+Full mode: a 0.4 mm x 0.4 mm plate, 600 particles, 5 seeds. ``--quick``: a 0.3 mm plate,
+40 particles, 2 seeds (a few minutes; the numbers test the plumbing, not the physics). The tube
+uses its schema section and diameter. The plot is written beside ``--out`` (.png).
+"""
+
+import argparse
+import datetime
+import json
+import math
+import os
+import statistics
+import sys
+
+from deposit_levers import (FRACTAL, STATISTICS, difference_summary, machine, run_scenes,
+                            save_figure, value_summary, verdict, work_directory,
+                            write_json_atomic)
+from core import schema
+
+SCALES = (1.0, 0.1, 0.01)
+REFERENCE = "stiffness1"
+KEYS = STATISTICS + ("capture_efficiency",)
+# The accuracy asked of a softer contact on a thick deposit: its deposit statistics within
+# these of real stiffness' (capture efficiency is reported without a target).
+TOLERANCE = {"porosity": 0.01, "coordination_number": 0.1, "fd_pore_contour": 0.02,
+             "fd_surface_profile": 0.02, "fd_surface_profile_higuchi": 0.02}
+CONFIDENCE = 0.95
+MODES = {"full": {"plate": {"n_particles": 600, "section_length": 4e-4, "plate_width": 4e-4},
+                  "tube": {"n_particles": 600}, "seeds": 5, "max_wall": 3000.0},
+         "quick": {"plate": {"n_particles": 40, "section_length": 3e-4, "plate_width": 3e-4},
+                   "tube": {"n_particles": 40}, "seeds": 2, "max_wall": 300.0}}
+
+
+def scene_name(scale):
+    """The name of the runs at one stiffness_scale: 'stiffness1', 'stiffness0.1', ..."""
+    return "stiffness%g" % scale
+
+
+SCENES = {scene_name(s): {"stiffness_scale": s} for s in SCALES}
+
+
+def compare(runs, reference=REFERENCE, tolerance=TOLERANCE, confidence=CONFIDENCE, keys=KEYS):
+    """Paired differences of every scene in ``runs`` from ``reference``, with their intervals.
+
+    Parameters
+    ----------
+    runs : dict
+        {scene name: [record per seed]}, every list in the same seed order; a record is a dict
+        of KEYS (None where not measured) and ``cpu_time_s`` (s).
+    reference : str
+        The scene the others are compared with.
+    tolerance : dict
+        {statistic: largest allowed |difference|}; statistics absent have no target.
+    confidence : float
+        Two-sided confidence of the Student-t interval over seeds.
+
+    Returns
+    -------
+    dict
+        {scene: {"minus_reference": {key: {mean, sd, n, ci_half, lo, hi, verdict}},
+        "cpu_ratio": {"per_seed": [reference CPU / scene CPU], "geometric_mean"}}} for every
+        scene but the reference (verdicts: ``deposit_levers.verdict``).
+    """
+    ref = runs[reference]
+    out = {}
+    for name, recs in runs.items():
+        if name == reference:
+            continue
+        diffs = difference_summary(recs, ref, keys)
+        for key, entry in diffs.items():
+            entry["ci_half"], entry["verdict"] = verdict(entry, tolerance.get(key), confidence)
+            half = entry["ci_half"]
+            entry["lo"] = None if half is None else entry["mean"] - half
+            entry["hi"] = None if half is None else entry["mean"] + half
+        ratios = [p["cpu_time_s"] / q["cpu_time_s"] for p, q in zip(ref, recs)
+                  if p.get("cpu_time_s") and q.get("cpu_time_s")]
+        out[name] = {"minus_reference": diffs, "cpu_ratio": {
+            "per_seed": ratios, "geometric_mean": math.exp(statistics.mean(
+                math.log(x) for x in ratios)) if ratios else None}}
+    return out
+
+
+def choose(comparison, scales, tolerance=TOLERANCE):
+    """The softest (fastest) stiffness_scale whose targeted differences are all "within".
+
+    Parameters
+    ----------
+    comparison : dict
+        ``compare``'s result, keyed by ``scene_name(scale)``.
+    scales : sequence of float
+        The scales run, the reference (the stiffest, always acceptable) among them.
+    tolerance : dict
+        The targeted statistics.
+
+    Returns
+    -------
+    dict
+        ``scale``: the chosen scale (the reference's when none qualifies); ``blocking``:
+        {scale: {statistic: verdict}} of every softer scale's statistics that are measured and
+        not "within" (undecided and outside alike block); ``unmeasured``: the targeted
+        statistics measured at no scale, which therefore judge nothing.
+    """
+    blocking, unmeasured = {}, set(tolerance)
+    for scale in scales:
+        name = scene_name(scale)
+        if name not in comparison:
+            continue
+        diffs = comparison[name]["minus_reference"]
+        measured = {k for k in tolerance if diffs[k]["n"] > 0}
+        unmeasured -= measured
+        blocking[scale] = {k: diffs[k]["verdict"] for k in sorted(measured)
+                           if diffs[k]["verdict"] != "within"}
+    passing = [s for s, blocked in blocking.items() if not blocked]
+    return {"scale": min(passing) if passing else max(scales), "blocking": blocking,
+            "unmeasured": sorted(unmeasured)}
+
+
+def summarise(runs, scales):
+    """Per-scene means (``deposit_levers.value_summary``), the paired comparison and the
+    choice of one result."""
+    comparison = compare(runs)
+    return {"values": {name: {k: value_summary(recs, k)
+                              for k in KEYS + ("cpu_time_s", "steps", "cpu_s_per_deposited")}
+                       for name, recs in runs.items()},
+            "comparison": comparison, "choice": choose(comparison, scales),
+            "confidence": CONFIDENCE}
+
+
+def plot(result, path):
+    """CPU per run and each statistic's paired difference from stiffness 1 against
+    stiffness_scale: points per seed, the mean with its 95 % interval, the target shaded."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    runs, summary = result["runs"], result["summary"]
+    scales = [s for s in result["scales"] if scene_name(s) in runs]
+    panels = ["cpu_time_s"] + [k for k in KEYS if any(
+        v["minus_reference"][k]["n"] for v in summary["comparison"].values())]
+    ncol = 3
+    nrow = -(-len(panels) // ncol)
+    fig, axes = plt.subplots(nrow, ncol, figsize=(4.6 * ncol, 3.6 * nrow), squeeze=False)
+    for ax, key in zip(axes.flat, panels):
+        ax.set_xscale("log")
+        ax.set_xlabel("stiffness_scale")
+        if key == "cpu_time_s":
+            _cpu_panel(ax, runs, summary, scales)
+            continue
+        ref = runs[REFERENCE]
+        if key in TOLERANCE:
+            ax.axhspan(-TOLERANCE[key], TOLERANCE[key], color="0.88",
+                       label="target +-%g" % TOLERANCE[key])
+        ax.axhline(0.0, color="k", lw=0.6)
+        for scale in scales[1:]:
+            recs = runs[scene_name(scale)]
+            per_seed = [a[key] - b[key] for a, b in zip(recs, ref)
+                        if a.get(key) is not None and b.get(key) is not None]
+            ax.plot([scale * 1.08] * len(per_seed), per_seed, ".", color="tab:blue", alpha=0.6)
+            d = summary["comparison"][scene_name(scale)]["minus_reference"][key]
+            if d["mean"] is not None:
+                ax.errorbar([scale], [d["mean"]], yerr=[[d["ci_half"] or 0.0]] * 2, fmt="o",
+                            color="k", capsize=4)
+                ax.annotate("n=%d" % d["n"], (scale, d["mean"]), xytext=(-30, 0),
+                            textcoords="offset points", fontsize=7)
+        ax.set_ylabel("%s - stiffness 1" % key.replace("fd_", "D "), fontsize=9)
+        ax.set_xlim(min(scales) / 2.0, 2.0)
+        if key in TOLERANCE:
+            ax.legend(fontsize=7, loc="best")
+    for ax in list(axes.flat)[len(panels):]:
+        ax.axis("off")
+    base = result["base_params"]
+    target = ("plate %.2g x %.2g mm" % (1e3 * base["section_length"], 1e3 * base["plate_width"])
+              if base["scene"] == "plate" else "tube")
+    fig.suptitle("%s, %d particles, %d seeds: dots per seed, black mean with its %g %% "
+                 "interval; chosen stiffness_scale %g" % (
+                     target, base["n_particles"], len(runs[REFERENCE]),
+                     100 * summary["confidence"], summary["choice"]["scale"]), fontsize=10)
+    save_figure(fig, path)
+
+
+def _cpu_panel(ax, runs, summary, scales):
+    """CPU s of each run against its stiffness_scale, with the mean CPU ratio to stiffness 1."""
+    for scale in scales:
+        cpu = [r["cpu_time_s"] for r in runs[scene_name(scale)] if r.get("cpu_time_s")]
+        ax.plot([scale] * len(cpu), cpu, "o", color="tab:orange", alpha=0.7)
+        if scale != scales[0]:
+            ratio = summary["comparison"][scene_name(scale)]["cpu_ratio"]["geometric_mean"]
+            if ratio and cpu:
+                ax.annotate("%.2gx less" % ratio, (scale, min(cpu)), xytext=(4, -12),
+                            textcoords="offset points", fontsize=8)
+    ax.set_yscale("log")
+    ax.set_ylabel("CPU s of YADE per run")
+    ax.set_xlim(min(scales) / 2.0, 2.0)
+
+
+def print_tables(result):
+    """Markdown tables: every run, then each softer scale's paired differences and CPU ratio."""
+    print("\n| stiffness_scale | seed | stop | steps | CPU s | deposited | capture | porosity | Z "
+          "| D contour | D profile | D profile Higuchi | thickness um |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for name, recs in result["runs"].items():
+        for r in recs:
+            if r["stop_reason"] == "failed":
+                print("| %s | %d | failed: %s |" % (name, r["seed"], r.get("error")))
+                continue
+            print("| %s | %d | %s | %d | %.1f | %d | %.3f | %s | %s | %s | %s | %s | %s |" % (
+                SCENES[name]["stiffness_scale"], r["seed"], r["stop_reason"], r["steps"],
+                r["cpu_time_s"], r["deposited"], r["capture_efficiency"],
+                *(_num(r.get(k)) for k in STATISTICS),
+                _num(1e6 * r["mean_thickness_m"] if r.get("mean_thickness_m") else None, 3)))
+    summary = result["summary"]
+    for name, entry in summary["comparison"].items():
+        ratio = entry["cpu_ratio"]
+        print("\n%s - stiffness 1, paired over seeds (%g %% Student-t interval); CPU ratio "
+              "(stiffness 1 / this) per seed %s, geometric mean %s" % (
+                  name, 100 * summary["confidence"],
+                  ", ".join("%.3g" % x for x in ratio["per_seed"]),
+                  _num(ratio["geometric_mean"], 3)))
+        print("| statistic | n | mean | 95 % interval | target | verdict |")
+        print("|---|---|---|---|---|---|")
+        for key, d in entry["minus_reference"].items():
+            print("| %s | %d | %s | %s | %s | %s |" % (
+                key, d["n"], _num(d["mean"], 3),
+                "-" if d["lo"] is None else "%+.3g to %+.3g" % (d["lo"], d["hi"]),
+                TOLERANCE.get(key, "-"), d["verdict"]))
+    choice = summary["choice"]
+    print("\nchosen stiffness_scale: %g; blocking: %s; measured at no scale: %s" % (
+        choice["scale"], choice["blocking"], choice["unmeasured"] or "none"))
+    notes = {r.get(k + "_note") or r.get("analysis_note") for recs in result["runs"].values()
+             for r in recs for k in FRACTAL if r.get(k) is None}
+    for note in sorted(n for n in notes if n):
+        print("dimension not given:", note)
+
+
+def _num(x, digits=4):
+    return "-" if x is None else "%.*g" % (digits, x)
+
+
+def write(result, out):
+    """Summarise ``result``, write it to ``out`` and its plot beside it, print its tables."""
+    result["summary"] = summarise(result["runs"], result["scales"])
+    write_json_atomic(out, result)
+    plot(result, os.path.splitext(out)[0] + ".png")
+    print_tables(result)
+    print("written", out, flush=True)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="40 particles on a 0.3 mm plate, "
+                        "2 seeds")
+    parser.add_argument("--scene", choices=("plate", "tube"), default="plate")
+    parser.add_argument("--particles", type=int, default=None)
+    parser.add_argument("--seeds", type=int, default=None, help="seeds (full 5, quick 2)")
+    parser.add_argument("--first-seed", type=int, default=1)
+    parser.add_argument("--jobs", type=int, default=1,
+                        help="runs at a time (each timed by its own YADE process' CPU)")
+    parser.add_argument("--max-wall", type=float, default=None,
+                        help="wall-time limit of each run, s (full 3000, quick 300)")
+    parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                        help="a schema parameter common to every run (repeatable)")
+    parser.add_argument("--keep", metavar="DIR", help="keep every run's files in DIR")
+    parser.add_argument("--out", default=None, help="result JSON (default "
+                        "docs/performance/stiffness_thick[-quick][-tube].json)")
+    parser.add_argument("--replot", metavar="JSON", help="no runs: summarise, tabulate and "
+                        "redraw a result of this benchmark")
+    args = parser.parse_args()
+    if args.replot:
+        with open(args.replot) as f:
+            result = json.load(f)
+        write(result, args.replot)
+        return
+    mode = MODES["quick" if args.quick else "full"]
+    seeds = mode["seeds"] if args.seeds is None else args.seeds
+    if seeds < 1 or args.jobs < 1 or args.first_seed < 0 or (
+            args.particles is not None and args.particles < 1):
+        raise SystemExit("stiffness_thick.py: error: --seeds, --jobs, --particles: allowed "
+                         "integers >= 1; --first-seed >= 0")
+    base = dict(mode[args.scene], scene=args.scene, vtk=False,
+                max_wall_time=args.max_wall or mode["max_wall"])
+    if args.particles:
+        base["n_particles"] = args.particles
+    try:
+        base.update(schema.parse_assignment(text) for text in args.set)
+        for scene in SCENES.values():
+            schema.resolve(dict(base, **scene))
+    except schema.ParamError as exc:
+        raise SystemExit("stiffness_thick.py: error: %s" % exc)
+    base.update({k: v for k, v in schema.resolve(base).items()
+                 if k in ("section_length", "plate_width", "n_particles")})
+    out = args.out or "docs/performance/stiffness_thick%s%s.json" % (
+        "-quick" if args.quick else "", "-tube" if args.scene == "tube" else "")
+    result = {"command": " ".join(["benchmarks/stiffness_thick.py"] + sys.argv[1:]),
+              "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+              "machine": machine(), "base_params": base, "scales": list(SCALES),
+              "tolerance": TOLERANCE, "runs": {name: [] for name in SCENES}}
+    names = list(SCENES)
+    with work_directory(args.keep, "stiffness-") as work:
+        for seed in range(args.first_seed, args.first_seed + seeds):
+            # One seed at a time, written when done: a long run interrupted keeps its pairs.
+            runs = run_scenes(base, names, [seed], work, jobs=args.jobs, scenes=SCENES)
+            for name in names:
+                result["runs"][name].extend(runs[name])
+            result["finished"] = datetime.datetime.now(datetime.timezone.utc).isoformat(
+                timespec="seconds")
+            write(result, out)
+
+
+if __name__ == "__main__":
+    main()
