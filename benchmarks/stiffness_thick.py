@@ -20,12 +20,13 @@ keeps every finished seed. Run:
         [--set NAME=VALUE] [--keep DIR] [--out docs/performance/stiffness_thick.json]
     .venv/bin/python benchmarks/stiffness_thick.py --replot JSON
 
-Full mode: a 0.4 mm x 0.4 mm plate, 600 particles, 5 seeds. ``--quick``: a 0.3 mm plate,
+Full mode: a plate 0.3 mm along x and 0.5 mm across, 700 particles, 5 seeds. ``--quick``: a 0.3 mm plate,
 40 particles, 2 seeds (a few minutes; the numbers test the plumbing, not the physics). The tube
 uses its schema section and diameter. The plot is written beside ``--out`` (.png).
 """
 
 import argparse
+import concurrent.futures
 import datetime
 import json
 import math
@@ -46,8 +47,11 @@ KEYS = STATISTICS + ("capture_efficiency",)
 TOLERANCE = {"porosity": 0.01, "coordination_number": 0.1, "fd_pore_contour": 0.02,
              "fd_surface_profile": 0.02, "fd_surface_profile_higuchi": 0.02}
 CONFIDENCE = 0.95
-MODES = {"full": {"plate": {"n_particles": 600, "section_length": 4e-4, "plate_width": 4e-4},
-                  "tube": {"n_particles": 600}, "seeds": 5, "max_wall": 3000.0},
+# Full: a plate 0.5 mm across the flow (y), so the analysed wall (its width less 3 d_max at
+# each edge, at most half of it) holds the surface profile's 160 samples, and 0.3 mm along x;
+# 700 particles build about 0.8 mm, what the pore contours' decade of boxes from 6 um needs.
+MODES = {"full": {"plate": {"n_particles": 700, "section_length": 3e-4, "plate_width": 5e-4},
+                  "tube": {"n_particles": 700}, "seeds": 5, "max_wall": 4000.0},
          "quick": {"plate": {"n_particles": 40, "section_length": 3e-4, "plate_width": 3e-4},
                    "tube": {"n_particles": 40}, "seeds": 2, "max_wall": 300.0}}
 
@@ -274,9 +278,10 @@ def main():
     parser.add_argument("--seeds", type=int, default=None, help="seeds (full 5, quick 2)")
     parser.add_argument("--first-seed", type=int, default=1)
     parser.add_argument("--jobs", type=int, default=1,
-                        help="runs at a time (each timed by its own YADE process' CPU)")
+                        help="seeds at a time, each seed's scales in turn (every run is timed "
+                        "by its own YADE process' CPU)")
     parser.add_argument("--max-wall", type=float, default=None,
-                        help="wall-time limit of each run, s (full 3000, quick 300)")
+                        help="wall-time limit of each run, s (full 4000, quick 300)")
     parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                         help="a schema parameter common to every run (repeatable)")
     parser.add_argument("--keep", metavar="DIR", help="keep every run's files in DIR")
@@ -315,16 +320,19 @@ def main():
               "machine": machine(), "base_params": base, "scales": list(SCALES),
               "tolerance": TOLERANCE, "runs": {name: [] for name in SCENES}}
     names = list(SCENES)
-    with work_directory(args.keep, "stiffness-") as work:
-        for seed in range(args.first_seed, args.first_seed + seeds):
-            # One seed at a time, written when done: a long run interrupted keeps its pairs.
-            runs = run_scenes(base, names, [seed], work, jobs=args.jobs, scenes=SCENES)
-            for name in names:
-                result["runs"][name].extend(runs[name])
+    with work_directory(args.keep, "stiffness-") as work, \
+            concurrent.futures.ThreadPoolExecutor(max_workers=args.jobs) as pool:
+        # ``jobs`` seeds at a time, each seed's scales one after the other, and the result
+        # written as each seed finishes: a long run interrupted keeps its finished pairs.
+        futures = [pool.submit(run_scenes, base, names, [seed], work, scenes=SCENES)
+                   for seed in range(args.first_seed, args.first_seed + seeds)]
+        for future in concurrent.futures.as_completed(futures):
+            for name, recs in future.result().items():
+                result["runs"][name] = sorted(result["runs"][name] + recs,
+                                              key=lambda r: r["seed"])
             result["finished"] = datetime.datetime.now(datetime.timezone.utc).isoformat(
                 timespec="seconds")
             write(result, out)
-
 
 if __name__ == "__main__":
     main()
