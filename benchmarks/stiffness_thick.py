@@ -47,6 +47,10 @@ KEYS = STATISTICS + ("capture_efficiency",)
 TOLERANCE = {"porosity": 0.01, "coordination_number": 0.1, "fd_pore_contour": 0.02,
              "fd_surface_profile": 0.02, "fd_surface_profile_higuchi": 0.02}
 CONFIDENCE = 0.95
+LABELS = {"porosity": "porosity", "coordination_number": "coordination number",
+          "fd_pore_contour": "D pore contours", "fd_surface_profile": "D surface profile",
+          "fd_surface_profile_higuchi": "D profile (Higuchi)",
+          "capture_efficiency": "capture efficiency"}
 # Full: a plate 0.5 mm across the flow (y), so the analysed wall (its width less 3 d_max at
 # each edge, at most half of it) holds the surface profile's 160 samples, and 0.3 mm along x;
 # 700 particles build about 0.8 mm, what the pore contours' decade of boxes from 6 um needs.
@@ -186,7 +190,7 @@ def plot(result, path):
                             color="k", capsize=4)
                 ax.annotate("n=%d" % d["n"], (scale, d["mean"]), xytext=(-30, 0),
                             textcoords="offset points", fontsize=7)
-        ax.set_ylabel("%s - stiffness 1" % key.replace("fd_", "D "), fontsize=9)
+        ax.set_ylabel("%s - stiffness 1" % LABELS[key], fontsize=9)
         ax.set_xlim(min(scales) / 2.0, 2.0)
         if key in TOLERANCE:
             ax.legend(fontsize=7, loc="best")
@@ -203,18 +207,25 @@ def plot(result, path):
 
 
 def _cpu_panel(ax, runs, summary, scales):
-    """CPU s of each run against its stiffness_scale, with the mean CPU ratio to stiffness 1."""
+    """CPU s of each run against its stiffness_scale, one line per seed, with the geometric
+    mean CPU ratio to stiffness 1."""
+    by_seed = {}
     for scale in scales:
+        for r in runs[scene_name(scale)]:
+            if r.get("cpu_time_s"):
+                by_seed.setdefault(r["seed"], []).append((scale, r["cpu_time_s"]))
+    for points in by_seed.values():
+        ax.plot(*zip(*points), "o-", color="tab:orange", alpha=0.6, lw=0.8, ms=4)
+    for scale in scales[1:]:
+        ratio = summary["comparison"][scene_name(scale)]["cpu_ratio"]["geometric_mean"]
         cpu = [r["cpu_time_s"] for r in runs[scene_name(scale)] if r.get("cpu_time_s")]
-        ax.plot([scale] * len(cpu), cpu, "o", color="tab:orange", alpha=0.7)
-        if scale != scales[0]:
-            ratio = summary["comparison"][scene_name(scale)]["cpu_ratio"]["geometric_mean"]
-            if ratio and cpu:
-                ax.annotate("%.2gx less" % ratio, (scale, min(cpu)), xytext=(4, -12),
-                            textcoords="offset points", fontsize=8)
+        if ratio and cpu:
+            ax.annotate("%.2gx less\nthan stiffness 1" % ratio, (scale, min(cpu)),
+                        xytext=(0, -24), textcoords="offset points", fontsize=8, ha="center")
     ax.set_yscale("log")
-    ax.set_ylabel("CPU s of YADE per run")
+    ax.set_ylabel("CPU s of YADE per run (line: one seed)", fontsize=9)
     ax.set_xlim(min(scales) / 2.0, 2.0)
+    ax.margins(y=0.25)
 
 
 def print_tables(result):
