@@ -18,11 +18,13 @@ keeps every finished seed. Run:
     .venv/bin/python benchmarks/stiffness_thick.py [--quick] [--scene plate|tube]
         [--particles N] [--seeds 5] [--first-seed 1] [--jobs 2] [--max-wall S]
         [--set NAME=VALUE] [--keep DIR] [--out docs/performance/stiffness_thick.json]
-    .venv/bin/python benchmarks/stiffness_thick.py --replot JSON
+    .venv/bin/python benchmarks/stiffness_thick.py --replot JSON [MORE.json ...] [--out OUT]
 
-Full mode: a plate 0.3 mm along x and 0.5 mm across, 700 particles, 5 seeds. ``--quick``: a 0.3 mm plate,
-40 particles, 2 seeds (a few minutes; the numbers test the plumbing, not the physics). The tube
-uses its schema section and diameter. The plot is written beside ``--out`` (.png).
+Full mode: a plate 0.3 mm along x and 0.5 mm across, 700 particles, 5 seeds. ``--quick``: a
+0.3 mm plate, 40 particles, 2 seeds (a few minutes; the numbers test the plumbing, not the
+physics). The tube uses its schema section and diameter. The plot is written beside ``--out``
+(.png). ``--replot`` with several results of the same settings and disjoint seeds (runs made
+side by side with ``--first-seed``) pools their runs, written to ``--out`` (default: the first).
 """
 
 import argparse
@@ -153,6 +155,35 @@ def summarise(runs, scales):
                        for name, recs in runs.items()},
             "comparison": comparison, "choice": choose(comparison, scales),
             "confidence": CONFIDENCE}
+
+
+def pool_results(results):
+    """One result from several of the same settings with disjoint seeds: their runs joined in
+    seed order, the commands, dates and machines listed. Raises ValueError naming what differs
+    or which seed repeats."""
+    first = results[0]
+    pooled = dict(first, runs={name: [] for name in first["runs"]})
+    for other in results[1:]:
+        for key in ("base_params", "scales", "tolerance"):
+            if other[key] != first[key]:
+                raise ValueError("the results differ in %s (%s against %s); allowed: results "
+                                 "of the same settings" % (key, other[key], first[key]))
+    for result in results:
+        for name, recs in result["runs"].items():
+            pooled["runs"][name].extend(recs)
+    for name, recs in pooled["runs"].items():
+        seeds = [r["seed"] for r in recs]
+        repeated = sorted({s for s in seeds if seeds.count(s) > 1})
+        if repeated:
+            raise ValueError("seed %s of %s is in more than one result; allowed: disjoint seeds"
+                             % (repeated[0], name))
+        recs.sort(key=lambda r: r["seed"])
+    if len(results) > 1:
+        for key in ("command", "date", "machine"):
+            # A result pooled before lists its own; the pool lists them all once.
+            pooled[key] = [v for r in results for v in (
+                r[key] if isinstance(r[key], list) else [r[key]])]
+    return pooled
 
 
 def plot(result, path):
@@ -298,13 +329,19 @@ def main():
     parser.add_argument("--keep", metavar="DIR", help="keep every run's files in DIR")
     parser.add_argument("--out", default=None, help="result JSON (default "
                         "docs/performance/stiffness_thick[-quick][-tube].json)")
-    parser.add_argument("--replot", metavar="JSON", help="no runs: summarise, tabulate and "
-                        "redraw a result of this benchmark")
+    parser.add_argument("--replot", metavar="JSON", nargs="+", help="no runs: summarise, "
+                        "tabulate and redraw results of this benchmark, pooled")
     args = parser.parse_args()
     if args.replot:
-        with open(args.replot) as f:
-            result = json.load(f)
-        write(result, args.replot)
+        results = []
+        for path in args.replot:
+            with open(path) as f:
+                results.append(json.load(f))
+        try:
+            result = pool_results(results)
+        except ValueError as exc:
+            raise SystemExit("stiffness_thick.py: error: --replot: %s" % exc)
+        write(result, args.out or args.replot[0])
         return
     mode = MODES["quick" if args.quick else "full"]
     seeds = mode["seeds"] if args.seeds is None else args.seeds

@@ -9,7 +9,8 @@ from pathlib import Path
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
-from stiffness_thick import KEYS, REFERENCE, SCALES, choose, compare, scene_name  # noqa: E402
+from stiffness_thick import (KEYS, REFERENCE, SCALES, choose, compare, pool_results,  # noqa: E402
+                             scene_name)
 
 # Student's t quantile t(0.975, 2) (tables: 4.302653), for three seeds.
 T_975_2 = 4.302653
@@ -90,3 +91,23 @@ def test_an_undecided_interval_blocks_and_none_qualifying_keeps_stiffness_1():
     assert choice["scale"] == 1.0 == max(SCALES)
     assert choice["blocking"][0.1] == {"coordination_number": "undecided"}
     assert REFERENCE == scene_name(1.0)
+
+
+def result_of(seeds, command):
+    return {"command": command, "date": "d" + command, "machine": "m", "base_params": {"a": 1},
+            "scales": list(SCALES), "tolerance": {"porosity": 0.01},
+            "runs": {scene_name(s): [record(i, 1.0, porosity=0.7) for i in seeds]
+                     for s in SCALES}}
+
+
+def test_pooling_joins_disjoint_seeds_in_seed_order_and_refuses_repeats_or_other_settings():
+    pooled = pool_results([result_of([4, 5], "b"), result_of([1, 2, 3], "a")])
+    assert [r["seed"] for r in pooled["runs"][scene_name(0.01)]] == [1, 2, 3, 4, 5]
+    assert pooled["command"] == ["b", "a"]
+    again = pool_results([pooled, result_of([6], "c")])
+    assert again["command"] == ["b", "a", "c"]
+    with pytest.raises(ValueError, match="seed 2 of stiffness1"):
+        pool_results([result_of([1, 2], "a"), result_of([2, 3], "b")])
+    other = dict(result_of([7], "c"), base_params={"a": 2})
+    with pytest.raises(ValueError, match="differ in base_params"):
+        pool_results([result_of([1], "a"), other])
