@@ -18,13 +18,14 @@ keeps every finished seed. Run:
     .venv/bin/python benchmarks/stiffness_thick.py [--quick] [--scene plate|tube]
         [--particles N] [--seeds 5] [--first-seed 1] [--jobs 2] [--max-wall S]
         [--set NAME=VALUE] [--keep DIR] [--out docs/performance/stiffness_thick.json]
-    .venv/bin/python benchmarks/stiffness_thick.py --replot JSON [MORE.json ...] [--out OUT]
+    .venv/bin/python benchmarks/stiffness_thick.py --replot JSON
+    .venv/bin/python benchmarks/stiffness_thick.py --merge A.json B.json ... --out C.json
 
 Full mode: a plate 0.3 mm along x and 0.5 mm across, 700 particles, 5 seeds. ``--quick``: a
 0.3 mm plate, 40 particles, 2 seeds (a few minutes; the numbers test the plumbing, not the
 physics). The tube uses its schema section and diameter. The plot is written beside ``--out``
-(.png). ``--replot`` with several results of the same settings and disjoint seeds (runs made
-side by side with ``--first-seed``) pools their runs, written to ``--out`` (default: the first).
+(.png). ``--merge`` pools results of the same settings and disjoint seeds (runs made side by
+side with ``--first-seed``; ``check_length.merged``).
 """
 
 import argparse
@@ -36,6 +37,7 @@ import os
 import statistics
 import sys
 
+from check_length import merged
 from deposit_levers import (FRACTAL, STATISTICS, difference_summary, machine, run_scenes,
                             save_figure, value_summary, verdict, work_directory,
                             write_json_atomic)
@@ -157,35 +159,6 @@ def summarise(runs, scales):
             "confidence": CONFIDENCE}
 
 
-def pool_results(results):
-    """One result from several of the same settings with disjoint seeds: their runs joined in
-    seed order, the commands, dates and machines listed. Raises ValueError naming what differs
-    or which seed repeats."""
-    first = results[0]
-    pooled = dict(first, runs={name: [] for name in first["runs"]})
-    for other in results[1:]:
-        for key in ("base_params", "scales", "tolerance"):
-            if other[key] != first[key]:
-                raise ValueError("the results differ in %s (%s against %s); allowed: results "
-                                 "of the same settings" % (key, other[key], first[key]))
-    for result in results:
-        for name, recs in result["runs"].items():
-            pooled["runs"][name].extend(recs)
-    for name, recs in pooled["runs"].items():
-        seeds = [r["seed"] for r in recs]
-        repeated = sorted({s for s in seeds if seeds.count(s) > 1})
-        if repeated:
-            raise ValueError("seed %s of %s is in more than one result; allowed: disjoint seeds"
-                             % (repeated[0], name))
-        recs.sort(key=lambda r: r["seed"])
-    if len(results) > 1:
-        for key in ("command", "date", "machine"):
-            # A result pooled before lists its own; the pool lists them all once.
-            pooled[key] = [v for r in results for v in (
-                r[key] if isinstance(r[key], list) else [r[key]])]
-    return pooled
-
-
 def plot(result, path):
     """CPU per run and each statistic's paired difference from stiffness 1 against
     stiffness_scale: points per seed, the mean with its 95 % interval, the target shaded."""
@@ -303,7 +276,11 @@ def _num(x, digits=4):
 
 
 def write(result, out):
-    """Summarise ``result``, write it to ``out`` and its plot beside it, print its tables."""
+    """Summarise ``result``, write it to ``out`` and its plot beside it, print its tables.
+    The scenes and the reference are recorded for ``--merge`` (results written before they
+    were get them on ``--replot``)."""
+    result.setdefault("scenes", SCENES)
+    result.setdefault("reference", REFERENCE)
     result["summary"] = summarise(result["runs"], result["scales"])
     write_json_atomic(out, result)
     plot(result, os.path.splitext(out)[0] + ".png")
@@ -329,19 +306,20 @@ def main():
     parser.add_argument("--keep", metavar="DIR", help="keep every run's files in DIR")
     parser.add_argument("--out", default=None, help="result JSON (default "
                         "docs/performance/stiffness_thick[-quick][-tube].json)")
-    parser.add_argument("--replot", metavar="JSON", nargs="+", help="no runs: summarise, "
-                        "tabulate and redraw results of this benchmark, pooled")
+    parser.add_argument("--replot", metavar="JSON", help="no runs: summarise, tabulate and "
+                        "redraw a result of this benchmark")
+    parser.add_argument("--merge", nargs="+", metavar="JSON", help="no runs: pool results of "
+                        "the same settings with disjoint seeds into --out")
     args = parser.parse_args()
+    if args.merge:
+        if not args.out:
+            raise SystemExit("stiffness_thick.py: error: --merge needs --out")
+        write(merged(args.merge), args.out)
+        return
     if args.replot:
-        results = []
-        for path in args.replot:
-            with open(path) as f:
-                results.append(json.load(f))
-        try:
-            result = pool_results(results)
-        except ValueError as exc:
-            raise SystemExit("stiffness_thick.py: error: --replot: %s" % exc)
-        write(result, args.out or args.replot[0])
+        with open(args.replot) as f:
+            result = json.load(f)
+        write(result, args.replot)
         return
     mode = MODES["quick" if args.quick else "full"]
     seeds = mode["seeds"] if args.seeds is None else args.seeds

@@ -2,6 +2,7 @@
 from stiffness 1 with their Student-t intervals, the per-seed CPU ratios, and the choice of the
 softest scale within every target. Pure arithmetic on records, no YADE."""
 
+import json
 import math
 import sys
 from pathlib import Path
@@ -9,7 +10,8 @@ from pathlib import Path
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
-from stiffness_thick import (KEYS, REFERENCE, SCALES, choose, compare, pool_results,  # noqa: E402
+from check_length import merged  # noqa: E402
+from stiffness_thick import (KEYS, REFERENCE, SCALES, SCENES, choose, compare,  # noqa: E402
                              scene_name)
 
 # Student's t quantile t(0.975, 2) (tables: 4.302653), for three seeds.
@@ -93,21 +95,27 @@ def test_an_undecided_interval_blocks_and_none_qualifying_keeps_stiffness_1():
     assert REFERENCE == scene_name(1.0)
 
 
-def result_of(seeds, command):
-    return {"command": command, "date": "d" + command, "machine": "m", "base_params": {"a": 1},
-            "scales": list(SCALES), "tolerance": {"porosity": 0.01},
-            "runs": {scene_name(s): [record(i, 1.0, porosity=0.7) for i in seeds]
-                     for s in SCALES}}
+
+def result_file(tmp_path, seeds, command, **change):
+    """A result of stiffness_thick.py with runs of ``seeds``, written to a file."""
+    result = {"command": command, "date": "d", "machine": "m", "base_params": {"a": 1},
+              "scales": list(SCALES), "scenes": SCENES, "reference": REFERENCE,
+              "runs": {scene_name(s): [dict(record(i, 1.0, porosity=0.7), steps=10,
+                                            cpu_s_per_deposited=0.1, wall_s_per_deposited=0.1)
+                                       for i in seeds] for s in SCALES}}
+    result.update(change)
+    path = tmp_path / ("%s.json" % command)
+    path.write_text(json.dumps(result))
+    return str(path)
 
 
-def test_pooling_joins_disjoint_seeds_in_seed_order_and_refuses_repeats_or_other_settings():
-    pooled = pool_results([result_of([4, 5], "b"), result_of([1, 2, 3], "a")])
+def test_merging_results_pools_disjoint_seeds_in_seed_order_and_refuses_repeats(tmp_path):
+    # stiffness_thick.py --merge is check_length.merged on this benchmark's results.
+    pooled = merged([result_file(tmp_path, [4, 5], "b"), result_file(tmp_path, [1, 2, 3], "a")])
     assert [r["seed"] for r in pooled["runs"][scene_name(0.01)]] == [1, 2, 3, 4, 5]
     assert pooled["command"] == ["b", "a"]
-    again = pool_results([pooled, result_of([6], "c")])
-    assert again["command"] == ["b", "a", "c"]
-    with pytest.raises(ValueError, match="seed 2 of stiffness1"):
-        pool_results([result_of([1, 2], "a"), result_of([2, 3], "b")])
-    other = dict(result_of([7], "c"), base_params={"a": 2})
-    with pytest.raises(ValueError, match="differ in base_params"):
-        pool_results([result_of([1], "a"), other])
+    with pytest.raises(SystemExit, match="a seed is in more than one result"):
+        merged([result_file(tmp_path, [1, 2], "c"), result_file(tmp_path, [2, 3], "d")])
+    with pytest.raises(SystemExit, match="other parameters"):
+        merged([result_file(tmp_path, [1], "e"),
+                result_file(tmp_path, [7], "f", base_params={"a": 2})])
