@@ -277,8 +277,8 @@ def _num(x, digits=4):
 
 def write(result, out):
     """Summarise ``result``, write it to ``out`` and its plot beside it, print its tables.
-    The scenes and the reference are recorded for ``--merge`` (results written before they
-    were get them on ``--replot``)."""
+    The scenes and the reference are recorded for ``--merge`` (a result written without them
+    gets them on ``--replot``)."""
     result.setdefault("scenes", SCENES)
     result.setdefault("reference", REFERENCE)
     result["summary"] = summarise(result["runs"], result["scales"])
