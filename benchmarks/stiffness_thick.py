@@ -38,8 +38,8 @@ import statistics
 import sys
 
 from check_length import merged
-from deposit_levers import (FRACTAL, STATISTICS, difference_summary, machine, run_scenes,
-                            save_figure, value_summary, verdict, work_directory,
+from deposit_levers import (FRACTAL, STATISTICS, add_statistics, difference_summary, machine,
+                            run_scenes, save_figure, value_summary, verdict, work_directory,
                             write_json_atomic)
 from core import schema
 
@@ -275,6 +275,16 @@ def _num(x, digits=4):
     return "-" if x is None else "%.*g" % (digits, x)
 
 
+def analyse_unfinished(result, keep):
+    """Give the runs of ``result`` stopped at a limit (files kept in ``keep``) the statistics
+    of their packing as it was at the stop, marked ``analysed_unfinished``."""
+    for name, recs in result["runs"].items():
+        for rec in recs:
+            if rec["stop_reason"] not in ("rest", "failed") and rec.get("porosity") is None:
+                add_statistics(rec, os.path.join(keep, "%s-seed%d" % (name, rec["seed"])))
+                rec["analysed_unfinished"] = True
+
+
 def write(result, out):
     """Summarise ``result``, write it to ``out`` and its plot beside it, print its tables.
     The scenes and the reference are recorded for ``--merge`` (a result written without them
@@ -304,6 +314,10 @@ def main():
     parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                         help="a schema parameter common to every run (repeatable)")
     parser.add_argument("--keep", metavar="DIR", help="keep every run's files in DIR")
+    parser.add_argument("--analyse-unfinished", action="store_true", help="analyse the "
+                        "packings of runs stopped at a limit too (marked by their stop reason "
+                        "and kinetic energy over the rest bound); with --replot, those of the "
+                        "result's runs kept in --keep")
     parser.add_argument("--out", default=None, help="result JSON (default "
                         "docs/performance/stiffness_thick[-quick][-tube].json)")
     parser.add_argument("--replot", metavar="JSON", help="no runs: summarise, tabulate and "
@@ -319,7 +333,12 @@ def main():
     if args.replot:
         with open(args.replot) as f:
             result = json.load(f)
-        write(result, args.replot)
+        if args.analyse_unfinished:
+            if not args.keep:
+                raise SystemExit("stiffness_thick.py: error: --replot with --analyse-unfinished "
+                                 "needs --keep DIR, the folder the runs were kept in")
+            analyse_unfinished(result, args.keep)
+        write(result, args.out or args.replot)
         return
     mode = MODES["quick" if args.quick else "full"]
     seeds = mode["seeds"] if args.seeds is None else args.seeds
@@ -350,7 +369,8 @@ def main():
             concurrent.futures.ThreadPoolExecutor(max_workers=args.jobs) as pool:
         # ``jobs`` seeds at a time, each seed's scales one after the other, and the result
         # written as each seed finishes: a long run interrupted keeps its finished pairs.
-        futures = [pool.submit(run_scenes, base, names, [seed], work, scenes=SCENES)
+        futures = [pool.submit(run_scenes, base, names, [seed], work, args.analyse_unfinished,
+                               scenes=SCENES)
                    for seed in range(args.first_seed, args.first_seed + seeds)]
         for future in concurrent.futures.as_completed(futures):
             for name, recs in future.result().items():
