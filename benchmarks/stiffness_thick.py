@@ -227,6 +227,8 @@ def _cpu_panel(ax, runs, summary, scales):
             ax.annotate("%.2gx less\nthan stiffness 1" % ratio, (scale, min(cpu)),
                         xytext=(0, -24), textcoords="offset points", fontsize=8, ha="center")
     ax.set_yscale("log")
+    from matplotlib.ticker import FormatStrFormatter
+    ax.yaxis.set_minor_formatter(FormatStrFormatter("%g"))  # the range is under one decade
     ax.set_ylabel("CPU s of YADE per run (line: one seed)", fontsize=9)
     ax.set_xlim(min(scales) / 2.0, 2.0)
     ax.margins(y=0.25)
