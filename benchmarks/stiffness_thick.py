@@ -11,8 +11,8 @@ seed, as mean and Student-t 95 % interval over the n seeds where both runs give 
 verdict against the target (porosity 0.01, coordination 0.1, each dimension 0.02), and the
 per-seed CPU ratio (stiffness 1 / softer) of the same runs. The chosen scale is the softest
 whose every targeted difference is "within" (its whole interval inside the target). A run that
-does not come to rest within ``--max-wall`` seconds is not analysed, and its seed drops out of
-the pairs that need its values. Results are written after each seed, so an interrupted run
+does not come to rest within ``--max-wall`` seconds is not analysed (unless
+``--analyse-unfinished``), and its seed drops out of the pairs that need its values. Results are written after each seed, so an interrupted run
 keeps every finished seed. Run:
 
     .venv/bin/python benchmarks/stiffness_thick.py [--quick] [--scene plate|tube]
@@ -57,7 +57,7 @@ LABELS = {"porosity": "porosity", "coordination_number": "coordination number",
           "capture_efficiency": "capture efficiency"}
 # Full: a plate 0.5 mm across the flow (y), so the analysed wall (its width less 3 d_max at
 # each edge, at most half of it) holds the surface profile's 160 samples, and 0.3 mm along x;
-# 700 particles build about 0.8 mm, what the pore contours' decade of boxes from 6 um needs.
+# 700 particles build 0.70-0.77 mm, enough for the pore contours' decade of boxes from 6 um.
 MODES = {"full": {"plate": {"n_particles": 700, "section_length": 3e-4, "plate_width": 5e-4},
                   "tube": {"n_particles": 700}, "seeds": 5, "max_wall": 4000.0},
          "quick": {"plate": {"n_particles": 40, "section_length": 3e-4, "plate_width": 3e-4},
