@@ -2,10 +2,10 @@
 
 Usage (from the repository root, with the project's venv)::
 
-    .venv/bin/python benchmarks/fractal_accuracy.py [--quick] [--no-porespy]
-    .venv/bin/python benchmarks/fractal_accuracy.py --ablation | --steiner | --resolution
-    .venv/bin/python benchmarks/fractal_accuracy.py --grid [--variants A,E] | --speed REVISION
-    .venv/bin/python benchmarks/fractal_accuracy.py --replot
+    .venv/bin/python -m benchmarks.fractal_accuracy [--quick] [--no-porespy] [--out-dir DIR]
+    .venv/bin/python -m benchmarks.fractal_accuracy --ablation | --steiner | --resolution
+    .venv/bin/python -m benchmarks.fractal_accuracy --grid [--variants A,E] | --speed REVISION
+    .venv/bin/python -m benchmarks.fractal_accuracy --replot [--quick]
 
 Every exact set of validation/fractals.py is drawn at 4096 px (1024 px with ``--quick``), on the
 pixel grid and off it (shifted by fractions of a pixel, rotated, scaled), and measured three ways
@@ -20,12 +20,13 @@ OURS_REPEAT calls), and the smallest speed-up over all images is reported. Profi
 through both profile estimators.
 
 Then the rendering grid (``rendering_cases``): every set of ``validation.fractals.EXACT_SETS`` at
-1, 2, 4 and 8 px per finest element and one level finer than a pixel, in six rotations and
+1, 2, 4 and 8 px per finest element and one level finer than a pixel, in eight rotations and
 offsets, measured by our default fit (its range chosen from the counts) and the naive count;
 max and median |D - exact| and the refusals over the tuned, the held-out, the fresh and the new
 renderings.
 
-Writes docs/fractal-accuracy.json and docs/fractal-accuracy.png and prints the tables.
+Writes docs/results/fractal/fractal-accuracy.json and .png (fractal-accuracy-quick.* with
+``--quick``; ``--out-dir`` to change the folder) and prints the tables.
 """
 
 import argparse
@@ -40,20 +41,18 @@ import time
 
 import numpy as np
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+from scipy import optimize, stats
 
-from scipy import optimize, stats  # noqa: E402
+from analysis.boxcount import (PIXEL_OFFSET_MAX, box_count_dimension, fit_dilation_law,
+                               fit_range_mask, object_extent)
+from analysis.contours import contour_dimension, draw_contours, find_contours
+from analysis.plots import save_png
+from analysis.profile import profile_dimension
+from core.jsonfile import write_json
+from core.paths import REPO
+from validation import fractals as F
 
-from analysis.boxcount import (PIXEL_OFFSET_MAX, box_count_dimension,  # noqa: E402
-                               fit_dilation_law, fit_range_mask, object_extent)
-from analysis.contours import contour_dimension, draw_contours, find_contours  # noqa: E402
-from analysis.plots import save_png  # noqa: E402
-from analysis.profile import profile_dimension  # noqa: E402
-from core.jsonfile import write_json  # noqa: E402
-from validation import fractals as F  # noqa: E402
-
-ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
-PORESPY_LOCK = os.path.join(ROOT, "benchmarks", "requirements-porespy.lock")
+PORESPY_LOCK = os.path.join(REPO, "benchmarks", "requirements-porespy.lock")
 PORESPY_VENV = os.path.join(os.path.expanduser("~"), ".cache", "fouling", "porespy-venv")
 # Both sides are timed as the best of repeated calls on the same image in the same run, so that
 # a stall of the shared machine in one call does not move the ratio.
@@ -729,7 +728,7 @@ def speed(n, revision):
     markdown table; writes nothing."""
     import types
 
-    source = subprocess.run(["git", "-C", ROOT, "show", "%s:analysis/boxcount.py" % revision],
+    source = subprocess.run(["git", "-C", REPO, "show", "%s:analysis/boxcount.py" % revision],
                             check=True, capture_output=True, text=True).stdout
     before = types.ModuleType("boxcount_before")
     exec(compile(source, "boxcount@%s" % revision, "exec"), before.__dict__)
@@ -754,11 +753,16 @@ def speed(n, revision):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="1024-px sets, 4096-sample profiles")
+    ap.add_argument("--out-dir", default=os.path.join(REPO, "docs", "results", "fractal"),
+                    help="folder of fractal-accuracy.json and .png (default "
+                         "docs/results/fractal)")
     ap.add_argument("--replot", action="store_true",
-                    help="only redraw docs/fractal-accuracy.png from docs/fractal-accuracy.json")
+                    help="only redraw fractal-accuracy.png (-quick.png with --quick) in "
+                         "--out-dir from the .json beside it")
     ap.add_argument("--no-porespy", action="store_true", help="skip the porespy comparison")
     ap.add_argument("--ablation", action="store_true",
-                    help="only print what each session-2 change did to the session-1 misses")
+                    help="only print what the pixel-offset law and the stop did to the sets a "
+                         "plain power law missed")
     ap.add_argument("--steiner", action="store_true",
                     help="only print D - exact with the outline and extent terms (not adopted)")
     ap.add_argument("--resolution", action="store_true",
@@ -774,10 +778,10 @@ def main(argv=None):
                          "with or without --grid)")
     args = ap.parse_args(argv)
     n = 1024 if args.quick else 4096
+    stem = os.path.join(args.out_dir, "fractal-accuracy" + ("-quick" if args.quick else ""))
     if args.replot:
-        path = os.path.join(ROOT, "docs", "fractal-accuracy.json")
-        with open(path) as f:
-            plot(json.load(f), path[:-len(".json")] + ".png")
+        with open(stem + ".json") as f:
+            plot(json.load(f), stem + ".png")
         return 0
     if args.ablation:
         ablation(n)
@@ -809,8 +813,8 @@ def main(argv=None):
             ps.close()
     grid, summary = rendering_grid(n, variants)
     results = {
-        "command": "benchmarks/fractal_accuracy.py" + (" --quick" if args.quick else "") + (
-            " --variants " + args.variants if args.variants else ""),
+        "command": " ".join(["python -m benchmarks.fractal_accuracy"]
+                            + list(sys.argv[1:] if argv is None else argv)),
         "machine": "%s, %d cores, %s" % (platform.platform(), os.cpu_count(),
                                         platform.python_version()),
         "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
@@ -858,13 +862,10 @@ def main(argv=None):
               % (results["speedup_min"]["speedup"], results["speedup_min"]["set"],
                  min(r["count_time_s"] for r in measured if "D" in r),
                  max(r["count_time_s"] for r in measured if "D" in r)))
-    docs = os.path.join(ROOT, "docs")
-    os.makedirs(docs, exist_ok=True)
-    suffix = "-quick" if args.quick else ""
-    out = os.path.join(docs, "fractal-accuracy%s.json" % suffix)
-    write_json(out, results, sort_keys=False)
-    plot(results, os.path.join(docs, "fractal-accuracy%s.png" % suffix))
-    print("\nwrote %s and its .png" % out)
+    os.makedirs(args.out_dir, exist_ok=True)
+    write_json(stem + ".json", results, sort_keys=False)
+    plot(results, stem + ".png")
+    print("\nwrote %s.json and its .png" % stem)
     return 0
 
 

@@ -82,11 +82,9 @@ def edits_sys_path(path):
     return False
 
 
-# benchmarks/fractal_accuracy.py still edits sys.path, and benchmarks run by `yade -x` need
-# their folder on it (YADE runs them as scripts, not as modules of a package).
-BENCHMARKS = [p for p in python_files("benchmarks")
-              if p != os.path.join("benchmarks", "fractal_accuracy.py")
-              and "yade" not in imports(p)]
+# Benchmarks run by `yade -x` need their folder on sys.path (YADE runs them as scripts, not as
+# modules of a package).
+BENCHMARKS = [p for p in python_files("benchmarks") if "yade" not in imports(p)]
 
 
 def test_every_benchmark_run_in_yade_is_told_apart_from_the_others():
