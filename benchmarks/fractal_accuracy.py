@@ -451,9 +451,10 @@ def measure_set(name, exact, kind, image, counted, ps):
 
 
 def ablation(n):
-    """D - exact of the sets session 1 missed, at their session-1 drawing level and now, under
-    the session-1 fit (plain power law, extent/16), the dilation law to extent/16 and the
-    dilation law to extent/32 (the default). Prints a markdown table; writes nothing."""
+    """D - exact of the sets a plain power law misses, at two drawing levels for the curves,
+    under a plain power law (4 px to extent/16), the dilation law to extent/16 and to extent/32,
+    and the default fit (the scaling law; "refused" where it refuses the image). Prints a
+    markdown table; writes nothing."""
     def drawn(verts, size, shift, angle, contour):
         xy = F.to_pixels(verts, n, size, shift, angle)
         if not contour:
@@ -476,18 +477,26 @@ def ablation(n):
         if name.startswith(("Sierpinski", "Vicsek")):
             rows.append((name, exact, "frame" if kind == "frame" else "object", image))
     print("| set | plain power law, 4 px to extent/16 | dilation law, 4 px to extent/16 | "
-          "dilation law, 4 px to extent/32 | dilation law, range chosen from the counts |")
+          "dilation law, 4 px to extent/32 | default fit (scaling law) |")
     print("|---|---|---|---|---|")
+
+    def error(image, exact, window, options):
+        try:
+            return "%+.4f" % (box_count_dimension(image, window=window, **options).dimension
+                              - exact)
+        except ValueError:  # only the default fit refuses (no self-similar range)
+            return "refused"
+
     for name, exact, window, image in rows:
-        d = [box_count_dimension(image, window=window, **options).dimension - exact
+        d = [error(image, exact, window, options)
              for options in ({"s_min": 4, "fit_stop": 16, "max_offset_px": 0},
                              {"s_min": 4, "fit_stop": 16}, {"s_min": 4, "fit_stop": 32}, {})]
-        print("| %s | %+.4f | %+.4f | %+.4f | %+.4f |" % (name, *d))
+        print("| %s | %s | %s | %s | %s |" % (name, *d), flush=True)
 
 
-# Session 3 tried the Steiner-type terms of a bounded set's dilation (docs/fractal-dimension.md,
-# "The extent and outline terms: tried, not adopted"): A(t) = N s^2 = C t^(2 - D) + b1 t + b2 t^2,
-# t = s + delta, b1 from straight outline, b2 from the extent, corners and curve ends. The rule
+# The Steiner-type terms of a bounded set's dilation fitted to the counts directly
+# (docs/fractal-dimension.md, "The outline and extent terms fitted directly"):
+# A(t) = N s^2 = C t^(2 - D) + b1 t + b2 t^2, t = s + delta, b1 from straight outline, b2 from the extent, corners and curve ends. The rule
 # fixed before any row was fitted: backward elimination from both terms, a term dropped when its
 # coefficient sits on its bound 0 or its partial F-test has p >= STEINER_ALPHA.
 STEINER_ALPHA = 0.01
@@ -649,7 +658,7 @@ RESOLUTION_RATIOS = (1 / 512, 1 / 256, 1 / 128, 1 / 64, 1 / 32, 1 / 16)
 
 def resolution():
     """The two sets that miss their bar, drawn as in the benchmark at three canvas sizes: D -
-    exact by the default fit (4 px to extent/32), and the slope of ln N (mean count, plain
+    exact by the dilation law over a fixed range (4 px to extent/32), and the slope of ln N (mean count, plain
     power law) from box size s to 4 s at fixed fractions s/extent. Slopes that do not change
     with the canvas belong to the set's shape at those relative scales, not to its pixels.
     Prints a markdown table; writes nothing."""
@@ -661,7 +670,7 @@ def resolution():
               [(3 ** k, F.sierpinski_carpet(k)) for k in (6, 7, 8)]),
              ("quadratic Koch curve type 1, off grid", F.DIM_QUADRATIC_KOCH_1,
               [(n, koch1(n)) for n in (1024, 4096, 16384)])]
-    print("| set | canvas px | D - exact (4 px to extent/32) | local slope of ln N at s/extent "
+    print("| set | canvas px | D - exact (dilation law, 4 px to extent/32) | local slope of ln N at s/extent "
           "= %s (s to 4 s) |" % ", ".join("1/%d" % round(1 / r) for r in RESOLUTION_RATIOS))
     print("|---|---|---|---|")
     for name, exact, images in cases:
