@@ -496,9 +496,9 @@ def ablation(n):
 
 # The Steiner-type terms of a bounded set's dilation fitted to the counts directly
 # (docs/fractal-dimension.md, "The outline and extent terms fitted directly"):
-# A(t) = N s^2 = C t^(2 - D) + b1 t + b2 t^2, t = s + delta, b1 from straight outline, b2 from the extent, corners and curve ends. The rule
-# fixed before any row was fitted: backward elimination from both terms, a term dropped when its
-# coefficient sits on its bound 0 or its partial F-test has p >= STEINER_ALPHA.
+# A(t) = N s^2 = C t^(2 - D) + b1 t + b2 t^2, t = s + delta, b1 from straight outline, b2 from
+# the extent, corners and curve ends. The rule: backward elimination from both terms, a term
+# dropped when its coefficient sits on its bound 0 or its partial F-test has p >= STEINER_ALPHA.
 STEINER_ALPHA = 0.01
 # Five parameters, and the AICc of the full law needs n - 6 > 0: fewer fitted sizes are not tried.
 STEINER_MIN_SIZES = 7
