@@ -16,8 +16,9 @@ nonzero count (porespy returns local slopes, not a fitted D). porespy runs in it
 from benchmarks/requirements-porespy.lock on first use, one image at a time (saved as .npy), and
 its call alone is timed; our box count of the same image is timed just before and just after
 it. The speed-up is porespy's time (best of PORESPY_REPEAT calls) over ours (best of 2 x
-OURS_REPEAT calls), and the smallest speed-up over all images is reported. Profiles (Weierstrass-Mandelbrot and fBm, 16384 samples, 5 realisations) go
-through both profile estimators.
+OURS_REPEAT calls), and the smallest speed-up over all images is reported. Profiles
+(Weierstrass-Mandelbrot and fBm, 16384 samples, 5 realisations) go through both profile
+estimators.
 
 Then the rendering grid (``rendering_cases``): every set of ``validation.fractals.EXACT_SETS`` at
 1, 2, 4 and 8 px per finest element and one level finer than a pixel, in eight rotations and
@@ -658,8 +659,8 @@ RESOLUTION_RATIOS = (1 / 512, 1 / 256, 1 / 128, 1 / 64, 1 / 32, 1 / 16)
 
 def resolution():
     """The two sets that miss their bar, drawn as in the benchmark at three canvas sizes: D -
-    exact by the dilation law over a fixed range (4 px to extent/32), and the slope of ln N (mean count, plain
-    power law) from box size s to 4 s at fixed fractions s/extent. Slopes that do not change
+    exact by the dilation law over a fixed range (4 px to extent/32), and the slope of ln N (mean
+    count, plain power law) from box size s to 4 s at fixed fractions s/extent. Slopes that do not change
     with the canvas belong to the set's shape at those relative scales, not to its pixels.
     Prints a markdown table; writes nothing."""
     def koch1(n):
@@ -670,8 +671,8 @@ def resolution():
               [(3 ** k, F.sierpinski_carpet(k)) for k in (6, 7, 8)]),
              ("quadratic Koch curve type 1, off grid", F.DIM_QUADRATIC_KOCH_1,
               [(n, koch1(n)) for n in (1024, 4096, 16384)])]
-    print("| set | canvas px | D - exact (dilation law, 4 px to extent/32) | local slope of ln N at s/extent "
-          "= %s (s to 4 s) |" % ", ".join("1/%d" % round(1 / r) for r in RESOLUTION_RATIOS))
+    print("| set | canvas px | D - exact (dilation law, 4 px to extent/32) | local slope of ln N "
+          "at s/extent = %s (s to 4 s) |" % ", ".join("1/%d" % round(1 / r) for r in RESOLUTION_RATIOS))
     print("|---|---|---|---|")
     for name, exact, images in cases:
         for n, image in images:
