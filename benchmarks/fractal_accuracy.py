@@ -100,8 +100,8 @@ def _closed(vertices):
 def exact_sets(n):
     """(name, exact D, kind, image) for every test set drawn in an n x n canvas; kind is "set"
     (default options), "contour" (contour_dimension) or "frame" (window="frame"). Rows marked
-    "new" were added in session 2 with the pixel-offset fit already chosen (their results were
-    seen when the fit's stop was set); "unseen": added after every rule was fixed."""
+    "new" were added after the pixel-offset fit was chosen (their results were seen when the
+    fit's stop was set); "unseen": added after every rule was fixed."""
     def curve(verts, size, shift=(0.0, 0.0), angle=0.0, connectivity=4):
         return F.draw_polyline((n, n), F.to_pixels(verts, n, size, shift, angle), connectivity)
 
@@ -599,11 +599,11 @@ def carpet_exact_area(side_px, levels, t):
 
 
 def steiner(n):
-    """D - exact under the Steiner-type law (module comment above) and the current law, on every
+    """D - exact under the Steiner-type law (module comment above) and the dilation law, on every
     benchmark set; and the law on the carpet's exact count, with and without its log-periodic
     factor. Prints markdown tables; writes nothing."""
     sets = exact_sets(n)
-    print("| set | current law, to extent/32 | rule, to extent/32 | rule, to extent/16 | "
+    print("| set | dilation law, to extent/32 | rule, to extent/32 | rule, to extent/16 | "
           "rule, to extent/8 | AICc, to extent/32 | b2 always, to extent/32 | b1 and b2 always, "
           "to extent/32 |")
     print("|---|---|---|---|---|---|---|---|")
@@ -659,9 +659,10 @@ RESOLUTION_RATIOS = (1 / 512, 1 / 256, 1 / 128, 1 / 64, 1 / 32, 1 / 16)
 
 def resolution():
     """The two sets that miss their bar, drawn as in the benchmark at three canvas sizes: D -
-    exact by the dilation law over a fixed range (4 px to extent/32), and the slope of ln N (mean
-    count, plain power law) from box size s to 4 s at fixed fractions s/extent. Slopes that do not change
-    with the canvas belong to the set's shape at those relative scales, not to its pixels.
+    exact by the dilation law over a fixed range (4 px to extent/32), and the slope of ln N
+    (mean count, plain power law) from box size s to 4 s at fixed fractions s/extent. Slopes
+    that do not change with the canvas belong to the set's shape at those relative scales, not
+    to its pixels.
     Prints a markdown table; writes nothing."""
     def koch1(n):
         return F.draw_polyline((n, n), F.to_pixels(F.quadratic_koch1_vertices(
@@ -672,7 +673,8 @@ def resolution():
              ("quadratic Koch curve type 1, off grid", F.DIM_QUADRATIC_KOCH_1,
               [(n, koch1(n)) for n in (1024, 4096, 16384)])]
     print("| set | canvas px | D - exact (dilation law, 4 px to extent/32) | local slope of ln N "
-          "at s/extent = %s (s to 4 s) |" % ", ".join("1/%d" % round(1 / r) for r in RESOLUTION_RATIOS))
+          "at s/extent = %s (s to 4 s) |"
+          % ", ".join("1/%d" % round(1 / r) for r in RESOLUTION_RATIOS))
     print("|---|---|---|---|")
     for name, exact, images in cases:
         for n, image in images:
