@@ -16,10 +16,9 @@ REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 HISTORY = re.compile(r"\bsessions?\b|\bcommit [0-9a-f]{7}|\bissue \d|pre-?regist|/work/|/tmp/|"
                      r"\b20\d\d-\d\d-\d\d\b", re.IGNORECASE)
 SECTION_NUMBER = re.compile(r"\bsections? \d", re.IGNORECASE)
-# docs/fractal-dimension.md is left out until its rewrite.
 GUIDE = ["README.md", os.path.join("docs", "results", "README.md")] + sorted(
     os.path.join("docs", n) for n in os.listdir(os.path.join(REPO, "docs"))
-    if n.endswith(".md") and n not in ("performance.md", "fractal-dimension.md"))
+    if n.endswith(".md") and n != "performance.md")
 
 
 @pytest.mark.parametrize("name", sorted(schema.PARAMS))
