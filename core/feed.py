@@ -225,7 +225,7 @@ def parabola_first_hit(p0, v0, gravity, reach, chord_hit, front_s, upstream_dir,
     the returned time the particle is clear of every obstacle and, after one refinement, at most
     ~0.4 ``sag_m`` from the first contact (without it 1-4; on the thick plate 3.5, 0.52 um, more
     than the 0.40 um a 2 m/s particle flies in a check there, so it touched one check later:
-    docs/performance.md section 12).
+    docs/deposition.md, "How the scene skips work").
 
     Parameters
     ----------

@@ -41,3 +41,20 @@ def test_every_relative_link_of_the_guide_leads_to_a_file(page):
     missing = [t for t in targets if "://" not in t
                and not os.path.exists(os.path.join(REPO, os.path.dirname(page), t))]
     assert not missing
+
+
+# A page's section numbers move when the page does: code cites a page by a section's title.
+CITED_SECTION_NUMBER = re.compile(r"\.md,?\s+sections?\s+\d", re.IGNORECASE)
+
+
+def test_no_python_file_cites_a_page_by_section_number():
+    hits = []
+    for top, dirs, files in os.walk(REPO):
+        dirs[:] = [d for d in dirs if not d.startswith(".")]  # .git, .venv
+        for name in files:
+            if name.endswith(".py"):
+                path = os.path.join(top, name)
+                with open(path, encoding="utf-8") as f:
+                    if CITED_SECTION_NUMBER.search(f.read()):
+                        hits.append(os.path.relpath(path, REPO))
+    assert not hits

@@ -38,7 +38,7 @@ def stream_solid_fraction(p, inlet):
     particle volume / (inlet area x inlet speed), for parameters ``p`` and their feed.Inlet.
     Well above a few per cent the flow is not dilute: the straightforward scene's inlet plane
     cannot take particles that fast, and a deposit depends on the rate (measured:
-    docs/performance.md section 1)."""
+    docs/performance.md, "Lean against straightforward")."""
     volume = feed.mean_particle_mass(p) / p["density"]
     return p["feed_rate"] * volume / (inlet.width * p["section_length"] * p["inlet_speed"])
 
