@@ -2,10 +2,10 @@
 
 Usage (from the repository root, with the project's venv)::
 
-    .venv/bin/python benchmarks/fractal_accuracy.py [--quick] [--no-porespy]
-    .venv/bin/python benchmarks/fractal_accuracy.py --ablation | --steiner | --resolution
-    .venv/bin/python benchmarks/fractal_accuracy.py --grid [--variants A,E] | --speed REVISION
-    .venv/bin/python benchmarks/fractal_accuracy.py --replot
+    .venv/bin/python -m benchmarks.fractal_accuracy [--quick] [--no-porespy] [--out-dir DIR]
+    .venv/bin/python -m benchmarks.fractal_accuracy --ablation | --steiner | --resolution
+    .venv/bin/python -m benchmarks.fractal_accuracy --grid [--variants A,E] | --speed REVISION
+    .venv/bin/python -m benchmarks.fractal_accuracy --replot [--quick]
 
 Every exact set of validation/fractals.py is drawn at 4096 px (1024 px with ``--quick``), on the
 pixel grid and off it (shifted by fractions of a pixel, rotated, scaled), and measured three ways
@@ -16,16 +16,18 @@ nonzero count (porespy returns local slopes, not a fitted D). porespy runs in it
 from benchmarks/requirements-porespy.lock on first use, one image at a time (saved as .npy), and
 its call alone is timed; our box count of the same image is timed just before and just after
 it. The speed-up is porespy's time (best of PORESPY_REPEAT calls) over ours (best of 2 x
-OURS_REPEAT calls), and the smallest speed-up over all images is reported. Profiles (Weierstrass-Mandelbrot and fBm, 16384 samples, 5 realisations) go
-through both profile estimators.
+OURS_REPEAT calls), and the smallest speed-up over all images is reported. Profiles
+(Weierstrass-Mandelbrot and fBm, 16384 samples, 5 realisations) go through both profile
+estimators.
 
 Then the rendering grid (``rendering_cases``): every set of ``validation.fractals.EXACT_SETS`` at
-1, 2, 4 and 8 px per finest element and one level finer than a pixel, in six rotations and
+1, 2, 4 and 8 px per finest element and one level finer than a pixel, in eight rotations and
 offsets, measured by our default fit (its range chosen from the counts) and the naive count;
 max and median |D - exact| and the refusals over the tuned, the held-out, the fresh and the new
 renderings.
 
-Writes docs/fractal-accuracy.json and docs/fractal-accuracy.png and prints the tables.
+Writes docs/results/fractal/fractal-accuracy.json and .png (fractal-accuracy-quick.* with
+``--quick``; ``--out-dir`` to change the folder) and prints the tables.
 """
 
 import argparse
@@ -40,20 +42,18 @@ import time
 
 import numpy as np
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+from scipy import optimize, stats
 
-from scipy import optimize, stats  # noqa: E402
+from analysis.boxcount import (PIXEL_OFFSET_MAX, box_count_dimension, fit_dilation_law,
+                               fit_range_mask, object_extent)
+from analysis.contours import contour_dimension, draw_contours, find_contours
+from analysis.plots import save_png
+from analysis.profile import profile_dimension
+from core.jsonfile import write_json
+from core.paths import REPO
+from validation import fractals as F
 
-from analysis.boxcount import (PIXEL_OFFSET_MAX, box_count_dimension,  # noqa: E402
-                               fit_dilation_law, fit_range_mask, object_extent)
-from analysis.contours import contour_dimension, draw_contours, find_contours  # noqa: E402
-from analysis.plots import save_png  # noqa: E402
-from analysis.profile import profile_dimension  # noqa: E402
-from core.jsonfile import write_json  # noqa: E402
-from validation import fractals as F  # noqa: E402
-
-ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
-PORESPY_LOCK = os.path.join(ROOT, "benchmarks", "requirements-porespy.lock")
+PORESPY_LOCK = os.path.join(REPO, "benchmarks", "requirements-porespy.lock")
 PORESPY_VENV = os.path.join(os.path.expanduser("~"), ".cache", "fouling", "porespy-venv")
 # Both sides are timed as the best of repeated calls on the same image in the same run, so that
 # a stall of the shared machine in one call does not move the ratio.
@@ -100,8 +100,8 @@ def _closed(vertices):
 def exact_sets(n):
     """(name, exact D, kind, image) for every test set drawn in an n x n canvas; kind is "set"
     (default options), "contour" (contour_dimension) or "frame" (window="frame"). Rows marked
-    "new" were added in session 2 with the pixel-offset fit already chosen (their results were
-    seen when the fit's stop was set); "unseen": added after every rule was fixed."""
+    "new" were added after the pixel-offset fit was chosen (their results were seen when the
+    fit's stop was set); "unseen": added after every rule was fixed."""
     def curve(verts, size, shift=(0.0, 0.0), angle=0.0, connectivity=4):
         return F.draw_polyline((n, n), F.to_pixels(verts, n, size, shift, angle), connectivity)
 
@@ -452,9 +452,10 @@ def measure_set(name, exact, kind, image, counted, ps):
 
 
 def ablation(n):
-    """D - exact of the sets session 1 missed, at their session-1 drawing level and now, under
-    the session-1 fit (plain power law, extent/16), the dilation law to extent/16 and the
-    dilation law to extent/32 (the default). Prints a markdown table; writes nothing."""
+    """D - exact of the sets a plain power law misses, at two drawing levels for the curves,
+    under a plain power law (4 px to extent/16), the dilation law to extent/16 and to extent/32,
+    and the default fit (the scaling law; "refused" where it refuses the image). Prints a
+    markdown table; writes nothing."""
     def drawn(verts, size, shift, angle, contour):
         xy = F.to_pixels(verts, n, size, shift, angle)
         if not contour:
@@ -477,20 +478,28 @@ def ablation(n):
         if name.startswith(("Sierpinski", "Vicsek")):
             rows.append((name, exact, "frame" if kind == "frame" else "object", image))
     print("| set | plain power law, 4 px to extent/16 | dilation law, 4 px to extent/16 | "
-          "dilation law, 4 px to extent/32 | dilation law, range chosen from the counts |")
+          "dilation law, 4 px to extent/32 | default fit (scaling law) |")
     print("|---|---|---|---|---|")
+
+    def error(image, exact, window, options):
+        try:
+            return "%+.4f" % (box_count_dimension(image, window=window, **options).dimension
+                              - exact)
+        except ValueError:  # only the default fit refuses (no self-similar range)
+            return "refused"
+
     for name, exact, window, image in rows:
-        d = [box_count_dimension(image, window=window, **options).dimension - exact
+        d = [error(image, exact, window, options)
              for options in ({"s_min": 4, "fit_stop": 16, "max_offset_px": 0},
                              {"s_min": 4, "fit_stop": 16}, {"s_min": 4, "fit_stop": 32}, {})]
-        print("| %s | %+.4f | %+.4f | %+.4f | %+.4f |" % (name, *d))
+        print("| %s | %s | %s | %s | %s |" % (name, *d), flush=True)
 
 
-# Session 3 tried the Steiner-type terms of a bounded set's dilation (docs/fractal-dimension.md,
-# "The extent and outline terms: tried, not adopted"): A(t) = N s^2 = C t^(2 - D) + b1 t + b2 t^2,
-# t = s + delta, b1 from straight outline, b2 from the extent, corners and curve ends. The rule
-# fixed before any row was fitted: backward elimination from both terms, a term dropped when its
-# coefficient sits on its bound 0 or its partial F-test has p >= STEINER_ALPHA.
+# The Steiner-type terms of a bounded set's dilation fitted to the counts directly
+# (docs/fractal-dimension.md, "The outline and extent terms fitted directly"):
+# A(t) = N s^2 = C t^(2 - D) + b1 t + b2 t^2, t = s + delta, b1 from straight outline, b2 from
+# the extent, corners and curve ends. The rule: backward elimination from both terms, a term
+# dropped when its coefficient sits on its bound 0 or its partial F-test has p >= STEINER_ALPHA.
 STEINER_ALPHA = 0.01
 # Five parameters, and the AICc of the full law needs n - 6 > 0: fewer fitted sizes are not tried.
 STEINER_MIN_SIZES = 7
@@ -590,11 +599,11 @@ def carpet_exact_area(side_px, levels, t):
 
 
 def steiner(n):
-    """D - exact under the Steiner-type law (module comment above) and the current law, on every
+    """D - exact under the Steiner-type law (module comment above) and the dilation law, on every
     benchmark set; and the law on the carpet's exact count, with and without its log-periodic
     factor. Prints markdown tables; writes nothing."""
     sets = exact_sets(n)
-    print("| set | current law, to extent/32 | rule, to extent/32 | rule, to extent/16 | "
+    print("| set | dilation law, to extent/32 | rule, to extent/32 | rule, to extent/16 | "
           "rule, to extent/8 | AICc, to extent/32 | b2 always, to extent/32 | b1 and b2 always, "
           "to extent/32 |")
     print("|---|---|---|---|---|---|---|---|")
@@ -650,9 +659,10 @@ RESOLUTION_RATIOS = (1 / 512, 1 / 256, 1 / 128, 1 / 64, 1 / 32, 1 / 16)
 
 def resolution():
     """The two sets that miss their bar, drawn as in the benchmark at three canvas sizes: D -
-    exact by the default fit (4 px to extent/32), and the slope of ln N (mean count, plain
-    power law) from box size s to 4 s at fixed fractions s/extent. Slopes that do not change
-    with the canvas belong to the set's shape at those relative scales, not to its pixels.
+    exact by the dilation law over a fixed range (4 px to extent/32), and the slope of ln N
+    (mean count, plain power law) from box size s to 4 s at fixed fractions s/extent. Slopes
+    that do not change with the canvas belong to the set's shape at those relative scales, not
+    to its pixels.
     Prints a markdown table; writes nothing."""
     def koch1(n):
         return F.draw_polyline((n, n), F.to_pixels(F.quadratic_koch1_vertices(
@@ -662,8 +672,9 @@ def resolution():
               [(3 ** k, F.sierpinski_carpet(k)) for k in (6, 7, 8)]),
              ("quadratic Koch curve type 1, off grid", F.DIM_QUADRATIC_KOCH_1,
               [(n, koch1(n)) for n in (1024, 4096, 16384)])]
-    print("| set | canvas px | D - exact (4 px to extent/32) | local slope of ln N at s/extent "
-          "= %s (s to 4 s) |" % ", ".join("1/%d" % round(1 / r) for r in RESOLUTION_RATIOS))
+    print("| set | canvas px | D - exact (dilation law, 4 px to extent/32) | local slope of ln N "
+          "at s/extent = %s (s to 4 s) |"
+          % ", ".join("1/%d" % round(1 / r) for r in RESOLUTION_RATIOS))
     print("|---|---|---|---|")
     for name, exact, images in cases:
         for n, image in images:
@@ -729,7 +740,7 @@ def speed(n, revision):
     markdown table; writes nothing."""
     import types
 
-    source = subprocess.run(["git", "-C", ROOT, "show", "%s:analysis/boxcount.py" % revision],
+    source = subprocess.run(["git", "-C", REPO, "show", "%s:analysis/boxcount.py" % revision],
                             check=True, capture_output=True, text=True).stdout
     before = types.ModuleType("boxcount_before")
     exec(compile(source, "boxcount@%s" % revision, "exec"), before.__dict__)
@@ -754,11 +765,16 @@ def speed(n, revision):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="1024-px sets, 4096-sample profiles")
+    ap.add_argument("--out-dir", default=os.path.join(REPO, "docs", "results", "fractal"),
+                    help="folder of fractal-accuracy.json and .png (default "
+                         "docs/results/fractal)")
     ap.add_argument("--replot", action="store_true",
-                    help="only redraw docs/fractal-accuracy.png from docs/fractal-accuracy.json")
+                    help="only redraw fractal-accuracy.png (-quick.png with --quick) in "
+                         "--out-dir from the .json beside it")
     ap.add_argument("--no-porespy", action="store_true", help="skip the porespy comparison")
     ap.add_argument("--ablation", action="store_true",
-                    help="only print what each session-2 change did to the session-1 misses")
+                    help="only print what the pixel-offset law and the stop did to the sets a "
+                         "plain power law missed")
     ap.add_argument("--steiner", action="store_true",
                     help="only print D - exact with the outline and extent terms (not adopted)")
     ap.add_argument("--resolution", action="store_true",
@@ -774,10 +790,10 @@ def main(argv=None):
                          "with or without --grid)")
     args = ap.parse_args(argv)
     n = 1024 if args.quick else 4096
+    stem = os.path.join(args.out_dir, "fractal-accuracy" + ("-quick" if args.quick else ""))
     if args.replot:
-        path = os.path.join(ROOT, "docs", "fractal-accuracy.json")
-        with open(path) as f:
-            plot(json.load(f), path[:-len(".json")] + ".png")
+        with open(stem + ".json") as f:
+            plot(json.load(f), stem + ".png")
         return 0
     if args.ablation:
         ablation(n)
@@ -809,8 +825,8 @@ def main(argv=None):
             ps.close()
     grid, summary = rendering_grid(n, variants)
     results = {
-        "command": "benchmarks/fractal_accuracy.py" + (" --quick" if args.quick else "") + (
-            " --variants " + args.variants if args.variants else ""),
+        "command": " ".join(["python -m benchmarks.fractal_accuracy"]
+                            + list(sys.argv[1:] if argv is None else argv)),
         "machine": "%s, %d cores, %s" % (platform.platform(), os.cpu_count(),
                                         platform.python_version()),
         "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
@@ -858,13 +874,10 @@ def main(argv=None):
               % (results["speedup_min"]["speedup"], results["speedup_min"]["set"],
                  min(r["count_time_s"] for r in measured if "D" in r),
                  max(r["count_time_s"] for r in measured if "D" in r)))
-    docs = os.path.join(ROOT, "docs")
-    os.makedirs(docs, exist_ok=True)
-    suffix = "-quick" if args.quick else ""
-    out = os.path.join(docs, "fractal-accuracy%s.json" % suffix)
-    write_json(out, results, sort_keys=False)
-    plot(results, os.path.join(docs, "fractal-accuracy%s.png" % suffix))
-    print("\nwrote %s and its .png" % out)
+    os.makedirs(args.out_dir, exist_ok=True)
+    write_json(stem + ".json", results, sort_keys=False)
+    plot(results, stem + ".png")
+    print("\nwrote %s.json and its .png" % stem)
     return 0
 
 

@@ -16,10 +16,9 @@ REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 HISTORY = re.compile(r"\bsessions?\b|\bcommit [0-9a-f]{7}|\bissue \d|pre-?regist|/work/|/tmp/|"
                      r"\b20\d\d-\d\d-\d\d\b", re.IGNORECASE)
 SECTION_NUMBER = re.compile(r"\bsections? \d", re.IGNORECASE)
-# docs/fractal-dimension.md is left out until its rewrite.
 GUIDE = ["README.md", os.path.join("docs", "results", "README.md")] + sorted(
     os.path.join("docs", n) for n in os.listdir(os.path.join(REPO, "docs"))
-    if n.endswith(".md") and n not in ("performance.md", "fractal-dimension.md"))
+    if n.endswith(".md") and n != "performance.md")
 
 
 @pytest.mark.parametrize("name", sorted(schema.PARAMS))
@@ -42,3 +41,20 @@ def test_every_relative_link_of_the_guide_leads_to_a_file(page):
     missing = [t for t in targets if "://" not in t
                and not os.path.exists(os.path.join(REPO, os.path.dirname(page), t))]
     assert not missing
+
+
+# A page's section numbers move when the page does: code cites a page by a section's title.
+CITED_SECTION_NUMBER = re.compile(r"\.md,?\s+sections?\s+\d", re.IGNORECASE)
+
+
+def test_no_python_file_cites_a_page_by_section_number():
+    hits = []
+    for top, dirs, files in os.walk(REPO):
+        dirs[:] = [d for d in dirs if not d.startswith(".")]  # .git, .venv
+        for name in files:
+            if name.endswith(".py"):
+                path = os.path.join(top, name)
+                with open(path, encoding="utf-8") as f:
+                    if CITED_SECTION_NUMBER.search(f.read()):
+                        hits.append(os.path.relpath(path, REPO))
+    assert not hits
