@@ -35,9 +35,10 @@ import sys
 import numpy as np
 
 from benchmarks.deposit_levers import (STATISTICS, difference_summary, fmt, folder_record,
-                                       log_axes, machine, run_scenes, save_figure, value_summary,
-                                       verdict, work_directory, write_json_atomic)
-from core import schema, yadelaunch
+                                       log_axes, machine, run_scenes, run_yade_json,
+                                       save_figure, value_summary, verdict, work_directory,
+                                       write_json_atomic)
+from core import schema
 from core.paths import REPO
 
 SCENE = {"scene": "plate", "plate_width": 5e-4, "section_length": 5e-4, "d_min": 40e-6,
@@ -83,16 +84,9 @@ def grow(params, every, work, name):
     domain, particles inserted, CPU s of the YADE process, particles in YADE, dynamic ones,
     real contacts) every ``every`` insertions."""
     # not the mode's bare name: the script's folder comes first on sys.path
-    script, out = os.path.join(work, "grow_%s.py" % name), os.path.join(work, name + ".json")
-    with open(script, "w") as f:
-        f.write(SCRIPT % {"scripts": os.path.join(REPO, "yade_scripts"), "repo": REPO,
-                          "params": json.dumps(params), "every": every})
-    done = yadelaunch.run(script, [out], threads=1, capture_output=True, text=True, cwd=work)
-    if done.returncode != 0 or not os.path.isfile(out):
-        tail = (done.stdout + done.stderr).strip().splitlines()[-3:] or ["no output"]
-        raise SystemExit("active_zone.py: error: the %s run failed: %s" % (name, " | ".join(tail)))
-    with open(out) as f:
-        return json.load(f)
+    return run_yade_json(SCRIPT % {"scripts": os.path.join(REPO, "yade_scripts"), "repo": REPO,
+                                   "params": json.dumps(params), "every": every},
+                         work, "grow_%s" % name, "active_zone.py")
 
 
 def marginal_curve(log):

@@ -37,7 +37,7 @@ import sys
 import tempfile
 
 from analysis.analyze import analyze_run
-from core import schema
+from core import schema, yadelaunch
 from core.errors import UserError
 from core.jsonfile import write_json
 from core.rundeposit import run_deposit
@@ -94,6 +94,22 @@ def save_figure(fig, path):
     from analysis.plots import save_png
     fig.tight_layout()
     save_png(fig, path, dpi=110)
+
+
+def run_yade_json(script_text, work, name, program):
+    """Write ``script_text`` to ``work``/``name``.py, run it in YADE's Python (one thread, no
+    port open) with the path of a JSON file as its one argument, and return what it wrote
+    there; exit with ``program``'s one-line error and the run's last lines if it failed. The
+    name must not be one the script imports (its folder comes first on sys.path)."""
+    script, out = os.path.join(work, name + ".py"), os.path.join(work, name + ".json")
+    with open(script, "w") as f:
+        f.write(script_text)
+    done = yadelaunch.run(script, [out], threads=1, capture_output=True, text=True, cwd=work)
+    if done.returncode != 0 or not os.path.isfile(out):
+        tail = (done.stdout + done.stderr).strip().splitlines()[-3:] or ["no output"]
+        raise SystemExit("%s: error: the %s run failed: %s" % (program, name, " | ".join(tail)))
+    with open(out) as f:
+        return json.load(f)
 
 
 def run_name(params, label=None):

@@ -33,8 +33,8 @@ import json
 import os
 import sys
 
-from benchmarks.deposit_levers import machine, work_directory, write_json_atomic
-from core import schema, yadelaunch
+from benchmarks.deposit_levers import machine, run_yade_json, work_directory, write_json_atomic
+from core import schema
 from core.paths import REPO
 
 TOP_FUNCTIONS = 15
@@ -89,16 +89,9 @@ json.dump({"stop_reason": stop, "steps": O.iter, "sim_time_s": O.time, "cpu_s": 
 def profile(params, repo, work):
     """Run the profiled deposit; return its record (see SCRIPT)."""
     # not profile.py: the script's folder comes first on sys.path, and cProfile imports profile
-    script, out = os.path.join(work, "profiled.py"), os.path.join(work, "profile.json")
-    with open(script, "w") as f:
-        f.write(SCRIPT % {"scripts": os.path.join(repo, "yade_scripts"), "repo": repo,
-                          "params": json.dumps(params), "top": TOP_FUNCTIONS})
-    done = yadelaunch.run(script, [out], threads=1, capture_output=True, text=True, cwd=work)
-    if done.returncode != 0 or not os.path.isfile(out):
-        tail = (done.stdout + done.stderr).strip().splitlines()[-1:] or ["no output"]
-        raise SystemExit("deposit_profile.py: error: the profiled run failed: %s" % tail[0])
-    with open(out) as f:
-        return json.load(f)
+    return run_yade_json(SCRIPT % {"scripts": os.path.join(repo, "yade_scripts"), "repo": repo,
+                                   "params": json.dumps(params), "top": TOP_FUNCTIONS},
+                         work, "profiled", "deposit_profile.py")
 
 
 def main():

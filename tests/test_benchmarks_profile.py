@@ -31,5 +31,5 @@ def test_a_growing_deposit_steps_fewer_contacts_on_average_than_it_ends_with(tmp
     assert record["phase_steps"]["filling"] > 0
     # --keep leaves the script YADE ran and its raw record, which the result is made from
     assert (keep / "profiled.py").is_file()
-    raw = json.loads((keep / "profile.json").read_text())
+    raw = json.loads((keep / "profiled.json").read_text())
     assert raw["steps"] == record["steps"] and raw["contact_steps"] == record["contact_steps"]
