@@ -17,7 +17,8 @@ tolerances fixed here before any run: porosity 0.01, coordination 0.1, dimension
 (benchmarks.deposit_levers.verdict: "within" only when the whole interval is).
 
     .venv/bin/python -m benchmarks.active_zone scaling [--quick] [--sizes 1000 2000 4500 ...]
-        [--off-max 2000] [--set NAME=VALUE ...] [--out docs/results/performance/active-zone-scaling.json]
+        [--off-max 2000] [--set NAME=VALUE ...] [--reuse MODE:JSON ...]
+        [--out docs/results/performance/active-zone-scaling.json]
     .venv/bin/python -m benchmarks.active_zone paired [--quick] [--particles 600] [--seeds 8]
         [--jobs 1] [--set NAME=VALUE ...] [--out docs/results/performance/active-zone-paired.json]
 
@@ -218,7 +219,8 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("part", choices=("scaling", "paired"))
     parser.add_argument("--quick", action="store_true",
-                        help="scaling to 300 particles (full to 200); paired: 60 particles, 2 seeds")
+                        help="scaling to 300 particles (full to 200); paired: 60 particles, "
+                        "2 seeds")
     parser.add_argument("--sizes", nargs="*", default=SIZES, help="scaling: the sizes marked")
     parser.add_argument("--off-max", type=int, default=2000,
                         help="scaling: the full integration's deposit size (it costs ~N^2)")

@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 
-# A particle slower than this fraction of the inlet speed is at rest (fast-forward, freezing).
+# A particle slower than this fraction of the inlet speed is at rest (the upkeep's fast-forward).
 MOVING_FRACTION = 1e-3
 # A particle faster than this many inlet speeds (plus what gravity adds over the domain) means
 # the integration created energy (speed_limit).

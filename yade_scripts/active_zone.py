@@ -30,8 +30,9 @@ class ActiveZone:
     parameters ``p``; ``unbury_travel``: the gap (m) a dynamic grain may close in one check
     (burial.unbury_travel); ``check_time_s``: a check's duration (s).
 
-    Attributes: ``frozen`` (body ids in YADE made non-dynamic), ``streaks`` (body id -> (checks at rest in a
-    row, centre (3,) m where the streak began)), ``counts`` (scene.json's "active_zone").
+    Attributes: ``frozen`` (body ids in YADE made non-dynamic), ``streaks`` (body id -> (checks
+    at rest in a row, centre (3,) m where the streak began)), ``counts`` (scene.json's
+    "active_zone").
     """
 
     def __init__(self, p, scene, grains, unbury_travel, check_time_s):

@@ -96,7 +96,8 @@ class Deposit:
 
     Attributes: ``p`` (the parameters), ``scene`` (scene.Scene), ``grains`` (grains.Grains),
     ``feed`` (feeding.LeanFeed or StraightFeed), ``upkeep`` (upkeep.Upkeep), ``zone``
-    (active_zone.ActiveZone, or None without ``lean`` and ``freeze``), ``stops`` (stops.StopTests, made when the run starts), ``counts``
+    (active_zone.ActiveZone, or None without ``lean`` and ``freeze``), ``stops``
+    (stops.StopTests, made when the run starts), ``counts``
     (scene.json's counts), ``chunk_steps`` (steps per check), ``ke_in`` (one inlet particle's
     kinetic energy, J), ``speed_limit`` (the fastest a particle may move, m/s: rest.speed_limit).
     """

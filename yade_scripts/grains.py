@@ -31,9 +31,9 @@ class Grains:
     Attributes: ``ids`` (body ids of the spheres in YADE), per body id ``born`` (iteration it
     entered at), ``mass`` (kg), ``states`` (its live State), ``radius`` (m) and ``last_centre``
     ((3,) m, at the last check or its entry); ``stored``: the spheres out of YADE (keys: the
-    body ids they had and get back; records: the iteration each entered at); ``flight``: the last particle fed while it
-    has touched nothing, as (body id, simulated time s, velocity (3,) m/s then), or None (the feed
-    waits on it with ``feed_after_landing``).
+    body ids they had and get back; records: the iteration each entered at); ``flight``: the
+    last particle fed while it has touched nothing, as (body id, simulated time s, velocity
+    (3,) m/s then), or None (the feed waits on it with ``feed_after_landing``).
     """
 
     def __init__(self, material, store_cell_m=1.0):
