@@ -10,6 +10,7 @@ Coordinates used by every scene: x is the tube axis (horizontal), z points up, g
 
 import ast
 import math
+import tomllib
 from dataclasses import dataclass
 
 DEFAULT_RESTITUTION = 0.1
@@ -263,6 +264,52 @@ def parse_assignments(texts, table=None):
             raise ParamError("%s is set twice (%r and %r): set each parameter once"
                              % (name, values[name], value))
         values[name] = value
+    return values
+
+
+def load_params_file(path):
+    """Read a TOML parameter file: flat ``name = value`` pairs of deposit parameters.
+
+    Parameters
+    ----------
+    path : str
+        The file, as the user gave it (messages name it so).
+
+    Returns
+    -------
+    dict
+        The file's parameters, each checked and typed by ``check_value`` (as ``--set`` values
+        are), in the file's order; not completed (``resolve`` does that, after overrides).
+
+    Raises
+    ------
+    ParamError
+        One line starting with ``path``: the file cannot be read, is not TOML (the decoder's
+        message names the line), holds a table or an array, an unknown name or a value outside
+        what the parameter allows. A name given twice is a TOML error.
+    """
+    try:
+        with open(path, "rb") as f:
+            data = tomllib.load(f)
+    except OSError as exc:
+        raise ParamError("cannot read parameter file %s: %s" % (path, exc.strerror or exc)) \
+            from None
+    except UnicodeDecodeError:
+        raise ParamError("parameter file %s is not UTF-8 text, as TOML must be" % path) from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ParamError("parameter file %s is not valid TOML: %s" % (path, exc)) from None
+    values = {}
+    for name, value in data.items():
+        if isinstance(value, (dict, list)):
+            what = "a table" if isinstance(value, dict) else "an array"
+            allowed = ("allowed " + PARAMS[name].allowed() if name in PARAMS else
+                       "allowed flat name = value pairs, no tables (fouling params lists the "
+                       "names)")
+            raise ParamError("%s: %s is %s: %s" % (path, name, what, allowed))
+        try:
+            values[name] = check_value(name, value)
+        except ParamError as exc:
+            raise ParamError("%s: %s" % (path, exc)) from None
     return values
 
 
