@@ -130,7 +130,7 @@ def yade_command(params, out_dir, threads):
     return yadelaunch.command(DEPOSIT_SCRIPT, ["--out", out_dir] + assignments, threads)
 
 
-def run_deposit(params, out_dir, threads=1, force=False, progress=None):
+def run_deposit(params, out_dir, threads=1, force=False, progress=None, record=None):
     """Run one deposit and return its scene.json as a dict.
 
     Parameters
@@ -150,6 +150,9 @@ def run_deposit(params, out_dir, threads=1, force=False, progress=None):
         own: a deposit, or the folder of a run stopped as unstable).
     progress : callable(str), optional
         Receives YADE's progress lines.
+    record : dict, optional
+        Entries added to scene.json besides the scene's own, e.g. ``params_file``: where the
+        values came from.
 
     Raises
     ------
@@ -192,7 +195,7 @@ def run_deposit(params, out_dir, threads=1, force=False, progress=None):
             raise UserError("YADE failed (exit code %d)%s; the log's last lines are above"
                             % (code, ": " + reason if reason else ""), exit_code=1)
         shutil.move(log_path, os.path.join(run_dir, "yade.log"))
-        _record_cpu(os.path.join(run_dir, "scene.json"), cpu_s)
+        _add_to_scene(os.path.join(run_dir, "scene.json"), dict(record or {}, yade_cpu_s=cpu_s))
         _move_into_place(run_dir, out_dir, shown, force)
     finally:
         shutil.rmtree(work, ignore_errors=True)
@@ -224,13 +227,13 @@ def _move_into_place(run_dir, out_dir, shown, force):
                         exit_code=1)
 
 
-def _record_cpu(scene_path, cpu_s):
-    """Add ``yade_cpu_s`` (the YADE process' user + system CPU time, s) to scene.json: the
-    benchmarks' cost of a run, which other processes on a shared machine do not inflate as they
-    do its wall time."""
+def _add_to_scene(scene_path, entries):
+    """Add ``entries`` to scene.json: what the YADE side does not know, as ``yade_cpu_s`` (the
+    YADE process' user + system CPU time, s: the benchmarks' cost of a run, which other
+    processes on a shared machine do not inflate as they do its wall time)."""
     with open(scene_path) as f:
         scene = json.load(f)
-    scene["yade_cpu_s"] = cpu_s
+    scene.update(entries)
     write_json(scene_path, scene)
 
 
