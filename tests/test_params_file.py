@@ -108,27 +108,21 @@ def test_an_unknown_name_points_to_fouling_params(tmp_path, monkeypatch, capsys)
 
 
 @pytest.mark.parametrize("text, message", [
+    # a wrong type or a value out of range: the schema's own message
     ('n_particles = "many"\n', "n_particles='many': allowed int in [1, 1e+07]"),
     ("n_particles = 1.5\n", "n_particles=1.5: allowed int in [1, 1e+07]"),
     ("d_min = 1979-05-27\n", "d_min=datetime.date(1979, 5, 27): allowed float"),
     ("d_min = 1.0\n", "d_min=1 m: allowed float in [1e-06, 0.001]"),
     ("inlet_speed = inf\n", "inlet_speed=inf: allowed float in (0, 200]"),
     ('scene = "box"\n', "scene='box': allowed one of tube|plate"),
-])
-def test_a_wrong_value_gets_the_schemas_message(tmp_path, monkeypatch, capsys, text, message):
-    path = write(tmp_path, text)
-    err = refuse(tmp_path, monkeypatch, capsys, path)
-    assert "%s: %s" % (path, message) in err
-
-
-@pytest.mark.parametrize("text, message", [
+    # a table or an array where a scalar is meant
     ("d_min = [3e-5, 4e-5]\n", "d_min is an array: allowed float in [1e-06, 0.001]"),
     ("[particles]\nd_min = 3e-5\n", "particles is a table: allowed flat name = value pairs, "
                                     "no tables (fouling params lists the names)"),
     ("particles.d_min = 3e-5\n", "particles is a table"),
     ("d_min = {value = 3e-5}\n", "d_min is a table: allowed float in [1e-06, 0.001]"),
 ])
-def test_a_table_or_array_is_not_a_scalar(tmp_path, monkeypatch, capsys, text, message):
+def test_a_bad_value_is_named_with_what_is_allowed(tmp_path, monkeypatch, capsys, text, message):
     path = write(tmp_path, text)
     err = refuse(tmp_path, monkeypatch, capsys, path)
     assert "%s: %s" % (path, message) in err
