@@ -30,6 +30,7 @@ inlet solid fraction), defaults otherwise; ``--set`` changes any of it.
 import argparse
 import datetime
 import json
+import math
 import os
 import sys
 
@@ -153,7 +154,9 @@ def scaling(args, base):
             reused[mode] = json.load(f)
     with work_directory(args.keep, "active-zone-") as work:
         for mode, settings in MODES.items():
-            params = schema.resolve(dict(base, n_particles=limits[mode], **settings))
+            # no wall-time limit: a growing run is stopped by its size alone
+            params = schema.resolve(dict(base, n_particles=limits[mode], max_wall_time=math.inf,
+                                         **settings))
             record = reused.get(mode) or grow(params, args.every, work, mode)
             record["params"] = params
             costs = marginal_costs(record["log"], sizes)
