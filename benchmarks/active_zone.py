@@ -30,7 +30,6 @@ inlet solid fraction), defaults otherwise; ``--set`` changes any of it.
 import argparse
 import datetime
 import json
-import math
 import os
 import sys
 
@@ -50,7 +49,8 @@ MODES = {"active_zone": {"freeze": True}, "full": {"freeze": False}}
 TOLERANCE = {"porosity": 0.01, "coordination_number": 0.1, "fd_pore_contour": 0.02,
              "fd_surface_profile": 0.02, "fd_surface_profile_higuchi": 0.02}
 SIZES = (1000, 2000, 4500, 10000, 20000)
-WINDOW = 1.25  # the marginal cost at N: the CPU slope over particles in (N / WINDOW, N]
+WINDOW = 1.25
+GROWING_WALL_S = 1e7  # a growing run's wall-time limit (s): four months  # the marginal cost at N: the CPU slope over particles in (N / WINDOW, N]
 
 SCRIPT = r"""
 import json, sys, time
@@ -154,9 +154,9 @@ def scaling(args, base):
             reused[mode] = json.load(f)
     with work_directory(args.keep, "active-zone-") as work:
         for mode, settings in MODES.items():
-            # no wall-time limit: a growing run is stopped by its size alone
-            params = schema.resolve(dict(base, n_particles=limits[mode], max_wall_time=math.inf,
-                                         **settings))
+            # no wall-time limit that matters: a growing run is stopped by its size alone
+            params = schema.resolve(dict(base, n_particles=limits[mode],
+                                         max_wall_time=GROWING_WALL_S, **settings))
             record = reused.get(mode) or grow(params, args.every, work, mode)
             record["params"] = params
             costs = marginal_costs(record["log"], sizes)

@@ -42,8 +42,9 @@ class Param:
             return "true or false"
         if self.lo is None and self.hi is None:
             return "any %s" % self.kind.__name__
-        left = "(" if self.lo_open else "["
-        right = ")" if self.hi_open else "]"
+        # an unbounded side is open: only finite numbers are taken
+        left = "(" if self.lo_open or self.lo is None else "["
+        right = ")" if self.hi_open or self.hi is None else "]"
         lo = "-inf" if self.lo is None else "%g" % self.lo
         hi = "inf" if self.hi is None else "%g" % self.hi
         return "%s in %s%s, %s%s" % (self.kind.__name__, left, lo, hi, right)
