@@ -81,6 +81,19 @@ json.dump({"log": log, "done": True, "stop": stop, "cpu_s": time.process_time(),
 """
 
 
+def recorded_command(argv):
+    """The command line as the result records it: without --keep's folder, a place on the
+    machine that ran it."""
+    args, out = list(argv), []
+    while args:
+        arg = args.pop(0)
+        if arg == "--keep":
+            del args[:1]
+        elif not arg.startswith("--keep="):
+            out.append(arg)
+    return " ".join(["python -m benchmarks.active_zone"] + out)
+
+
 def grow(params, every, work, name):
     """Run one growing deposit of ``params``; return its record: ``log`` rows (particles in the
     domain, particles inserted, CPU s of the YADE process, particles in YADE, dynamic ones,
@@ -144,7 +157,7 @@ def plot_scaling(result, path):
 def scaling(args, base):
     sizes = [int(s) for s in args.sizes]
     limits = {"active_zone": max(sizes), "full": args.off_max}
-    result = {"command": " ".join(["python -m benchmarks.active_zone"] + sys.argv[1:]),
+    result = {"command": recorded_command(sys.argv[1:]),
               "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
               "machine": machine(), "params": base, "window": WINDOW, "modes": {}}
     reused = {}
@@ -198,7 +211,7 @@ def paired(args, base):
     cpu = {mode: value_summary(runs[mode], "cpu_time_s") for mode in MODES}
     speedups = [f["cpu_time_s"] / z["cpu_time_s"] for z, f in zip(runs["active_zone"], runs["full"])
                 if z.get("cpu_time_s") and f.get("cpu_time_s")]
-    result = {"command": " ".join(["python -m benchmarks.active_zone"] + sys.argv[1:]),
+    result = {"command": recorded_command(sys.argv[1:]),
               "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
               "machine": machine(), "params": base, "runs": runs, "differences": judged,
               "cpu_time_s": cpu, "cpu_speedup_per_seed": speedups}
