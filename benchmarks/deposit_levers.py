@@ -360,24 +360,34 @@ def _time_error_panel(ax, summary, key, ref):
     ax.legend(fontsize=8, loc="best")
 
 
-def print_tables(result):
-    """The markdown tables of one result: per run, then per scene, then lever - reference."""
-    print("\n| scene | seed | stop | steps | CPU s | wall s | sim ms | fed | deposited | capture | "
-          "KE / rest bound | porosity | Z | fd contour | fd profile | fd profile Higuchi |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+def finished_runs(result, columns, label=lambda name: name):
+    """Print a markdown table's head of ``columns`` (names), and a row for each failed run of
+    ``result``; yield (its label, record) for each run that did not fail (``label(name)``
+    names a scene in the first column)."""
+    print("\n| %s |" % " | ".join(columns))
+    print("|%s" % ("---|" * len(columns)))
     for name, recs in result["runs"].items():
         for r in recs:
             if r["stop_reason"] == "failed":
-                print("| %s | %d | failed: %s |" % (name, r["seed"], r["error"]))
-                continue
-            print("| %s | %d | %s | %d | %.1f | %.1f | %.3g | %d | %d | %.3f | %s | %s | %s | %s "
-                  "| %s | %s |" % (
-                      name, r["seed"], r["stop_reason"], r["steps"], r["cpu_time_s"],
-                      r["wall_time_s"], 1e3 * r["sim_time_s"], r["fed"], r["deposited"],
-                      r["capture_efficiency"], _num(r.get("ke_over_rest_bound"), 3),
-                      _num(r["porosity"]), _num(r["coordination_number"]),
-                      _num(r["fd_pore_contour"]), _num(r["fd_surface_profile"]),
-                      _num(r.get("fd_surface_profile_higuchi"))))
+                print("| %s | %d | failed: %s |" % (label(name), r["seed"], r.get("error")))
+            else:
+                yield label(name), r
+
+
+def print_tables(result):
+    """The markdown tables of one result: per run, then per scene, then lever - reference."""
+    columns = ("scene", "seed", "stop", "steps", "CPU s", "wall s", "sim ms", "fed", "deposited",
+               "capture", "KE / rest bound", "porosity", "Z", "fd contour", "fd profile",
+               "fd profile Higuchi")
+    for name, r in finished_runs(result, columns):
+        print("| %s | %d | %s | %d | %.1f | %.1f | %.3g | %d | %d | %.3f | %s | %s | %s | %s "
+              "| %s | %s |" % (
+                  name, r["seed"], r["stop_reason"], r["steps"], r["cpu_time_s"],
+                  r["wall_time_s"], 1e3 * r["sim_time_s"], r["fed"], r["deposited"],
+                  r["capture_efficiency"], _num(r.get("ke_over_rest_bound"), 3),
+                  _num(r["porosity"]), _num(r["coordination_number"]),
+                  _num(r["fd_pore_contour"]), _num(r["fd_surface_profile"]),
+                  _num(r.get("fd_surface_profile_higuchi"))))
     summary, ref = result["summary"], result.get("reference", REFERENCE)
     print("\n| quantity | " + " | ".join(summary["values"]) + " |")
     print("|---|" + "---|" * len(summary["values"]))

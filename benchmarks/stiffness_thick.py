@@ -39,8 +39,8 @@ import sys
 
 from benchmarks.check_length import merged
 from benchmarks.deposit_levers import (FRACTAL, STATISTICS, add_statistics, difference_summary,
-                                       machine, run_scenes, save_figure, value_summary, verdict,
-                                       work_directory, write_json_atomic)
+                                       finished_runs, machine, run_scenes, save_figure,
+                                       value_summary, verdict, work_directory, write_json_atomic)
 from core import schema
 
 SCALES = (1.0, 0.1, 0.01)
@@ -236,19 +236,13 @@ def _cpu_panel(ax, runs, summary, scales):
 
 def print_tables(result):
     """Markdown tables: every run, then each softer scale's paired differences and CPU ratio."""
-    print("\n| stiffness_scale | seed | stop | steps | CPU s | deposited | capture | porosity | Z "
-          "| D contour | D profile | D profile Higuchi | thickness um |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
-    for name, recs in result["runs"].items():
-        for r in recs:
-            if r["stop_reason"] == "failed":
-                print("| %s | %d | failed: %s |" % (name, r["seed"], r.get("error")))
-                continue
-            print("| %s | %d | %s | %d | %.1f | %d | %.3f | %s | %s | %s | %s | %s | %s |" % (
-                SCENES[name]["stiffness_scale"], r["seed"], r["stop_reason"], r["steps"],
-                r["cpu_time_s"], r["deposited"], r["capture_efficiency"],
-                *(_num(r.get(k)) for k in STATISTICS),
-                _num(1e6 * r["mean_thickness_m"] if r.get("mean_thickness_m") else None, 3)))
+    columns = ("stiffness_scale", "seed", "stop", "steps", "CPU s", "deposited", "capture",
+               "porosity", "Z", "D contour", "D profile", "D profile Higuchi", "thickness um")
+    for scale, r in finished_runs(result, columns, lambda name: SCENES[name]["stiffness_scale"]):
+        print("| %s | %d | %s | %d | %.1f | %d | %.3f | %s | %s | %s | %s | %s | %s |" % (
+            scale, r["seed"], r["stop_reason"], r["steps"], r["cpu_time_s"], r["deposited"],
+            r["capture_efficiency"], *(_num(r.get(k)) for k in STATISTICS),
+            _num(1e6 * r["mean_thickness_m"] if r.get("mean_thickness_m") else None, 3)))
     summary = result["summary"]
     for name, entry in summary["comparison"].items():
         ratio = entry["cpu_ratio"]
