@@ -384,10 +384,10 @@ def print_tables(result):
               "| %s | %s |" % (
                   name, r["seed"], r["stop_reason"], r["steps"], r["cpu_time_s"],
                   r["wall_time_s"], 1e3 * r["sim_time_s"], r["fed"], r["deposited"],
-                  r["capture_efficiency"], _num(r.get("ke_over_rest_bound"), 3),
-                  _num(r["porosity"]), _num(r["coordination_number"]),
-                  _num(r["fd_pore_contour"]), _num(r["fd_surface_profile"]),
-                  _num(r.get("fd_surface_profile_higuchi"))))
+                  r["capture_efficiency"], num_text(r.get("ke_over_rest_bound"), 3),
+                  num_text(r["porosity"]), num_text(r["coordination_number"]),
+                  num_text(r["fd_pore_contour"]), num_text(r["fd_surface_profile"]),
+                  num_text(r.get("fd_surface_profile_higuchi"))))
     summary, ref = result["summary"], result.get("reference", REFERENCE)
     print("\n| quantity | " + " | ".join(summary["values"]) + " |")
     print("|---|" + "---|" * len(summary["values"]))
@@ -398,17 +398,23 @@ def print_tables(result):
               "the target):" % (name, ref))
         for key, d in lever["minus_" + ref].items():
             print("  %-20s %s  %g %% interval +-%s  %s" % (
-                key, fmt(d), 100 * d["confidence"], _num(d["ci_half"]), d["verdict"]))
+                key, fmt(d), 100 * d["confidence"], num_text(d["ci_half"]), d["verdict"]))
         for key, s in lever["speedup_vs_" + ref].items():
             print("  speed-up %-20s per seed %s, geometric mean %s"
-                  % (key, ", ".join("%.3g" % x for x in s["per_seed"]), _num(s["geometric_mean"])))
+                  % (key, ", ".join("%.3g" % x for x in s["per_seed"]), num_text(s["geometric_mean"])))
+    print_refusals(result)
+
+
+def print_refusals(result):
+    """Print why the analysis gave no dimension, once per reason, over the runs of ``result``."""
     notes = {r.get(k + "_note") or r.get("analysis_note") for recs in result["runs"].values()
              for r in recs for k in FRACTAL if r.get(k) is None}
     for note in sorted(n for n in notes if n):
         print("dimension not given:", note)
 
 
-def _num(x, digits=4):
+def num_text(x, digits=4):
+    """``x`` to ``digits`` significant digits, or "-" for None."""
     return "-" if x is None else "%.*g" % (digits, x)
 
 

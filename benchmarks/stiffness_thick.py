@@ -38,9 +38,10 @@ import statistics
 import sys
 
 from benchmarks.check_length import merged
-from benchmarks.deposit_levers import (FRACTAL, STATISTICS, add_statistics, difference_summary,
-                                       finished_runs, machine, run_scenes, save_figure,
-                                       value_summary, verdict, work_directory, write_json_atomic)
+from benchmarks.deposit_levers import (STATISTICS, add_statistics, difference_summary,
+                                       finished_runs, machine, num_text, print_refusals,
+                                       run_scenes, save_figure, value_summary, verdict,
+                                       work_directory, write_json_atomic)
 from core import schema
 
 SCALES = (1.0, 0.1, 0.01)
@@ -241,8 +242,8 @@ def print_tables(result):
     for scale, r in finished_runs(result, columns, lambda name: SCENES[name]["stiffness_scale"]):
         print("| %s | %d | %s | %d | %.1f | %d | %.3f | %s | %s | %s | %s | %s | %s |" % (
             scale, r["seed"], r["stop_reason"], r["steps"], r["cpu_time_s"], r["deposited"],
-            r["capture_efficiency"], *(_num(r.get(k)) for k in STATISTICS),
-            _num(1e6 * r["mean_thickness_m"] if r.get("mean_thickness_m") else None, 3)))
+            r["capture_efficiency"], *(num_text(r.get(k)) for k in STATISTICS),
+            num_text(1e6 * r["mean_thickness_m"] if r.get("mean_thickness_m") else None, 3)))
     summary = result["summary"]
     for name, entry in summary["comparison"].items():
         ratio = entry["cpu_ratio"]
@@ -250,25 +251,18 @@ def print_tables(result):
               "(stiffness 1 / this) per seed %s, geometric mean %s" % (
                   name, 100 * summary["confidence"],
                   ", ".join("%.3g" % x for x in ratio["per_seed"]),
-                  _num(ratio["geometric_mean"], 3)))
+                  num_text(ratio["geometric_mean"], 3)))
         print("| statistic | n | mean | 95 % interval | target | verdict |")
         print("|---|---|---|---|---|---|")
         for key, d in entry["minus_reference"].items():
             print("| %s | %d | %s | %s | %s | %s |" % (
-                key, d["n"], _num(d["mean"], 3),
+                key, d["n"], num_text(d["mean"], 3),
                 "-" if d["lo"] is None else "%+.3g to %+.3g" % (d["lo"], d["hi"]),
                 TOLERANCE.get(key, "-"), d["verdict"]))
     choice = summary["choice"]
     print("\nchosen stiffness_scale: %g; blocking: %s; measured at no scale: %s" % (
         choice["scale"], choice["blocking"], choice["unmeasured"] or "none"))
-    notes = {r.get(k + "_note") or r.get("analysis_note") for recs in result["runs"].values()
-             for r in recs for k in FRACTAL if r.get(k) is None}
-    for note in sorted(n for n in notes if n):
-        print("dimension not given:", note)
-
-
-def _num(x, digits=4):
-    return "-" if x is None else "%.*g" % (digits, x)
+    print_refusals(result)
 
 
 def analyse_unfinished(result, keep):
