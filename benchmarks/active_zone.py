@@ -243,7 +243,7 @@ def main():
     parser.add_argument("--every", type=int, default=50, help="scaling: log every N insertions")
     parser.add_argument("--reuse", nargs="*", default=[], metavar="MODE:JSON",
                         help="scaling: take a mode's growing run from the raw log JSON a run of "
-                        "this benchmark keeps (--keep DIR/MODE.json; one stopped early counts "
+                        "this benchmark keeps (--keep DIR/grow_MODE.json; one stopped early counts "
                         "up to where it got) instead of running it")
     parser.add_argument("--particles", type=int, default=600, help="paired: deposit size")
     parser.add_argument("--seeds", type=int, default=8, help="paired: seeds 1..N")
