@@ -289,6 +289,8 @@ def load_params_file(path):
         message names the line), holds a table or an array, an unknown name or a value outside
         what the parameter allows. A name given twice is a TOML error.
     """
+    if not path:
+        raise ParamError("--params needs the path of a TOML file of name = value pairs")
     try:
         with open(path, "rb") as f:
             data = tomllib.load(f)

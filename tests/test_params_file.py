@@ -77,6 +77,11 @@ def test_a_missing_file_is_named(tmp_path, monkeypatch, capsys):
         tmp_path / "nowhere.toml") in err
 
 
+def test_an_empty_path_says_what_is_needed(tmp_path, monkeypatch, capsys):
+    err = refuse(tmp_path, monkeypatch, capsys, "")
+    assert "--params needs the path of a TOML file" in err
+
+
 def test_a_directory_is_not_a_file(tmp_path, monkeypatch, capsys):
     err = refuse(tmp_path, monkeypatch, capsys, tmp_path)
     assert "cannot read parameter file %s" % tmp_path in err
