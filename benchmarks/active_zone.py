@@ -36,7 +36,7 @@ import sys
 import numpy as np
 
 from benchmarks.deposit_levers import (STATISTICS, difference_summary, fmt, folder_record,
-                                       log_axes, machine, run_scenes, run_yade_json,
+                                       log_axes, machine, read_result, run_scenes, run_yade_json,
                                        save_figure, value_summary, verdict, work_directory,
                                        write_json_atomic)
 from core import schema
@@ -49,8 +49,8 @@ MODES = {"active_zone": {"freeze": True}, "full": {"freeze": False}}
 TOLERANCE = {"porosity": 0.01, "coordination_number": 0.1, "fd_pore_contour": 0.02,
              "fd_surface_profile": 0.02, "fd_surface_profile_higuchi": 0.02}
 SIZES = (1000, 2000, 4500, 10000, 20000)
-WINDOW = 1.25
-GROWING_WALL_S = 1e7  # a growing run's wall-time limit (s): four months  # the marginal cost at N: the CPU slope over particles in (N / WINDOW, N]
+WINDOW = 1.25  # the marginal cost at N: the CPU slope over particles in (N / WINDOW, N]
+GROWING_WALL_S = 1e7  # a growing run's wall-time limit (s): four months
 
 SCRIPT = r"""
 import json, sys, time
@@ -163,8 +163,10 @@ def scaling(args, base):
     reused = {}
     for path in args.reuse:
         mode, _, file = path.rpartition(":")
-        with open(file) as f:
-            reused[mode] = json.load(f)
+        if mode not in MODES:
+            raise SystemExit("active_zone.py: error: --reuse %s: MODE:JSON with MODE one of %s"
+                             % (path, ", ".join(MODES)))
+        reused[mode] = read_result(file, "active_zone.py")
     with work_directory(args.keep, "active-zone-") as work:
         for mode, settings in MODES.items():
             # no wall-time limit that matters: a growing run is stopped by its size alone

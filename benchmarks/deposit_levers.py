@@ -96,6 +96,18 @@ def save_figure(fig, path):
     save_png(fig, path, dpi=110)
 
 
+def read_result(path, program):
+    """The JSON result file ``path`` a benchmark wrote; exit with ``program``'s one-line error
+    naming the file if it cannot be read or is not JSON."""
+    try:
+        with open(path) as f:
+            return json.load(f)
+    except OSError as exc:
+        raise SystemExit("%s: error: cannot read %s: %s" % (program, path, exc.strerror or exc))
+    except ValueError as exc:
+        raise SystemExit("%s: error: %s is not a result file (JSON): %s" % (program, path, exc))
+
+
 def run_yade_json(script_text, work, name, program):
     """Write ``script_text`` to ``work``/``name``.py, run it in YADE's Python (one thread, no
     port open) with the path of a JSON file as its one argument, and return what it wrote
@@ -401,7 +413,8 @@ def print_tables(result):
                 key, fmt(d), 100 * d["confidence"], num_text(d["ci_half"]), d["verdict"]))
         for key, s in lever["speedup_vs_" + ref].items():
             print("  speed-up %-20s per seed %s, geometric mean %s"
-                  % (key, ", ".join("%.3g" % x for x in s["per_seed"]), num_text(s["geometric_mean"])))
+                  % (key, ", ".join("%.3g" % x for x in s["per_seed"]),
+                     num_text(s["geometric_mean"])))
     print_refusals(result)
 
 
@@ -448,8 +461,7 @@ def main():
                         "result file written by this benchmark")
     args = parser.parse_args()
     if args.replot:
-        with open(args.replot) as f:
-            result = json.load(f)
+        result = read_result(args.replot, "deposit_levers.py")
         # Summarised again from the runs, so a result written before a statistic was added
         # draws and prints like a new one.
         result["summary"] = summarise(result["runs"], result.get("reference", REFERENCE),

@@ -31,7 +31,6 @@ side with ``--first-seed``; ``check_length.merged``).
 import argparse
 import concurrent.futures
 import datetime
-import json
 import math
 import os
 import statistics
@@ -40,7 +39,7 @@ import sys
 from benchmarks.check_length import merged
 from benchmarks.deposit_levers import (STATISTICS, add_statistics, difference_summary,
                                        finished_runs, machine, num_text, print_refusals,
-                                       run_scenes, save_figure, value_summary, verdict,
+                                       read_result, run_scenes, save_figure, value_summary, verdict,
                                        work_directory, write_json_atomic)
 from core import schema
 
@@ -321,8 +320,7 @@ def main():
         write(merged(args.merge), args.out)
         return
     if args.replot:
-        with open(args.replot) as f:
-            result = json.load(f)
+        result = read_result(args.replot, "stiffness_thick.py")
         if args.analyse_unfinished:
             if not args.keep:
                 raise SystemExit("stiffness_thick.py: error: --replot with --analyse-unfinished "

@@ -37,3 +37,23 @@ def test_the_recorded_command_drops_the_keep_folder_and_nothing_else():
     argv = ["scaling", "--keep", "/tmp/runs", "--every", "100", "--keep=/x", "--out", "a.json"]
     assert recorded_command(argv) == \
         "python -m benchmarks.active_zone scaling --every 100 --out a.json"
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["scaling", "--reuse", "active_zone:/nowhere/log.json"],
+     "active_zone.py: error: cannot read /nowhere/log.json: No such file or directory"),
+    (["scaling", "--reuse", "zone:/nowhere/log.json"],
+     "active_zone.py: error: --reuse zone:/nowhere/log.json: MODE:JSON with MODE one of "
+     "active_zone, full"),
+])
+def test_a_reused_log_that_cannot_be_used_is_one_line_before_any_run(argv, message,
+                                                                     monkeypatch):
+    import benchmarks.active_zone as benchmark
+
+    def no_run(*args):
+        raise AssertionError("a bad --reuse must stop before any run")
+    monkeypatch.setattr(benchmark, "grow", no_run)
+    monkeypatch.setattr("sys.argv", ["active_zone.py"] + argv)
+    with pytest.raises(SystemExit) as stop:
+        benchmark.main()
+    assert str(stop.value) == message
