@@ -34,7 +34,7 @@ def test_a_flat_cost_has_exponent_zero_and_a_linear_one_exponent_one():
 
 
 def test_the_recorded_command_drops_the_keep_folder_and_nothing_else():
-    argv = ["scaling", "--keep", "/tmp/runs", "--every", "100", "--keep=/x", "--out", "a.json"]
+    argv = ["scaling", "--keep", "runs/kept", "--every", "100", "--keep=kept2", "--out", "a.json"]
     assert recorded_command(argv) == \
         "python -m benchmarks.active_zone scaling --every 100 --out a.json"
 

@@ -13,7 +13,8 @@ REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 # A reference to the project's own history: its work periods, commits, dates, or a machine's
 # working folders; in a help string also a numbered part of a page ("docs/performance.md
 # section 4"), which moves when the page does.
-HISTORY = re.compile(r"\bsessions?\b|\bcommit [0-9a-f]{7}|\bissue \d|pre-?regist|/work/|/tmp/|"
+HISTORY = re.compile(r"\bsess(?:ion|ions)\b|\bcommit [0-9a-f]{7}|\bissue \d|pre-?regist|"
+                     r"/(?:work|tmp)/|"
                      r"\b20\d\d-\d\d-\d\d\b", re.IGNORECASE)
 SECTION_NUMBER = re.compile(r"\bsections? \d", re.IGNORECASE)
 GUIDE = ["README.md", os.path.join("docs", "results", "README.md")] + sorted(
