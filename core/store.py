@@ -31,7 +31,7 @@ class GrainStore:
         if not cell_m > 0.0:
             raise ValueError("cell_m must be > 0, got %r" % cell_m)
         self.cell_m = float(cell_m)
-        self.grains = {}  # key -> (centre (3,), radius, record, slot)
+        self.grains = {}  # key -> (record, slot); its centre and radius are in the slot
         self.cells = {}  # cell (an integer, see CELL_SPAN) -> set of keys
         # every grain's centre and radius in a slot of these arrays, for the obstacle casts;
         # a slot freed by pop is taken by the next add
@@ -68,12 +68,13 @@ class GrainStore:
             self.used = np.append(self.used, np.zeros(grown - len(self.used), dtype=bool))
         slot = self.free_slots.pop()
         self.centres[slot], self.radii[slot], self.used[slot] = centre, radius, True
-        self.grains[key] = (centre, float(radius), record, slot)
+        self.grains[key] = (record, slot)
         self.cells.setdefault(self.cell(centre), set()).add(key)
 
     def pop(self, key):
         """Take grain ``key`` out of the store; returns its (centre (3,), radius, record)."""
-        centre, radius, record, slot = self.grains.pop(key)
+        record, slot = self.grains.pop(key)
+        centre, radius = self.centres[slot].copy(), float(self.radii[slot])
         cell = self.cell(centre)
         self.cells[cell].discard(key)
         if not self.cells[cell]:
@@ -101,13 +102,13 @@ class GrainStore:
         order of ``keys_in_slots``."""
         if keys is None:
             return self.centres[self.used], self.radii[self.used]
-        slots = np.array([self.grains[k][3] for k in keys], dtype=np.int64)
+        slots = np.array([self.grains[k][1] for k in keys], dtype=np.int64)
         return self.centres[slots].reshape(-1, 3), self.radii[slots]
 
 
 def keys_in_slots(store):
     """The keys of ``store``'s grains in the order ``store.arrays()`` gives them."""
-    slots = {entry[3]: key for key, entry in store.grains.items()}
+    slots = {entry[1]: key for key, entry in store.grains.items()}
     return [slots[s] for s in sorted(slots)]
 
 
